@@ -1,0 +1,73 @@
+// granflow run SCENE.ini [--set section.key=value ...] [-o FILE]
+#include <boost/program_options.hpp>
+#include <cstdio>
+#include <iostream>
+
+#include "apps/subcommands.hpp"
+#include "dem/run_driver.hpp"
+#include "dem/scene.hpp"
+
+namespace po = boost::program_options;
+
+namespace granflow::app {
+
+int cmd_run(int argc, char** argv) {
+  po::options_description opts("granflow run options");
+  opts.add_options()("help,h", "list the options and every scene key")(
+      "scene", po::value<std::string>(),
+      "scene file (INI); omitted: all defaults (the paper's scene)")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "override a scene key: --set section.key=value (repeatable)")(
+      "output,o", po::value<std::string>(), "output file (same as --set output.file=...)")(
+      "quiet,q", "no progress line");
+  po::positional_options_description pos;
+  pos.add("scene", 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "granflow run: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help")) {
+    std::cout << "usage: granflow run [SCENE.ini] [--set section.key=value ...] [-o FILE]\n\n"
+              << opts << "\nScene keys (INI sections and keys; units SI):\n"
+              << describe_keys();
+    return 0;
+  }
+  std::vector<std::string> overrides;
+  if (vm.count("set")) overrides = vm["set"].as<std::vector<std::string>>();
+  if (vm.count("output")) overrides.push_back("output.file=" + vm["output"].as<std::string>());
+  try {
+    Scene scene = load_scene(vm.count("scene") ? vm["scene"].as<std::string>() : "", overrides);
+    RunOptions ro;
+    ro.log = &std::cerr;
+    ro.progress = !vm.count("quiet");
+    const RunSummary r = run_scene(scene, ro);
+    std::printf("status: %s\n", r.status.c_str());
+    std::printf(
+        "simulated %.4g s in %lld steps (dt = %.4g s), wall %.1f s, %.3g particle-steps/s\n",
+        r.sim_time_s, static_cast<long long>(r.steps), r.dt_s, r.wall_time_s,
+        r.particle_steps_per_s);
+    std::printf("particles: %zu present, %lld inserted, %lld removed through the exit\n",
+                r.particles, static_cast<long long>(r.inserted), static_cast<long long>(r.removed));
+    std::printf("outflow rate (second half of the run): %.1f grains/s\n", r.outflow_rate_per_s);
+    std::printf("achieved inflow rate: %.1f grains/s; max overlap seen: %.3g R\n",
+                r.achieved_inflow_per_s, r.max_overlap_over_radius);
+    if (r.frames) std::printf("wrote %zu frames to %s\n", r.frames, scene.output_file.c_str());
+    if (r.stopped_by_guard) {
+      std::fprintf(stderr, "granflow run: stopped by the stability guard: %s\n", r.status.c_str());
+      return 3;
+    }
+    return 0;
+  } catch (const SceneError& e) {
+    std::cerr << "granflow run: bad scene: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "granflow run: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace granflow::app

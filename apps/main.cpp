@@ -1,0 +1,38 @@
+// granflow: one command with subcommands, like git.
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "apps/subcommands.hpp"
+
+namespace {
+void usage(std::FILE* out) {
+  std::fprintf(out,
+               "usage: granflow <command> [options]\n\n"
+               "commands:\n"
+               "  run     run a DEM scene, write an H5MD trajectory (granflow run --help)\n"
+               "  bench   engine throughput in particle-steps per second per core\n"
+               "\n'granflow <command> --help' describes each command.\n");
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  if (cmd == "-h" || cmd == "--help" || cmd == "help") {
+    usage(stdout);
+    return 0;
+  }
+  if (cmd == "--version") {
+    std::printf("granflow %s\n", GRANFLOW_VERSION);
+    return 0;
+  }
+  if (cmd == "run") return granflow::app::cmd_run(argc - 1, argv + 1);
+  if (cmd == "bench") return granflow::app::cmd_bench(argc - 1, argv + 1);
+  std::fprintf(stderr, "granflow: unknown command '%s'\n\n", cmd.c_str());
+  usage(stderr);
+  return 2;
+}

@@ -1,0 +1,6 @@
+#pragma once
+
+namespace granflow::app {
+int cmd_run(int argc, char** argv);
+int cmd_bench(int argc, char** argv);
+}  // namespace granflow::app

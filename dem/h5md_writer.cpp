@@ -1,0 +1,356 @@
+#include "dem/h5md_writer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace granflow {
+
+namespace {
+
+constexpr hsize_t kChunkRows = 1024;
+
+void check(herr_t status, const char* what) {
+  if (status < 0) throw std::runtime_error(std::string("HDF5 error: ") + what);
+}
+hid_t checked(hid_t id, const char* what) {
+  if (id < 0) throw std::runtime_error(std::string("HDF5 error: ") + what);
+  return id;
+}
+
+// No modification times in object headers: the same run gives a bit-identical file.
+hid_t make_group(hid_t parent, const char* name) {
+  hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, false);
+  hid_t g = checked(H5Gcreate2(parent, name, H5P_DEFAULT, gcpl, H5P_DEFAULT), name);
+  H5Pclose(gcpl);
+  return g;
+}
+
+hid_t untimed_dcpl() {
+  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_obj_track_times(dcpl, false);
+  return dcpl;
+}
+
+void attr_string(hid_t obj, const char* name, const std::string& value) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, std::max<std::size_t>(value.size(), 1));
+  H5Tset_strpad(type, H5T_STR_NULLTERM);
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = checked(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(a, type, value.c_str()), name);
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+void attr_string_array(hid_t obj, const char* name, const std::vector<std::string>& values) {
+  std::size_t len = 1;
+  for (const auto& v : values) len = std::max(len, v.size() + 1);
+  std::vector<char> buf(len * values.size(), '\0');
+  for (std::size_t i = 0; i < values.size(); ++i)
+    std::copy(values[i].begin(), values[i].end(), &buf[i * len]);
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, len);
+  hsize_t n = values.size();
+  hid_t space = H5Screate_simple(1, &n, nullptr);
+  hid_t a = checked(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(a, type, buf.data()), name);
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+void attr_ints(hid_t obj, const char* name, const std::vector<int>& values) {
+  hsize_t n = values.size();
+  hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr);
+  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_INT, space, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(a, H5T_NATIVE_INT, values.data()), name);
+  H5Aclose(a);
+  H5Sclose(space);
+}
+
+void text_dataset(hid_t parent, const char* name, const std::string& text) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, std::max<std::size_t>(text.size(), 1));
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t dcpl = untimed_dcpl();
+  hid_t d = checked(H5Dcreate2(parent, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), name);
+  H5Pclose(dcpl);
+  check(H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.c_str()), name);
+  H5Dclose(d);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+// An extensible dataset whose first dimension (and second, if rank > 1 and grow_second) is
+// unlimited; the remaining dimensions are fixed.
+hid_t extensible(hid_t parent, const char* name, hid_t type, std::vector<hsize_t> dims,
+                 std::vector<hsize_t> chunk, bool grow_second, const void* fill) {
+  const int rank = static_cast<int>(dims.size());
+  std::vector<hsize_t> maxdims = dims;
+  maxdims[0] = H5S_UNLIMITED;
+  if (grow_second && rank > 1) maxdims[1] = H5S_UNLIMITED;
+  hid_t space = H5Screate_simple(rank, dims.data(), maxdims.data());
+  hid_t dcpl = untimed_dcpl();
+  check(H5Pset_chunk(dcpl, rank, chunk.data()), name);
+  H5Pset_shuffle(dcpl);
+  H5Pset_deflate(dcpl, 4);
+  if (fill) H5Pset_fill_value(dcpl, type, fill);
+  H5Pset_fill_time(dcpl, H5D_FILL_TIME_IFSET);
+  hid_t d = checked(H5Dcreate2(parent, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), name);
+  H5Pclose(dcpl);
+  H5Sclose(space);
+  return d;
+}
+
+std::vector<hsize_t> dims_of(hid_t d) {
+  hid_t space = H5Dget_space(d);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  H5Sclose(space);
+  return dims;
+}
+
+// Writes `count` rows (each `row` elements) at [index, 0, ...] after extending dim 0 to index+1.
+void write_slab(hid_t d, hid_t type, hsize_t index, hsize_t count, const void* data) {
+  std::vector<hsize_t> dims = dims_of(d);
+  if (dims[0] < index + 1) {
+    dims[0] = index + 1;
+    check(H5Dset_extent(d, dims.data()), "extend");
+  }
+  if (count == 0) return;
+  hid_t fspace = H5Dget_space(d);
+  std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
+  start[0] = index;
+  cnt[0] = 1;
+  if (dims.size() > 1) cnt[1] = count;
+  check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr),
+        "select");
+  hid_t mspace = H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr);
+  check(H5Dwrite(d, type, mspace, fspace, H5P_DEFAULT, data), "write");
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+}
+
+// Appends one row to a 1-D or 2-D (n, k) dataset.
+void append_row(hid_t d, hid_t type, hsize_t index, const void* data) {
+  std::vector<hsize_t> dims = dims_of(d);
+  dims[0] = index + 1;
+  check(H5Dset_extent(d, dims.data()), "extend");
+  hid_t fspace = H5Dget_space(d);
+  std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
+  start[0] = index;
+  cnt[0] = 1;
+  check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr),
+        "select");
+  hid_t mspace = H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr);
+  check(H5Dwrite(d, type, mspace, fspace, H5P_DEFAULT, data), "write");
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+}
+
+}  // namespace
+
+H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_capacity,
+                       const std::vector<double>& box_lo, const std::vector<double>& box_hi,
+                       const std::string& scene_given, const std::string& scene_resolved)
+    : dim_(dim),
+      capacity_(std::max<std::size_t>(initial_capacity, 1)),
+      spin_components_(dim == 2 ? 1 : 3) {
+  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0) throw std::runtime_error("cannot create output file '" + path + "'");
+
+  hid_t h5md = make_group(file_, "h5md");
+  attr_ints(h5md, "version", {1, 1});
+  attr_string(h5md, "granflow_status", "running");
+  hid_t author = make_group(h5md, "author");
+  attr_string(author, "name", "granflow user");
+  H5Gclose(author);
+  hid_t creator = make_group(h5md, "creator");
+  attr_string(creator, "name", "granflow");
+  attr_string(creator, "version", GRANFLOW_VERSION);
+  H5Gclose(creator);
+  hid_t modules = make_group(h5md, "modules");
+  hid_t units = make_group(modules, "units");
+  attr_ints(units, "version", {1, 0});
+  attr_string(units, "system", "SI");
+  H5Gclose(units);
+  hid_t gf = make_group(modules, "granflow");
+  attr_ints(gf, "version", {1, 0});
+  attr_string(gf, "description",
+              "radius and angular_velocity elements (2D: z component only); empty slots have "
+              "id = -1 and NaN in float elements; observables/outflow_events holds one row per "
+              "removed grain (id, time, velocity); parameters/scene_* hold the scene as INI text; "
+              "box offset in particles/all/box attribute granflow_offset");
+  H5Gclose(gf);
+  H5Gclose(modules);
+  H5Gclose(h5md);
+
+  hid_t particles = make_group(file_, "particles");
+  hid_t all = make_group(particles, "all");
+  hid_t box = make_group(all, "box");
+  attr_ints(box, "dimension", {dim});
+  attr_string_array(box, "boundary", std::vector<std::string>(dim, "none"));
+  {
+    std::vector<double> edges(dim);
+    for (int a = 0; a < dim; ++a) edges[a] = box_hi[a] - box_lo[a];
+    hsize_t n = dim;
+    hid_t space = H5Screate_simple(1, &n, nullptr);
+    hid_t dcpl = untimed_dcpl();
+    hid_t d = H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges.data());
+    attr_string(d, "unit", "m");
+    H5Dclose(d);
+    H5Sclose(space);
+    hid_t aspace = H5Screate_simple(1, &n, nullptr);
+    hid_t a =
+        H5Acreate2(box, "granflow_offset", H5T_NATIVE_DOUBLE, aspace, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_DOUBLE, box_lo.data());
+    H5Aclose(a);
+    H5Sclose(aspace);
+  }
+  H5Gclose(box);
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::int64_t no_id = -1;
+  const hsize_t cap = capacity_, chunk_rows = std::min<hsize_t>(cap, kChunkRows), d = dim;
+  auto element = [&](const char* name, const char* unit, hid_t type, std::vector<hsize_t> dims,
+                     std::vector<hsize_t> chunk, const void* fill, hid_t& value_out) {
+    hid_t g = make_group(all, name);
+    if (step_ < 0) {
+      step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
+      time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {256}, false, nullptr);
+      attr_string(time_, "unit", "s");
+    } else {
+      // step and time are shared by all elements written together (H5MD hard links).
+      check(H5Lcreate_hard(all, "position/step", g, "step", H5P_DEFAULT, H5P_DEFAULT), "link");
+      check(H5Lcreate_hard(all, "position/time", g, "time", H5P_DEFAULT, H5P_DEFAULT), "link");
+    }
+    value_out = extensible(g, "value", type, dims, chunk, true, fill);
+    if (unit[0]) attr_string(value_out, "unit", unit);
+    H5Gclose(g);
+  };
+  element("position", "m", H5T_NATIVE_DOUBLE, {0, cap, d}, {1, chunk_rows, d}, &nan, pos_);
+  element("velocity", "m s-1", H5T_NATIVE_DOUBLE, {0, cap, d}, {1, chunk_rows, d}, &nan, vel_);
+  if (dim == 2) {
+    element("angular_velocity", "s-1", H5T_NATIVE_DOUBLE, {0, cap}, {1, chunk_rows}, &nan, ang_);
+  } else {
+    element("angular_velocity", "s-1", H5T_NATIVE_DOUBLE, {0, cap, 3}, {1, chunk_rows, 3}, &nan,
+            ang_);
+  }
+  element("radius", "m", H5T_NATIVE_DOUBLE, {0, cap}, {1, chunk_rows}, &nan, rad_);
+  element("id", "", H5T_NATIVE_INT64, {0, cap}, {1, chunk_rows}, &no_id, id_);
+  H5Gclose(all);
+  H5Gclose(particles);
+
+  hid_t obs = make_group(file_, "observables");
+  hid_t outflow = make_group(obs, "outflow_events");
+  out_id_ = extensible(outflow, "id", H5T_NATIVE_INT64, {0}, {1024}, false, nullptr);
+  out_time_ = extensible(outflow, "time", H5T_NATIVE_DOUBLE, {0}, {1024}, false, nullptr);
+  attr_string(out_time_, "unit", "s");
+  out_vel_ = extensible(outflow, "velocity", H5T_NATIVE_DOUBLE, {0, d}, {1024, d}, false, nullptr);
+  attr_string(out_vel_, "unit", "m s-1");
+  H5Gclose(outflow);
+  H5Gclose(obs);
+
+  hid_t params = make_group(file_, "parameters");
+  text_dataset(params, "scene_given", scene_given);
+  text_dataset(params, "scene_resolved", scene_resolved);
+  H5Gclose(params);
+  flush();
+}
+
+H5mdWriter::~H5mdWriter() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void H5mdWriter::grow_capacity(std::size_t needed) {
+  std::size_t cap = capacity_;
+  while (cap < needed) cap *= 2;
+  for (hid_t d : {pos_, vel_, ang_, rad_, id_}) {
+    std::vector<hsize_t> dims = dims_of(d);
+    dims[1] = cap;
+    check(H5Dset_extent(d, dims.data()), "grow capacity");
+  }
+  capacity_ = cap;
+}
+
+void H5mdWriter::write_frame(const FrameData& f) {
+  if (f.count > capacity_) grow_capacity(f.count);
+  const hsize_t k = frames_;
+  append_row(step_, H5T_NATIVE_INT64, k, &f.step);
+  append_row(time_, H5T_NATIVE_DOUBLE, k, &f.time_s);
+  write_slab(pos_, H5T_NATIVE_DOUBLE, k, f.count, f.position);
+  write_slab(vel_, H5T_NATIVE_DOUBLE, k, f.count, f.velocity);
+  write_slab(ang_, H5T_NATIVE_DOUBLE, k, f.count, f.angular_velocity);
+  write_slab(rad_, H5T_NATIVE_DOUBLE, k, f.count, f.radius);
+  write_slab(id_, H5T_NATIVE_INT64, k, f.count, f.id);
+  ++frames_;
+  flush();
+}
+
+void H5mdWriter::append_observable(const std::string& name, const std::string& unit,
+                                   std::int64_t step, double time_s, double value) {
+  auto it = series_.find(name);
+  if (it == series_.end()) {
+    Series s;
+    hid_t obs = H5Gopen2(file_, "observables", H5P_DEFAULT);
+    hid_t g = make_group(obs, name.c_str());
+    s.step = extensible(g, "step", H5T_NATIVE_INT64, {0}, {512}, false, nullptr);
+    s.time = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {512}, false, nullptr);
+    attr_string(s.time, "unit", "s");
+    s.value = extensible(g, "value", H5T_NATIVE_DOUBLE, {0}, {512}, false, nullptr);
+    if (!unit.empty()) attr_string(s.value, "unit", unit);
+    H5Gclose(g);
+    H5Gclose(obs);
+    it = series_.emplace(name, s).first;
+  }
+  Series& s = it->second;
+  append_row(s.step, H5T_NATIVE_INT64, s.n, &step);
+  append_row(s.time, H5T_NATIVE_DOUBLE, s.n, &time_s);
+  append_row(s.value, H5T_NATIVE_DOUBLE, s.n, &value);
+  ++s.n;
+}
+
+void H5mdWriter::append_outflow(std::int64_t id, double time_s, const double* velocity) {
+  append_row(out_id_, H5T_NATIVE_INT64, outflow_rows_, &id);
+  append_row(out_time_, H5T_NATIVE_DOUBLE, outflow_rows_, &time_s);
+  append_row(out_vel_, H5T_NATIVE_DOUBLE, outflow_rows_, velocity);
+  ++outflow_rows_;
+}
+
+void H5mdWriter::set_status(const std::string& status) {
+  hid_t h5md = H5Gopen2(file_, "h5md", H5P_DEFAULT);
+  H5Adelete(h5md, "granflow_status");
+  attr_string(h5md, "granflow_status", status);
+  H5Gclose(h5md);
+  flush();
+}
+
+void H5mdWriter::flush() {
+  if (file_ >= 0) H5Fflush(file_, H5F_SCOPE_GLOBAL);
+}
+
+void H5mdWriter::close() {
+  if (file_ < 0) return;
+  for (auto& [name, s] : series_) {
+    H5Dclose(s.step);
+    H5Dclose(s.time);
+    H5Dclose(s.value);
+  }
+  series_.clear();
+  for (hid_t d : {step_, time_, pos_, vel_, ang_, rad_, id_, out_id_, out_time_, out_vel_})
+    if (d >= 0) H5Dclose(d);
+  H5Fclose(file_);
+  file_ = -1;
+}
+
+}  // namespace granflow

@@ -1,0 +1,78 @@
+// H5MD 1.1 trajectory writer (https://www.nongnu.org/h5md/h5md.html) with a varying particle
+// count: each frame has `capacity` slots, empty ones carry id = -1 (the fill value of id/value),
+// and the capacity grows by doubling when needed. Chunked, shuffled and deflated; flushed after
+// every frame so a run stopped by the guard (or killed) keeps what it wrote.
+//
+// Layout (granflow module, version 1, for what H5MD does not standardise):
+//   h5md/                 version, author, creator, modules/{units, granflow}
+//   particles/all/box     dimension, boundary, edges
+//   particles/all/{position, velocity, angular_velocity, radius, id}/{step, time, value}
+//                         step and time hard-linked to position's
+//   observables/<name>/{step, time, value}   scalar time series
+//   observables/outflow_events/{id, time, velocity}   one row per removed grain (granflow)
+//   parameters/scene_given, parameters/scene_resolved   INI text
+//   h5md/granflow_status attribute: "complete" or the reason the run stopped
+#pragma once
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace granflow {
+
+struct FrameData {
+  std::int64_t step = 0;
+  double time_s = 0;
+  std::size_t count = 0;
+  int dim = 2;
+  int spin_components = 1;
+  const double* position = nullptr;          // count * dim
+  const double* velocity = nullptr;          // count * dim
+  const double* angular_velocity = nullptr;  // count * spin_components
+  const double* radius = nullptr;            // count
+  const std::int64_t* id = nullptr;          // count
+};
+
+class H5mdWriter {
+ public:
+  H5mdWriter(const std::string& path, int dim, std::size_t initial_capacity,
+             const std::vector<double>& box_lo, const std::vector<double>& box_hi,
+             const std::string& scene_given, const std::string& scene_resolved);
+  ~H5mdWriter();
+  H5mdWriter(const H5mdWriter&) = delete;
+  H5mdWriter& operator=(const H5mdWriter&) = delete;
+
+  void write_frame(const FrameData& f);
+  void append_observable(const std::string& name, const std::string& unit, std::int64_t step,
+                         double time_s, double value);
+  void append_outflow(std::int64_t id, double time_s, const double* velocity);
+  void set_status(const std::string& status);
+  void flush();
+  void close();
+
+  std::size_t frames() const { return frames_; }
+  std::size_t capacity() const { return capacity_; }
+
+ private:
+  struct Series {
+    hid_t step = -1, time = -1, value = -1;
+    std::size_t n = 0;
+  };
+  void grow_capacity(std::size_t needed);
+
+  hid_t file_ = -1;
+  int dim_;
+  std::size_t capacity_;
+  std::size_t frames_ = 0;
+  hid_t step_ = -1, time_ = -1;
+  hid_t pos_ = -1, vel_ = -1, ang_ = -1, rad_ = -1, id_ = -1;
+  int spin_components_;
+  std::map<std::string, Series> series_;
+  hid_t out_id_ = -1, out_time_ = -1, out_vel_ = -1;
+  std::size_t outflow_rows_ = 0;
+};
+
+}  // namespace granflow

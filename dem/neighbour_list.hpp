@@ -1,0 +1,213 @@
+// Verlet pair list built from a cell list, with a skin. O(N) build (counting sort into cells),
+// correct for polydisperse radii (cell size 2 r_max + skin covers every pair cutoff
+// r_i + r_j + skin). A pair or wall missing from the list was at least one skin away at build
+// time, so no contact can be missed until some particle has moved half a skin: that is the
+// rebuild criterion.
+//
+// The build also re-orders the particles along the cell order (cells are visited row by row), so
+// neighbours sit close in memory. Per particle it records the pairs it belongs to (CSR) in a
+// fixed order: forces are summed per particle in that order, which makes results independent of
+// the thread count.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+#include "dem/particles.hpp"
+#include "dem/walls.hpp"
+
+namespace granflow {
+
+template <int D>
+class NeighbourList {
+ public:
+  explicit NeighbourList(double skin_m = 0.0) : skin_(skin_m) {}
+
+  double skin() const { return skin_; }
+  void set_skin(double s) { skin_ = s; }
+
+  // Pair p joins first[p] < second[p] (indices after the re-ordering done by build()).
+  std::vector<std::uint32_t> first, second;
+  // Pairs of particle i: incident[incident_begin[i] .. incident_begin[i+1]); entry = 2*p + (i is
+  // second[p]).
+  std::vector<std::uint32_t> incident_begin, incident;
+  // Walls near particle i: wall_entry[wall_begin[i] .. wall_begin[i+1]) are wall indices.
+  std::vector<std::uint32_t> wall_begin, wall_entry;
+
+  std::size_t builds() const { return builds_; }
+
+  // Re-orders `p` spatially (if reorder) and rebuilds all lists. Returns the permutation applied
+  // (new slot k holds old slot order[k]).
+  std::vector<std::uint32_t> build(Particles<D>& p, const std::vector<Wall<D>>& walls,
+                                   bool reorder = true) {
+    ++builds_;
+    const std::size_t n = p.size();
+    std::vector<std::uint32_t> order(n);
+    std::iota(order.begin(), order.end(), 0u);
+    first.clear();
+    second.clear();
+    if (n == 0) {
+      incident_begin.assign(1, 0);
+      incident.clear();
+      wall_begin.assign(1, 0);
+      wall_entry.clear();
+      x_at_build_.clear();
+      return order;
+    }
+    double r_max = 0.0;
+    Vec<D> lo = p.x[0], hi = p.x[0];
+    for (std::size_t i = 0; i < n; ++i) {
+      r_max = std::max(r_max, p.radius[i]);
+      lo = lo.cwiseMin(p.x[i]);
+      hi = hi.cwiseMax(p.x[i]);
+    }
+    double h = 2.0 * r_max + skin_;
+    // Sparse or huge domains: widen cells so the cell count stays O(N).
+    const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
+    for (;;) {
+      double cells = 1.0;
+      for (int a = 0; a < D; ++a) cells *= std::floor((hi[a] - lo[a]) / h) + 1.0;
+      if (cells <= max_cells) break;
+      h *= 1.5;
+    }
+    std::array<std::int64_t, D> dims{};
+    for (int a = 0; a < D; ++a)
+      dims[a] = static_cast<std::int64_t>(std::floor((hi[a] - lo[a]) / h)) + 1;
+    const double inv_h = 1.0 / h;
+    auto cell_coord = [&](const Vec<D>& x, int a) {
+      auto c = static_cast<std::int64_t>((x[a] - lo[a]) * inv_h);
+      return std::clamp<std::int64_t>(c, 0, dims[a] - 1);
+    };
+    auto cell_index = [&](const Vec<D>& x) {
+      std::int64_t c = 0;
+      for (int a = D - 1; a >= 0; --a) c = c * dims[a] + cell_coord(x, a);
+      return c;
+    };
+    std::int64_t ncells = 1;
+    for (int a = 0; a < D; ++a) ncells *= dims[a];
+
+    // Counting sort of particles by cell.
+    std::vector<std::uint32_t> cell_of(n);
+    std::vector<std::uint32_t> cell_start(static_cast<std::size_t>(ncells) + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      cell_of[i] = static_cast<std::uint32_t>(cell_index(p.x[i]));
+      ++cell_start[cell_of[i] + 1];
+    }
+    for (std::int64_t c = 0; c < ncells; ++c) cell_start[c + 1] += cell_start[c];
+    {
+      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+      for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+    }
+    if (reorder) {
+      p.permute(order);
+    } else {
+      std::iota(order.begin(), order.end(), 0u);
+    }
+    // Slots grouped by cell: with reorder they are contiguous; otherwise map through `sorted`.
+    std::vector<std::uint32_t> sorted(n);
+    if (reorder) {
+      std::iota(sorted.begin(), sorted.end(), 0u);
+    } else {
+      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+      for (std::size_t i = 0; i < n; ++i)
+        sorted[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+    }
+
+    // Pairs: visit the 3^D block of cells around each particle, keep j > i.
+    std::vector<std::uint32_t> count(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec<D>& xi = p.x[i];
+      std::array<std::int64_t, D> ci;
+      for (int a = 0; a < D; ++a) ci[a] = cell_coord(xi, a);
+      std::array<std::int64_t, D> off;
+      off.fill(-1);
+      for (;;) {
+        bool inside = true;
+        std::int64_t c = 0;
+        for (int a = D - 1; a >= 0; --a) {
+          const std::int64_t q = ci[a] + off[a];
+          if (q < 0 || q >= dims[a]) {
+            inside = false;
+            break;
+          }
+          c = c * dims[a] + q;
+        }
+        if (inside) {
+          for (std::uint32_t s = cell_start[c]; s < cell_start[c + 1]; ++s) {
+            const std::uint32_t j = sorted[s];
+            if (j <= i) continue;
+            const double cut = p.radius[i] + p.radius[j] + skin_;
+            if ((p.x[j] - xi).squaredNorm() < cut * cut) {
+              first.push_back(static_cast<std::uint32_t>(i));
+              second.push_back(j);
+              ++count[i];
+              ++count[j];
+            }
+          }
+        }
+        int a = 0;
+        while (a < D && ++off[a] > 1) off[a++] = -1;
+        if (a == D) break;
+      }
+    }
+    if (!reorder) sort_pairs();
+
+    incident_begin.assign(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) incident_begin[i + 1] = incident_begin[i] + count[i];
+    incident.resize(incident_begin[n]);
+    {
+      std::vector<std::uint32_t> fill(incident_begin.begin(), incident_begin.end() - 1);
+      for (std::size_t q = 0; q < first.size(); ++q) {
+        incident[fill[first[q]]++] = static_cast<std::uint32_t>(2 * q);
+        incident[fill[second[q]]++] = static_cast<std::uint32_t>(2 * q + 1);
+      }
+    }
+
+    wall_begin.assign(n + 1, 0);
+    wall_entry.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t w = 0; w < walls.size(); ++w) {
+        if (walls[w].distance(p.x[i]) < p.radius[i] + skin_)
+          wall_entry.push_back(static_cast<std::uint32_t>(w));
+      }
+      wall_begin[i + 1] = static_cast<std::uint32_t>(wall_entry.size());
+    }
+    x_at_build_ = p.x;
+    return order;
+  }
+
+  // Largest displacement since the last build exceeds half the skin (or the count changed).
+  bool needs_rebuild(const Particles<D>& p) const {
+    if (p.size() != x_at_build_.size()) return true;
+    const double lim2 = 0.25 * skin_ * skin_;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if ((p.x[i] - x_at_build_[i]).squaredNorm() > lim2) return true;
+    return false;
+  }
+
+ private:
+  void sort_pairs() {
+    std::vector<std::uint32_t> idx(first.size());
+    std::iota(idx.begin(), idx.end(), 0u);
+    std::sort(idx.begin(), idx.end(), [&](auto a, auto b) {
+      return first[a] != first[b] ? first[a] < first[b] : second[a] < second[b];
+    });
+    std::vector<std::uint32_t> f2(idx.size()), s2(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      f2[k] = first[idx[k]];
+      s2[k] = second[idx[k]];
+    }
+    first.swap(f2);
+    second.swap(s2);
+  }
+
+  double skin_;
+  std::size_t builds_ = 0;
+  std::vector<Vec<D>> x_at_build_;
+};
+
+}  // namespace granflow

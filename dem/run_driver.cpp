@@ -1,0 +1,438 @@
+#include "dem/run_driver.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <ostream>
+#include <sstream>
+#include <variant>
+
+#include "dem/channel.hpp"
+#include "dem/contact_laws.hpp"
+#include "dem/h5md_writer.hpp"
+#include "dem/inflow.hpp"
+#include "dem/progress.hpp"
+#include "dem/simulation.hpp"
+
+namespace granflow {
+
+namespace {
+
+// Below this the impact-speed estimate is replaced by it: a scene with g = 0 and v0 = 0 still
+// gets a finite Hertz contact time (own choice, 0.1 m/s).
+constexpr double kMinImpactSpeed = 0.1;
+// Default dt: t_contact / 50 (physics.md 1.6).
+constexpr double kAutoStepsPerContact = 50.0;
+
+using NormalVariant = std::variant<KuwabaraKonoNormal, HertzNormal, LinearNormal>;
+using TangentialVariant =
+    std::variant<NoTangential, ViscousCoulombTangential, CundallStrackTangential>;
+
+NormalVariant make_normal(const Scene& s) {
+  if (s.normal_law == "hertz") return HertzNormal{s.k_n};
+  if (s.normal_law == "linear") return LinearNormal{s.linear_k_n, s.linear_gamma_n};
+  return KuwabaraKonoNormal{s.k_n, s.kappa_n};
+}
+
+// A scene pays only for what it uses: friction that can do no work compiles to no code.
+TangentialVariant make_tangential(const Scene& s) {
+  if (s.tangential_law == "none" || s.mu == 0.0) return NoTangential{};
+  if (s.tangential_law == "cundall_strack") return CundallStrackTangential{s.k_t, s.gamma_t, s.mu};
+  if (s.kappa_t == 0.0) return NoTangential{};
+  return ViscousCoulombTangential{s.kappa_t, s.mu};
+}
+
+GrainSpec grain_spec(const Scene& s) {
+  return {s.min_radius(), s.max_radius(), s.density_kg_m3, s.shape == "disc", s.disc_thickness_m};
+}
+
+std::string fmt(double x) {
+  std::ostringstream o;
+  o.precision(4);
+  o << x;
+  return o.str();
+}
+
+template <int D, class Normal, class Tangential>
+class Runner {
+ public:
+  Runner(const Scene& s, Normal normal, Tangential tangential, const RunOptions& opt)
+      : s_(s),
+        opt_(opt),
+        channel_(build_channel<D>(s.width_m, s.height_m, s.exit_width_m, s.depth_m)),
+        sim_(normal, tangential, sim_config(s), channel_.walls),
+        inflow_(inflow_config(s, channel_), grain_spec(s), s.seed) {
+    energy_ref_ = Vec<D>::Zero();
+    min_radius_ = s.min_radius();
+  }
+
+  RunSummary run() {
+    RunSummary out;
+    out.dt_s = s_.dt_s;
+    const auto wall_start = std::chrono::steady_clock::now();
+    std::unique_ptr<H5mdWriter> writer;
+    if (opt_.write_output) {
+      std::vector<double> lo(D), hi(D);
+      for (int a = 0; a < D; ++a) {
+        lo[a] = channel_.lo[a];
+        hi[a] = channel_.hi[a];
+      }
+      lo[1] = -s_.removal_depth_m;
+      const std::size_t cap = s_.capacity > 0 ? static_cast<std::size_t>(s_.capacity) : 1024;
+      writer = std::make_unique<H5mdWriter>(s_.output_file, D, cap, lo, hi, s_.given_text,
+                                            resolved_ini(s_));
+    }
+    writer_ = writer.get();
+    Progress progress(s_.duration_s, opt_.progress ? s_.progress_interval_s : 0.0);
+
+    const double dt = s_.dt_s;
+    const auto per = [&](double interval_s) {
+      return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(interval_s / dt)));
+    };
+    const std::int64_t boundary_every = per(s_.boundary_interval_s);
+    const std::int64_t total_steps = static_cast<std::int64_t>(std::llround(s_.duration_s / dt));
+    const std::int64_t frame_every =
+        s_.frame_interval_s > 0 ? per(s_.frame_interval_s) : total_steps;
+    const auto every_or_never = [&](double interval_s) {
+      return interval_s > 0 ? per(interval_s) : std::int64_t{0};
+    };
+    const std::int64_t outflow_every = every_or_never(s_.outflow_interval_s);
+    const std::int64_t count_every = every_or_never(s_.count_interval_s);
+    const std::int64_t energy_every = every_or_never(s_.energy_interval_s);
+    const std::int64_t contacts_every = every_or_never(s_.contacts_interval_s);
+
+    sim_.prime();
+    write_frame();
+    std::int64_t removed_since_pass = 0, removed_since_outflow = 0;
+    double outflow_rate = 0.0;
+    const std::int64_t half = total_steps / 2;
+    std::int64_t removed_at_half = 0;
+    bool warned_queue = false;
+    try {
+      for (std::int64_t k = 1; k <= total_steps; ++k) {
+        sim_.step();
+        particle_steps_ += static_cast<double>(sim_.particles().size());
+        if (k % boundary_every == 0) {
+          const std::int64_t r = remove_outflow();
+          removed_since_pass += r;
+          removed_since_outflow += r;
+          check_lost();
+          inflow_.pass(sim_, sim_.time(), removed_since_pass, energy_in_, energy_ref_);
+          removed_since_pass = 0;
+          if (!warned_queue &&
+              inflow_.queued() > std::max(10.0, 0.05 * s_.inflow_rate_per_s * sim_.time())) {
+            warned_queue = true;
+            warn("inflow cannot keep up: " + fmt(inflow_.queued()) +
+                 " grains queued at t = " + fmt(sim_.time()) +
+                 " s (the insertion band is crowded; raise inflow.band_height_m or lower "
+                 "inflow.rate_per_s)");
+          }
+        }
+        if (s_.guard_enabled && k % s_.guard_interval_steps == 0) guard();
+        if (outflow_every && k % outflow_every == 0) {
+          outflow_rate = static_cast<double>(removed_since_outflow) / (outflow_every * dt);
+          removed_since_outflow = 0;
+          observe("outflow_rate", "s-1", outflow_rate);
+        }
+        if (count_every && k % count_every == 0) {
+          observe("particle_count", "", static_cast<double>(sim_.particles().size()));
+          observe("inserted_count", "", static_cast<double>(inflow_.inserted()));
+          observe("removed_count", "", static_cast<double>(removed_));
+          observe("inflow_queue", "", inflow_.queued());
+          observe("achieved_inflow_rate", "s-1", achieved_rate());
+        }
+        if (energy_every && k % energy_every == 0) observe_energy();
+        if (contacts_every && k % contacts_every == 0) observe_contacts();
+        if (k % frame_every == 0 || k == total_steps) write_frame();
+        if (k == half) removed_at_half = removed_;
+        if ((k & 1023) == 0) progress.update(sim_.time(), sim_.particles().size(), outflow_rate);
+      }
+      out.status = "complete";
+    } catch (const StabilityError& e) {
+      out.status = e.what();
+      out.stopped_by_guard = true;
+    }
+    progress.finish(sim_.time(), sim_.particles().size(), outflow_rate);
+    if (writer_) writer_->set_status(out.status);
+
+    out.steps = sim_.step_count();
+    out.sim_time_s = sim_.time();
+    out.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    out.particles = sim_.particles().size();
+    out.inserted = inflow_.inserted();
+    out.removed = removed_;
+    const double t_half = out.sim_time_s - half * dt;
+    out.outflow_rate_per_s =
+        t_half > 0 ? static_cast<double>(removed_ - removed_at_half) / t_half : 0.0;
+    out.achieved_inflow_per_s = achieved_rate();
+    out.queued = inflow_.queued();
+    out.max_overlap_over_radius = max_overlap_seen_;
+    out.kinetic_energy_J = sim_.kinetic_energy();
+    out.particle_steps_per_s = particle_steps_ / std::max(out.wall_time_s, 1e-9);
+    out.frames = writer_ ? writer_->frames() : 0;
+    if (!out.stopped_by_guard && s_.inflow_rate_per_s > 0) {
+      const double want = s_.inflow_rate_per_s;
+      if (out.achieved_inflow_per_s < 0.99 * want)
+        warn("inflow achieved " + fmt(out.achieved_inflow_per_s) + " grains/s of the set " +
+             fmt(want) + " /s (" + fmt(out.queued) + " still queued, " +
+             std::to_string(inflow_.failed_attempts()) + " failed placements)");
+    }
+    if (writer) writer->close();
+    return out;
+  }
+
+ private:
+  static SimulationConfig<D> sim_config(const Scene& s) {
+    SimulationConfig<D> c;
+    c.dt_s = s.dt_s;
+    c.gravity_m_s2 = Vec<D>::Zero();
+    c.gravity_m_s2[1] = -s.g_m_s2;
+    c.skin_m = s.skin_m;
+    return c;
+  }
+  static typename Inflow<D>::Config inflow_config(const Scene& s, const Channel<D>& ch) {
+    typename Inflow<D>::Config c;
+    c.rate_per_s = s.inflow_rate_per_s;
+    c.speed_m_s = s.inflow_speed_m_s;
+    c.band_lo = ch.lo;
+    c.band_hi = ch.hi;
+    c.band_lo[1] = s.height_m - s.band_height_m;
+    c.max_attempts = s.max_attempts;
+    c.fixed_n = s.fixed_n;
+    return c;
+  }
+
+  double achieved_rate() const {
+    const double t_rate = inflow_.fixed_mode() ? inflow_.fixed_mode_since_s() : sim_.time();
+    return t_rate > 0 ? static_cast<double>(inflow_.inserted_by_rate()) / t_rate : 0.0;
+  }
+
+  void warn(const std::string& msg) {
+    if (opt_.log) *opt_.log << "granflow: warning: " << msg << "\n";
+  }
+
+  std::int64_t remove_outflow() {
+    auto& p = sim_.particles();
+    std::int64_t n = 0;
+    const double y_remove = -s_.removal_depth_m;
+    for (std::size_t i = p.size(); i-- > 0;) {
+      if (p.x[i][1] >= y_remove) continue;
+      const double m = 1.0 / p.inv_mass[i];
+      energy_out_ += 0.5 * m * p.v[i].squaredNorm() +
+                     0.5 * squared_norm(p.w[i]) / p.inv_inertia[i] -
+                     m * sim_.config().gravity_m_s2.dot(p.x[i] - energy_ref_);
+      if (writer_) writer_->append_outflow(p.id[i], sim_.time(), p.v[i].data());
+      sim_.remove_particle(i);
+      ++n;
+    }
+    removed_ += n;
+    return n;
+  }
+
+  // A centre beyond a side wall, the lid or (3D) a front/back wall has crossed it.
+  void check_lost() {
+    const auto& p = sim_.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec<D>& x = p.x[i];
+      bool out = x[0] < channel_.lo[0] || x[0] > channel_.hi[0] || x[1] > channel_.hi[1];
+      if constexpr (D == 3) out = out || x[2] < channel_.lo[2] || x[2] > channel_.hi[2];
+      if (out) {
+        std::ostringstream o;
+        o << "grain id " << p.id[i] << " crossed a wall: centre at (";
+        for (int a = 0; a < D; ++a) o << (a ? ", " : "") << x[a];
+        o << ") m at t = " << sim_.time() << " s, speed " << p.v[i].norm()
+          << " m/s; run.dt_s = " << s_.dt_s << " s is too large for this impact (largest safe "
+          << "dt at this speed: " << largest_safe_dt(p.v[i].norm())
+          << " s) or the contact too soft";
+        throw StabilityError(o.str());
+      }
+    }
+  }
+
+  double largest_safe_dt(double speed) const {
+    const double m = grain_spec(s_).mass(min_radius_);
+    const double v = std::max(speed, kMinImpactSpeed);
+    return std::min(sim_.normal().contact_time(0.5 * m, v) / s_.min_steps_per_contact,
+                    s_.max_step_travel_fraction * min_radius_ / v);
+  }
+
+  void guard() {
+    const auto& p = sim_.particles();
+    double vmax2 = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (!all_finite(p.x[i]) || !all_finite(p.v[i]) || !all_finite(p.w[i])) {
+        std::ostringstream o;
+        o << "non-finite state of grain id " << p.id[i] << " at t = " << sim_.time() << " s (step "
+          << sim_.step_count() << "); last frame written is still valid; "
+          << "reduce run.dt_s (now " << s_.dt_s << " s)";
+        throw StabilityError(o.str());
+      }
+      vmax2 = std::max(vmax2, p.v[i].squaredNorm());
+    }
+    const double vmax = std::sqrt(vmax2);
+    if (vmax * s_.dt_s > s_.max_step_travel_fraction * min_radius_) {
+      std::ostringstream o;
+      o << "a grain moves " << vmax * s_.dt_s / min_radius_ << " R per step (speed " << vmax
+        << " m/s, dt " << s_.dt_s << " s) at t = " << sim_.time()
+        << " s, above guard.max_step_travel_fraction = " << s_.max_step_travel_fraction
+        << "; largest safe dt at this speed: " << largest_safe_dt(vmax) << " s";
+      throw StabilityError(o.str());
+    }
+    const ContactStats cs = sim_.contact_stats();
+    max_overlap_seen_ = std::max(max_overlap_seen_, cs.max_overlap_over_radius);
+    if (cs.max_overlap_over_radius > s_.max_overlap_fraction) {
+      std::ostringstream o;
+      o << "overlap " << cs.max_overlap_over_radius << " R at t = " << sim_.time()
+        << " s exceeds guard.max_overlap_fraction = " << s_.max_overlap_fraction
+        << " (largest approach speed " << cs.max_approach_speed_m_s << " m/s, dt " << s_.dt_s
+        << " s; largest safe dt at that speed: " << largest_safe_dt(cs.max_approach_speed_m_s)
+        << " s); stiffen the contact or reduce the impact speed";
+      throw StabilityError(o.str());
+    }
+    const double e_now =
+        sim_.kinetic_energy() + sim_.potential_energy(energy_ref_) + cs.elastic_energy_J;
+    const double budget = energy_initial_ + energy_in_ - energy_out_;
+    const double excess = (e_now - budget) / std::max(std::abs(budget), 1e-30);
+    if (excess > s_.energy_growth_tolerance) {
+      std::ostringstream o;
+      o << "energy grew: mechanical + elastic energy " << e_now << " J exceeds what was put in ("
+        << budget << " J) by " << 100 * excess << "% at t = " << sim_.time()
+        << " s (guard.energy_growth_tolerance = " << s_.energy_growth_tolerance
+        << "); the integration is unstable at dt = " << s_.dt_s
+        << " s; largest safe dt at the current top speed: " << largest_safe_dt(vmax) << " s";
+      throw StabilityError(o.str());
+    }
+  }
+
+  void observe(const char* name, const char* unit, double value) {
+    if (writer_) writer_->append_observable(name, unit, sim_.step_count(), sim_.time(), value);
+  }
+
+  void observe_energy() {
+    const double ke = sim_.kinetic_energy(), pe = sim_.potential_energy(energy_ref_);
+    const double el = sim_.contact_stats().elastic_energy_J;
+    observe("kinetic_energy", "J", ke);
+    observe("potential_energy", "J", pe);
+    observe("elastic_energy", "J", el);
+    // Dissipated energy by balance: what came in, less what left and what is still there.
+    observe("energy_dissipated", "J", energy_initial_ + energy_in_ - energy_out_ - ke - pe - el);
+  }
+
+  void observe_contacts() {
+    const ContactStats cs = sim_.contact_stats();
+    observe("max_overlap_over_radius", "", cs.max_overlap_over_radius);
+    observe("mean_contacts_per_particle", "", cs.mean_contacts_per_particle);
+    const double m = grain_spec(s_).mass(min_radius_);
+    const double tc =
+        sim_.normal().contact_time(0.5 * m, std::max(cs.max_approach_speed_m_s, kMinImpactSpeed));
+    observe("dt_over_t_contact", "", s_.dt_s / tc);
+  }
+
+  void write_frame() {
+    if (!writer_) return;
+    const auto& p = sim_.particles();
+    const std::size_t n = p.size();
+    // Slots in id order, so a grain keeps its slot between frames while no one leaves.
+    std::vector<std::uint32_t> order(n);
+    std::iota(order.begin(), order.end(), 0u);
+    std::sort(order.begin(), order.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
+    constexpr int sc = SpinTraits<D>::components;
+    std::vector<double> x(n * D), v(n * D), w(n * sc), r(n);
+    std::vector<std::int64_t> id(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto i = order[k];
+      for (int a = 0; a < D; ++a) {
+        x[k * D + a] = p.x[i][a];
+        v[k * D + a] = p.v[i][a];
+      }
+      if constexpr (D == 2) {
+        w[k] = p.w[i];
+      } else {
+        for (int a = 0; a < 3; ++a) w[k * 3 + a] = p.w[i][a];
+      }
+      r[k] = p.radius[i];
+      id[k] = p.id[i];
+    }
+    FrameData f;
+    f.step = sim_.step_count();
+    f.time_s = sim_.time();
+    f.count = n;
+    f.dim = D;
+    f.spin_components = sc;
+    f.position = x.data();
+    f.velocity = v.data();
+    f.angular_velocity = w.data();
+    f.radius = r.data();
+    f.id = id.data();
+    writer_->write_frame(f);
+  }
+
+  const Scene& s_;
+  const RunOptions& opt_;
+  Channel<D> channel_;
+  Simulation<D, Normal, Tangential> sim_;
+  Inflow<D> inflow_;
+  H5mdWriter* writer_ = nullptr;
+  Vec<D> energy_ref_;
+  double min_radius_ = 0;
+  double energy_initial_ = 0, energy_in_ = 0, energy_out_ = 0;
+  double max_overlap_seen_ = 0;
+  double particle_steps_ = 0;
+  std::int64_t removed_ = 0;
+};
+
+}  // namespace
+
+std::string TimeStepCheck::explain() const {
+  std::ostringstream o;
+  o << "dt = " << dt_s << " s; contact time " << contact_time_s << " s at the largest expected "
+    << "impact speed " << impact_speed_m_s << " m/s; dt / t_contact = " << dt_s / contact_time_s
+    << " (limit " << dt_limit_s / contact_time_s << ", i.e. dt <= " << dt_limit_s << " s)";
+  return o.str();
+}
+
+TimeStepCheck check_time_step(Scene& s) {
+  TimeStepCheck c;
+  c.impact_speed_m_s =
+      std::max(std::sqrt(s.inflow_speed_m_s * s.inflow_speed_m_s + 2.0 * s.g_m_s2 * s.height_m),
+               kMinImpactSpeed);
+  const double m_eff = 0.5 * grain_spec(s).mass(s.min_radius());
+  c.contact_time_s = std::visit(
+      [&](const auto& law) { return law.contact_time(m_eff, c.impact_speed_m_s); }, make_normal(s));
+  if (s.dt_s == 0.0) {
+    s.dt_s = c.contact_time_s / kAutoStepsPerContact;
+    s.values["run.dt_s"] = fmt(s.dt_s) + "  # auto";
+  }
+  c.dt_s = s.dt_s;
+  c.dt_limit_s = c.contact_time_s / s.min_steps_per_contact;
+  if (s.guard_enabled && c.dt_s > c.dt_limit_s * (1 + 1e-12)) {
+    std::ostringstream o;
+    o << "key 'run.dt_s' = " << s.dt_s << " s is above the stability limit: " << c.explain()
+      << "; allowed: (0, " << c.dt_limit_s << "] s (or guard.enabled = false)";
+    throw SceneError(o.str());
+  }
+  return c;
+}
+
+RunSummary run_scene(Scene s, const RunOptions& opt) {
+  const TimeStepCheck tc = check_time_step(s);
+  if (opt.log) *opt.log << "granflow: " << tc.explain() << "\n";
+  if (s.threads > 0) omp_set_num_threads(s.threads);
+  const NormalVariant normal = make_normal(s);
+  const TangentialVariant tangential = make_tangential(s);
+  return std::visit(
+      [&](const auto& n, const auto& t) -> RunSummary {
+        using N = std::decay_t<decltype(n)>;
+        using T = std::decay_t<decltype(t)>;
+        if (s.dimension == 3) return Runner<3, N, T>(s, n, t, opt).run();
+        return Runner<2, N, T>(s, n, t, opt).run();
+      },
+      normal, tangential);
+}
+
+}  // namespace granflow

@@ -1,0 +1,57 @@
+// Runs a scene: builds the channel, chooses the contact laws once (a std::variant visited outside
+// the time loop, so each combination gets its own compiled loop), and drives
+// step > boundaries (removal, insertion) > guard > observers > output.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <stdexcept>
+#include <string>
+
+#include "dem/scene.hpp"
+
+namespace granflow {
+
+// The in-run stability guard stopped the run; the message gives the numbers.
+class StabilityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct TimeStepCheck {
+  double impact_speed_m_s;  // largest expected impact speed, sqrt(v0^2 + 2 g L)
+  double contact_time_s;    // of a pair of the smallest grains at that speed
+  double dt_s;              // resolved time step
+  double dt_limit_s;        // contact_time / guard.min_steps_per_contact
+  std::string explain() const;
+};
+
+// Resolves run.dt_s = 0 and checks dt against the limit; throws SceneError when above it (with
+// guard.enabled).
+TimeStepCheck check_time_step(Scene& scene);
+
+struct RunOptions {
+  bool write_output = true;
+  std::ostream* log = nullptr;  // set-up lines and warnings; nullptr: silent
+  bool progress = true;
+};
+
+struct RunSummary {
+  std::string status;  // "complete" or the guard's message
+  bool stopped_by_guard = false;
+  std::int64_t steps = 0;
+  double sim_time_s = 0, wall_time_s = 0, dt_s = 0;
+  std::size_t particles = 0;
+  std::int64_t inserted = 0, removed = 0;
+  double outflow_rate_per_s = 0;       // over the second half of the run
+  double achieved_inflow_per_s = 0;    // rate-driven insertions per second of rate-driven inflow
+  double queued = 0;                   // grains due but not placed at the end
+  double max_overlap_over_radius = 0;  // over all guard checks
+  double kinetic_energy_J = 0;
+  double particle_steps_per_s = 0;
+  std::size_t frames = 0;
+};
+
+RunSummary run_scene(Scene scene, const RunOptions& options);
+
+}  // namespace granflow

@@ -1,0 +1,315 @@
+#include "dem/scene.hpp"
+
+#include <algorithm>
+#include <boost/program_options.hpp>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "dem/scene_keys.hpp"
+
+namespace po = boost::program_options;
+
+namespace granflow {
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+[[noreturn]] void bad_value(const KeySpec& k, const std::string& value, const std::string& origin,
+                            const std::string& why) {
+  throw SceneError(origin + ": key '" + k.name + "' = '" + value + "' " + why +
+                   "; allowed: " + k.range_text() + (k.unit.empty() ? "" : " " + k.unit));
+}
+
+void check_value(const KeySpec& k, const std::string& value, const std::string& origin) {
+  switch (k.kind) {
+    case KeyKind::Real:
+    case KeyKind::Integer: {
+      errno = 0;
+      char* end = nullptr;
+      const double x = std::strtod(value.c_str(), &end);
+      if (value.empty() || end != value.c_str() + value.size() || errno == ERANGE)
+        bad_value(k, value, origin, "is not a number");
+      if (!std::isfinite(x)) bad_value(k, value, origin, "is not finite");
+      if (k.kind == KeyKind::Integer && x != std::floor(x))
+        bad_value(k, value, origin, "is not an integer");
+      const bool lo_ok = k.min_inclusive ? x >= k.min : x > k.min;
+      const bool hi_ok = k.max_inclusive ? x <= k.max : x < k.max;
+      if (!lo_ok || !hi_ok) bad_value(k, value, origin, "is out of range");
+      break;
+    }
+    case KeyKind::Boolean:
+      if (value != "true" && value != "false") bad_value(k, value, origin, "is not a boolean");
+      break;
+    case KeyKind::Choice: {
+      bool ok = false;
+      for (const auto& c : k.choices) ok = ok || c == value;
+      if (!ok) bad_value(k, value, origin, "is not one of the choices");
+      break;
+    }
+    case KeyKind::Text:
+      if (value.empty()) bad_value(k, value, origin, "is empty");
+      break;
+  }
+}
+
+std::string known_sections() {
+  std::string out;
+  std::string last;
+  for (const auto& k : scene_keys()) {
+    const std::string sec = k.name.substr(0, k.name.find('.'));
+    if (sec != last) out += (out.empty() ? "" : ", ") + sec;
+    last = sec;
+  }
+  return out;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// "did you mean ...?" plus the keys allowed in the key's section.
+std::string unknown_key_hint(const std::string& key) {
+  const KeySpec* best = nullptr;
+  std::size_t best_d = 4;
+  for (const auto& k : scene_keys()) {
+    const std::size_t d = edit_distance(key, k.name);
+    if (d < best_d) {
+      best_d = d;
+      best = &k;
+    }
+  }
+  std::string hint = best ? "; did you mean '" + best->name + "'?" : "";
+  const std::string sec = key.substr(0, key.find('.'));
+  std::string in_section;
+  for (const auto& k : scene_keys())
+    if (k.name.compare(0, sec.size() + 1, sec + ".") == 0)
+      in_section += (in_section.empty() ? "" : ", ") + k.name.substr(sec.size() + 1);
+  if (!in_section.empty()) {
+    hint += " allowed keys in [" + sec + "]: " + in_section;
+  } else {
+    hint += " allowed sections: " + known_sections();
+  }
+  return hint;
+}
+
+[[noreturn]] void cross_error(const std::string& key, double value, const std::string& why) {
+  std::ostringstream o;
+  o << "key '" << key << "' = " << value << " " << why;
+  throw SceneError(o.str());
+}
+
+}  // namespace
+
+Scene scene_from_text(const std::string& ini_text, const std::vector<std::string>& overrides,
+                      const std::string& origin) {
+  std::map<std::string, std::string> given;
+  // Overrides first: the first value stored wins, so --set beats the file.
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    if (eq == std::string::npos) throw SceneError("--set '" + o + "': expected section.key=value");
+    const std::string key = trim(o.substr(0, eq)), value = trim(o.substr(eq + 1));
+    const KeySpec* k = find_key(key);
+    if (!k) throw SceneError("--set: unknown key '" + key + "'" + unknown_key_hint(key));
+    check_value(*k, value, "--set");
+    given[key] = value;
+  }
+
+  po::options_description desc;
+  for (const auto& k : scene_keys()) desc.add_options()(k.name.c_str(), po::value<std::string>());
+  po::variables_map vm;
+  try {
+    std::istringstream in(ini_text);
+    po::store(po::parse_config_file(in, desc, false), vm);
+  } catch (const po::unknown_option& e) {
+    throw SceneError(origin + ": unknown key '" + e.get_option_name() + "'" +
+                     unknown_key_hint(e.get_option_name()));
+  } catch (const po::multiple_occurrences& e) {
+    throw SceneError(origin + ": key '" + e.get_option_name() + "' given twice");
+  } catch (const po::error& e) {
+    throw SceneError(origin + ": " + e.what());
+  }
+  for (const auto& k : scene_keys()) {
+    if (given.count(k.name) || !vm.count(k.name)) continue;
+    const std::string value = trim(vm[k.name].as<std::string>());
+    check_value(k, value, origin);
+    given[k.name] = value;
+  }
+
+  Scene s;
+  for (const auto& k : scene_keys())
+    s.values[k.name] = given.count(k.name) ? given[k.name] : k.default_value;
+  auto real = [&](const char* n) { return std::strtod(s.values.at(n).c_str(), nullptr); };
+  auto integer = [&](const char* n) {
+    return static_cast<std::int64_t>(std::strtod(s.values.at(n).c_str(), nullptr));
+  };
+  auto str = [&](const char* n) { return s.values.at(n); };
+
+  s.dimension = static_cast<int>(integer("scene.dimension"));
+  s.width_m = real("channel.width_m");
+  s.height_m = real("channel.height_m");
+  s.exit_width_m = real("channel.exit_width_m");
+  s.depth_m = real("channel.depth_m");
+  s.removal_depth_m = real("channel.removal_depth_m");
+  s.radius_m = real("particles.radius_m");
+  s.radius_distribution = str("particles.radius_distribution");
+  s.radius_min_m = real("particles.radius_min_m");
+  s.radius_max_m = real("particles.radius_max_m");
+  s.density_kg_m3 = real("particles.density_kg_m3");
+  s.shape = str("particles.shape");
+  s.disc_thickness_m = real("particles.disc_thickness_m");
+  s.normal_law = str("contact.normal_law");
+  s.tangential_law = str("contact.tangential_law");
+  s.stiffness_scale = real("contact.stiffness_scale");
+  // Softening that keeps every binary collision's restitution (physics.md 7):
+  // e depends on beta ~ kappa_n k_n^{-3/5}.
+  const double f = s.stiffness_scale;
+  s.k_n = real("contact.k_n") / f;
+  s.kappa_n = real("contact.kappa_n") * std::pow(f, -0.6);
+  s.linear_k_n = real("contact.linear_k_n") / f;
+  s.linear_gamma_n = real("contact.linear_gamma_n") * std::pow(f, -0.5);
+  s.kappa_t = real("contact.kappa_t") * std::pow(f, -0.4);
+  s.mu = real("contact.mu");
+  s.k_t = real("contact.k_t") / f;
+  s.gamma_t = real("contact.gamma_t") * std::pow(f, -0.5);
+  s.g_m_s2 = real("gravity.g_m_s2");
+  s.inflow_rate_per_s = real("inflow.rate_per_s");
+  s.inflow_speed_m_s = real("inflow.speed_m_s");
+  s.band_height_m = real("inflow.band_height_m");
+  s.max_attempts = integer("inflow.max_attempts");
+  s.fixed_n = integer("inflow.fixed_n");
+  s.duration_s = real("run.duration_s");
+  s.dt_s = real("run.dt_s");
+  s.seed = static_cast<std::uint64_t>(std::strtoull(s.values.at("run.seed").c_str(), nullptr, 10));
+  s.threads = static_cast<int>(integer("run.threads"));
+  s.skin_m = real("run.skin_m");
+  s.boundary_interval_s = real("run.boundary_interval_s");
+  s.progress_interval_s = real("run.progress_interval_s");
+  s.output_file = str("output.file");
+  s.frame_interval_s = real("output.frame_interval_s");
+  s.capacity = integer("output.capacity");
+  s.outflow_interval_s = real("observers.outflow_interval_s");
+  s.count_interval_s = real("observers.count_interval_s");
+  s.energy_interval_s = real("observers.energy_interval_s");
+  s.contacts_interval_s = real("observers.contacts_interval_s");
+  s.guard_enabled = str("guard.enabled") == "true";
+  s.min_steps_per_contact = real("guard.min_steps_per_contact");
+  s.max_overlap_fraction = real("guard.max_overlap_fraction");
+  s.energy_growth_tolerance = real("guard.energy_growth_tolerance");
+  s.max_step_travel_fraction = real("guard.max_step_travel_fraction");
+  s.guard_interval_steps = integer("guard.interval_steps");
+
+  // Cross-key checks.
+  if (s.radius_distribution == "uniform" && s.radius_min_m > s.radius_max_m)
+    cross_error("particles.radius_min_m", s.radius_min_m,
+                "exceeds particles.radius_max_m = " + s.values["particles.radius_max_m"]);
+  const double d_grain = 2.0 * s.max_radius();
+  if (s.exit_width_m >= s.width_m)
+    cross_error("channel.exit_width_m", s.exit_width_m,
+                "leaves no bottom plate; allowed: 0 (closed) or [" + std::to_string(d_grain) +
+                    ", channel.width_m = " + s.values["channel.width_m"] + ") m");
+  if (s.exit_width_m > 0 && s.exit_width_m < d_grain)
+    cross_error("channel.exit_width_m", s.exit_width_m,
+                "is narrower than a grain; allowed: 0 (closed) or [2 * max radius = " +
+                    std::to_string(d_grain) + ", channel.width_m) m");
+  if (s.width_m < 2 * d_grain)
+    cross_error(
+        "channel.width_m", s.width_m,
+        "holds no two grains side by side; allowed: >= " + std::to_string(2 * d_grain) + " m");
+  if (s.band_height_m + d_grain > s.height_m)
+    cross_error("inflow.band_height_m", s.band_height_m,
+                "does not fit below the lid; allowed: (0, channel.height_m - 2 r_max = " +
+                    std::to_string(s.height_m - d_grain) + "] m");
+  if (s.band_height_m < d_grain)
+    cross_error("inflow.band_height_m", s.band_height_m,
+                "is thinner than a grain; allowed: >= 2 r_max = " + std::to_string(d_grain) + " m");
+  if (s.dimension == 3 && s.depth_m < d_grain)
+    cross_error("channel.depth_m", s.depth_m,
+                "is thinner than a grain; allowed: >= " + std::to_string(d_grain) + " m");
+  if (s.tangential_law == "cundall_strack" && s.mu == 0)
+    throw SceneError(
+        "key 'contact.tangential_law' = cundall_strack with 'contact.mu' = 0: a history spring "
+        "with no friction does nothing; use tangential_law = none");
+  if (s.shape == "disc" && s.dimension == 3)
+    throw SceneError("key 'particles.shape' = disc needs 'scene.dimension' = 2");
+
+  std::ostringstream g;
+  g << ini_text;
+  if (!overrides.empty()) {
+    g << "\n# --set overrides\n";
+    for (const auto& o : overrides) g << "# " << o << "\n";
+  }
+  s.given_text = g.str();
+  return s;
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  std::string text;
+  if (!path.empty()) {
+    std::ifstream in(path);
+    if (!in) throw SceneError("cannot open scene file '" + path + "'");
+    std::ostringstream b;
+    b << in.rdbuf();
+    text = b.str();
+  }
+  return scene_from_text(text, overrides, path.empty() ? "<defaults>" : path);
+}
+
+std::string resolved_ini(const Scene& s) {
+  std::ostringstream o;
+  std::string section;
+  for (const auto& k : scene_keys()) {
+    const auto dot = k.name.find('.');
+    const std::string sec = k.name.substr(0, dot);
+    if (sec != section) {
+      o << (section.empty() ? "" : "\n") << "[" << sec << "]\n";
+      section = sec;
+    }
+    o << k.name.substr(dot + 1) << " = " << s.values.at(k.name);
+    if (!k.unit.empty() && k.unit != "1") o << "  # " << k.unit;
+    o << "\n";
+  }
+  return o.str();
+}
+
+std::string describe_keys() {
+  std::ostringstream o;
+  std::string section;
+  for (const auto& k : scene_keys()) {
+    const auto dot = k.name.find('.');
+    const std::string sec = k.name.substr(0, dot);
+    if (sec != section) {
+      o << "\n[" << sec << "]\n";
+      section = sec;
+    }
+    o << "  " << std::left << std::setw(26) << k.name.substr(dot + 1) << " " << k.help << "\n"
+      << "  " << std::setw(26) << ""
+      << " unit: " << (k.unit.empty() ? "-" : k.unit) << "  default: " << k.default_value
+      << "  allowed: " << k.range_text() << "\n"
+      << "  " << std::setw(26) << ""
+      << " source: " << k.source << "\n";
+  }
+  return o.str();
+}
+
+}  // namespace granflow

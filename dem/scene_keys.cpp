@@ -1,0 +1,224 @@
+#include "dem/scene_keys.hpp"
+
+#include <limits>
+#include <sstream>
+
+namespace granflow {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+KeySpec base(std::string name, KeyKind kind, std::string unit, std::string def,
+             std::string source) {
+  KeySpec k;
+  k.name = std::move(name);
+  k.kind = kind;
+  k.unit = std::move(unit);
+  k.default_value = std::move(def);
+  k.source = std::move(source);
+  return k;
+}
+
+KeySpec real(std::string name, std::string unit, std::string def, std::string source, double lo,
+             double hi, bool lo_in, bool hi_in, std::string help) {
+  KeySpec k =
+      base(std::move(name), KeyKind::Real, std::move(unit), std::move(def), std::move(source));
+  k.min = lo;
+  k.max = hi;
+  k.min_inclusive = lo_in;
+  k.max_inclusive = hi_in;
+  k.help = std::move(help);
+  return k;
+}
+KeySpec integer(std::string name, std::string unit, std::string def, std::string source, double lo,
+                double hi, std::string help) {
+  KeySpec k =
+      base(std::move(name), KeyKind::Integer, std::move(unit), std::move(def), std::move(source));
+  k.min = lo;
+  k.max = hi;
+  k.help = std::move(help);
+  return k;
+}
+KeySpec choice(std::string name, std::string def, std::string source,
+               std::vector<std::string> choices, std::string help) {
+  KeySpec k = base(std::move(name), KeyKind::Choice, "", std::move(def), std::move(source));
+  k.choices = std::move(choices);
+  k.help = std::move(help);
+  return k;
+}
+KeySpec boolean(std::string name, std::string def, std::string source, std::string help) {
+  KeySpec k = base(std::move(name), KeyKind::Boolean, "", std::move(def), std::move(source));
+  k.help = std::move(help);
+  return k;
+}
+KeySpec text(std::string name, std::string def, std::string source, std::string help) {
+  KeySpec k = base(std::move(name), KeyKind::Text, "", std::move(def), std::move(source));
+  k.help = std::move(help);
+  return k;
+}
+
+std::vector<KeySpec> make_table() {
+  const std::string paper = "Huang et al., Acta Phys. Sin. 55 (2006), Sec. 3";
+  return {
+      integer("scene.dimension", "1", "2", paper + " (2D simulation)", 2, 3,
+              "2: discs/spheres moving in a plane; 3: spheres in a box with a slot exit"),
+      real("channel.width_m", "m", "0.06", paper + ": W_s = 60 mm", 0, 10, false, true,
+           "channel width W"),
+      real("channel.height_m", "m", "0.3", paper + ": L_s = 300 mm", 0, 100, false, true,
+           "channel height L (exit plane at y = 0, lid at y = L)"),
+      real("channel.exit_width_m", "m", "0.018", paper + ", Figs. 5-6: d = 18 mm", 0, kInf, true,
+           false,
+           "exit width D, centred in the bottom plate; 0 closes the channel; otherwise "
+           "2 r_max <= D < W"),
+      real("channel.depth_m", "m", "0.01", "own choice: 5 grain diameters (3D only)", 0, 10, false,
+           true, "extent along z of the 3D channel"),
+      real("channel.removal_depth_m", "m", "0.01", "own choice: 10 mm, clear of the exit rims", 0,
+           1, false, true,
+           "grains are removed (and logged as outflow) this far below the exit plane"),
+      real("particles.radius_m", "m", "0.001", paper + ": R = 1.0 mm", 0, 1, false, true,
+           "grain radius (monodisperse)"),
+      choice("particles.radius_distribution", "mono", paper + ": monodisperse", {"mono", "uniform"},
+             "mono: every grain has radius_m; uniform: radius uniform in [radius_min_m, "
+             "radius_max_m]"),
+      real("particles.radius_min_m", "m", "0.001", "equal to radius_m (only used when uniform)", 0,
+           1, false, true, "smallest radius of the uniform distribution"),
+      real("particles.radius_max_m", "m", "0.001", "equal to radius_m (only used when uniform)", 0,
+           1, false, true, "largest radius of the uniform distribution"),
+      real("particles.density_kg_m3", "kg m-3", "3840",
+           "the paper's experimental ZrSiO4 beads, 3.84 g/cm^3 (physics.md 1.3)", 0, 1e5, false,
+           true, "material density"),
+      choice("particles.shape", "sphere", "physics.md 1.3: spheres moving in a plane",
+             {"sphere", "disc"},
+             "sphere: m = 4/3 pi R^3 rho, I = 2/5 m R^2; disc: m = pi R^2 t rho, I = 1/2 m R^2"),
+      real("particles.disc_thickness_m", "m", "0.002", "own choice: one diameter", 0, 1, false,
+           true, "thickness t of a disc (shape = disc only)"),
+      choice("contact.normal_law", "kuwabara_kono", paper + ", Eq. (1) (Kuwabara-Kono)",
+             {"kuwabara_kono", "hertz", "linear"},
+             "kuwabara_kono: max(0, k_n xi^1.5 + kappa_n xi^0.5 dxi/dt); hertz: k_n xi^1.5; "
+             "linear: max(0, linear_k_n xi + linear_gamma_n dxi/dt)"),
+      real("contact.k_n", "N m-3/2", "5.0e9", paper + ", reading A of physics.md 1.2", 0, 1e16,
+           false, true, "Hertz stiffness (kuwabara_kono, hertz)"),
+      real("contact.kappa_n", "N s m-3/2", "300", paper + ", reading A of physics.md 1.2", 0, 1e12,
+           true, true, "Kuwabara-Kono normal damping"),
+      real("contact.linear_k_n", "N m-1", "7.5e6",
+           "own choice: the paper's Hertz stiffness 1.5 k_n xi^0.5 at xi = 1 um", 0, 1e14, false,
+           true, "linear spring stiffness (linear only)"),
+      real("contact.linear_gamma_n", "N s m-1", "0.25",
+           "own choice: restitution about 0.95 at the default linear_k_n for R = 1 mm grains", 0,
+           1e9, true, true, "linear dashpot (linear only)"),
+      choice("contact.tangential_law", "viscous_coulomb", paper + ", Eq. (2)",
+             {"viscous_coulomb", "none", "cundall_strack"},
+             "viscous_coulomb: |F_t| = min(kappa_t |v_t|, mu F_n), no history; none; "
+             "cundall_strack: spring k_t with history, dashpot gamma_t, Coulomb cap"),
+      real("contact.kappa_t", "N s m-1", "0.3", paper + ": kappa_t = 0.3 N s/m", 0, 1e9, true, true,
+           "tangential viscous coefficient (viscous_coulomb)"),
+      real("contact.mu", "1", "0.2", paper + ": mu = 0.2", 0, 100, true, true,
+           "Coulomb friction coefficient"),
+      real("contact.k_t", "N m-1", "2.0e6",
+           "own choice: about 2/7 of linear_k_n (equal normal and tangential periods)", 0, 1e14,
+           false, true, "Cundall-Strack tangential spring"),
+      real("contact.gamma_t", "N s m-1", "0", "own choice: spring without dashpot", 0, 1e9, true,
+           true, "Cundall-Strack tangential dashpot"),
+      real("contact.stiffness_scale", "1", "1", "no softening (physics.md 7 for the rule)", 1, 1e8,
+           true, true,
+           "softening f: k_n -> k_n/f, kappa_n -> kappa_n f^(-3/5), kappa_t -> kappa_t f^(-2/5) "
+           "(keeps every binary collision's restitution; contact times grow as f^(2/5))"),
+      real("gravity.g_m_s2", "m s-2", "9.8", paper + ": g = 9.8 m/s^2", 0, 1e4, true, true,
+           "gravitational acceleration, along -y"),
+      real("inflow.rate_per_s", "s-1", "3000", paper + ": Q0 = 3000 grains/s", 0, 1e9, true, true,
+           "insertion rate at the top (0: no inflow)"),
+      real("inflow.speed_m_s", "m s-1", "0", paper + ": v0 = 0, 2, 4 m/s", 0, 1e3, true, true,
+           "downward speed of inserted grains"),
+      real("inflow.band_height_m", "m", "0.02",
+           "issue 2: a 20 mm band takes 3000 grains/s at v0 = 0", 0, 100, false, true,
+           "insertion band below the lid: grains are placed at random in [L - band, L - r]"),
+      integer("inflow.max_attempts", "1", "50", "own choice", 1, 1e7,
+              "random placements tried per grain per boundary pass before it waits in the queue"),
+      integer("inflow.fixed_n", "1", "800", paper + ": fixed N once 800 grains are present", 0, 1e9,
+              "once N reaches this count every grain that leaves is re-inserted at the top "
+              "(0: off)"),
+      real("run.duration_s", "s", "15", paper + ": 15 s per run", 0, 1e7, false, true,
+           "simulated time"),
+      real("run.dt_s", "s", "0",
+           "0 = auto: t_c at the largest expected impact speed / 50 "
+           "(physics.md 1.6)",
+           0, 1, true, true, "time step"),
+      integer("run.seed", "1", "1", "own choice", 0, 9.2e18, "seed of the insertion positions"),
+      integer("run.threads", "1", "0", "0 = OpenMP default (all cores)", 0, 4096,
+              "threads; results do not depend on it"),
+      real("run.skin_m", "m", "0.0002", "own choice: 0.1 grain diameter", 0, 1, false, true,
+           "neighbour-list skin"),
+      real("run.boundary_interval_s", "s", "1e-5",
+           "own choice: a grain at 5 m/s moves 0.05 mm in 1e-5 s", 0, 1, false, true,
+           "interval between insertion/removal passes"),
+      real("run.progress_interval_s", "s", "1", "own choice: one line per wall-clock second", 0,
+           1e6, true, true, "wall-clock interval between progress reports (0: silent)"),
+      text("output.file", "run.h5", "own choice", "H5MD trajectory file"),
+      real("output.frame_interval_s", "s", "0.01", "own choice: 100 frames per simulated second", 0,
+           1e7, true, true, "interval between trajectory frames (0: first and last only)"),
+      integer("output.capacity", "1", "0", "0 = auto: grows by doubling as N grows", 0, 1e9,
+              "particle slots per frame (id = -1 in empty slots)"),
+      real("observers.outflow_interval_s", "s", "0.01", "own choice", 0, 1e7, true, true,
+           "outflow rate from removals in each interval (0: off)"),
+      real("observers.count_interval_s", "s", "0.01", "own choice", 0, 1e7, true, true,
+           "particle count and achieved insertion rate (0: off)"),
+      real("observers.energy_interval_s", "s", "0", "opt-in", 0, 1e7, true, true,
+           "kinetic, potential, elastic energy and energy dissipated (by balance) (0: off)"),
+      real("observers.contacts_interval_s", "s", "0", "opt-in", 0, 1e7, true, true,
+           "max overlap / R, mean contacts per particle, dt / t_contact (0: off)"),
+      boolean("guard.enabled", "true", "issue 2: on by default", "stability guard"),
+      real("guard.min_steps_per_contact", "1", "20",
+           "own choice: restitution error below 1e-3 at 20 steps (tests/test_collisions)", 1, 1e6,
+           true, true, "set-up check: dt <= t_contact / this"),
+      real("guard.max_overlap_fraction", "1", "0.05",
+           "own choice: 10x the paper-stiffness overlap at 4.7 m/s", 0, 1, false, true,
+           "run stops when an overlap exceeds this fraction of the smaller radius"),
+      real("guard.energy_growth_tolerance", "1", "0.05", "own choice", 0, 1e6, false, true,
+           "run stops when mechanical energy exceeds the injected budget by this fraction"),
+      real("guard.max_step_travel_fraction", "1", "0.1",
+           "own choice: a grain may not move more than 0.1 R per step", 0, 1, false, true,
+           "run stops when max |v| dt exceeds this fraction of the smallest radius"),
+      integer("guard.interval_steps", "1", "100", "own choice", 1, 1e9,
+              "steps between in-run guard checks"),
+  };
+}
+}  // namespace
+
+std::string KeySpec::range_text() const {
+  std::ostringstream o;
+  switch (kind) {
+    case KeyKind::Real:
+    case KeyKind::Integer:
+      o << (min_inclusive ? "[" : "(") << min << ", ";
+      if (max == kInf) {
+        o << "inf)";
+      } else {
+        o << max << (max_inclusive ? "]" : ")");
+      }
+      if (kind == KeyKind::Integer) o << " (integer)";
+      break;
+    case KeyKind::Boolean:
+      o << "true|false";
+      break;
+    case KeyKind::Choice:
+      for (std::size_t i = 0; i < choices.size(); ++i) o << (i ? "|" : "") << choices[i];
+      break;
+    case KeyKind::Text:
+      o << "text";
+      break;
+  }
+  return o.str();
+}
+
+const std::vector<KeySpec>& scene_keys() {
+  static const std::vector<KeySpec> table = make_table();
+  return table;
+}
+
+const KeySpec* find_key(const std::string& name) {
+  for (const auto& k : scene_keys())
+    if (k.name == name) return &k;
+  return nullptr;
+}
+
+}  // namespace granflow

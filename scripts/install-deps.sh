@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian packages granflow builds and tests with. Runs as root on a fresh
+# Debian 12 machine; a no-op (no apt-get call at all) when everything is already present.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev libfftw3-dev libgsl-dev libhdf5-dev hdf5-tools zlib1g-dev
+  libboost-program-options-dev libgtest-dev libbenchmark-dev
+  python3 python3-h5py python3-numpy
+)
+# LAMMPS is only needed for the side-by-side benchmark (scripts/bench_lammps.sh).
+if [[ "${GRANFLOW_WITH_LAMMPS:-0}" == "1" ]]; then packages+=(lammps); fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+sudo_cmd=()
+if [[ $(id -u) -ne 0 ]]; then sudo_cmd=(sudo); fi
+"${sudo_cmd[@]}" apt-get update -qq
+DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,24 @@
+include(GoogleTest)
+
+function(granflow_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE granflow_dem GSL::gsl GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    GRANFLOW_BINARY="$<TARGET_FILE:granflow>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARGN}")
+endfunction()
+
+granflow_test(test_contact_laws unit)
+granflow_test(test_collisions unit)
+granflow_test(test_integrator unit)
+granflow_test(test_neighbour_list unit)
+granflow_test(test_scene unit)
+granflow_test(test_channel_run scene)
+target_link_libraries(test_channel_run PRIVATE ${HDF5_C_LIBRARIES})
+granflow_test(test_cli unit)
+add_dependencies(test_cli granflow)
+add_test(NAME h5py_reads_trajectory
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_h5md.py $<TARGET_FILE:granflow>
+                 ${CMAKE_CURRENT_BINARY_DIR}/h5py_check)
+set_tests_properties(h5py_reads_trajectory PROPERTIES LABELS scene)

@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""Opens a granflow trajectory with h5py (an independent reader) and checks the H5MD 1.1 layout,
+the varying-N convention and the units attributes. Usage: check_h5md.py GRANFLOW_BINARY WORKDIR"""
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+
+binary, workdir = sys.argv[1], sys.argv[2]
+os.makedirs(workdir, exist_ok=True)
+out = os.path.join(workdir, "h5py_check.h5")
+subprocess.run([binary, "run", "-q", "-o", out, "--set", "contact.stiffness_scale=100",
+                "--set", "run.duration_s=0.35", "--set", "output.frame_interval_s=0.05",
+                "--set", "observers.energy_interval_s=0.05"], check=True, stdout=subprocess.DEVNULL)
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+
+
+with h5py.File(out, "r") as f:
+    check(list(f["h5md"].attrs["version"]) == [1, 1], "h5md version 1.1")
+    check("name" in f["h5md/author"].attrs and "name" in f["h5md/creator"].attrs, "author/creator")
+    check("granflow" in f["h5md/modules"] and "units" in f["h5md/modules"], "modules")
+    check(f["h5md"].attrs["granflow_status"] == b"complete", "status complete")
+    box = f["particles/all/box"]
+    check(box.attrs["dimension"] == 2, "box dimension")
+    pos = f["particles/all/position"]
+    nframes = pos["value"].shape[0]
+    check(nframes == 8, f"8 frames (0, 0.05, ..., 0.35), got {nframes}")
+    check(pos["value"].attrs["unit"] == b"m", "position unit")
+    check(f["particles/all/velocity/value"].attrs["unit"] == b"m s-1", "velocity unit")
+    check(np.allclose(pos["time"][:], np.arange(nframes) * 0.05, atol=1e-9), "frame times")
+    # step/time are hard links shared by all elements
+    for name in ("velocity", "angular_velocity", "radius", "id"):
+        check(f[f"particles/all/{name}/step"].id == pos["step"].id or
+              h5py.h5o.get_info(f[f"particles/all/{name}/step"].id).addr ==
+              h5py.h5o.get_info(pos["step"].id).addr, f"{name}/step hard-linked")
+    ids = f["particles/all/id/value"][:]
+    x = pos["value"][:]
+    counts = (ids >= 0).sum(axis=1)
+    check(counts[0] == 0 and counts[-1] > 500, f"counts grow from 0: {counts}")
+    check(np.isnan(x[ids < 0]).all(), "empty slots are NaN")
+    check(np.isfinite(x[ids >= 0]).all(), "occupied slots finite")
+    inside = x[-1][ids[-1] >= 0]
+    check((inside[:, 0] >= 0).all() and (inside[:, 0] <= 0.06).all(), "grains inside walls")
+    check((inside[:, 1] <= 0.3).all() and (inside[:, 1] >= -0.01).all(), "grains below lid")
+    for name in ("outflow_rate", "particle_count", "kinetic_energy", "energy_dissipated"):
+        check(name in f["observables"], f"observable {name}")
+    e = f["observables/energy_dissipated/value"][:]
+    check((e >= -1e-9 * abs(e).max()).all(), "dissipated energy is non-negative")
+    check(np.all(np.diff(e) >= -1e-9 * abs(e).max()), "dissipated energy never decreases")
+    text = f["parameters/scene_resolved"][()].decode()
+    check("stiffness_scale = 100" in text, "resolved scene records the override")
+
+if failures:
+    print("FAILED:", *failures, sep="\n  ")
+    sys.exit(1)
+print("h5py check: all passed")

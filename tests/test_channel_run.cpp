@@ -1,0 +1,154 @@
+// Channel-scene runs through run_scene(): mass balance at every sample, the output file against
+// the run's own counts, determinism across thread counts, and the guard stopping a bad run with a
+// valid file. Stiffness softened by 100 (physics.md 7) to fit CI's time.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "dem/run_driver.hpp"
+#include "dem/scene.hpp"
+
+using namespace granflow;
+
+namespace {
+
+std::vector<double> read_doubles(hid_t f, const std::string& path) {
+  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  EXPECT_GE(d, 0) << path;
+  if (d < 0) return {};
+  hid_t sp = H5Dget_space(d);
+  const auto n = H5Sget_simple_extent_npoints(sp);
+  std::vector<double> out(static_cast<std::size_t>(n));
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return out;
+}
+std::vector<long long> read_ints(hid_t f, const std::string& path) {
+  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  EXPECT_GE(d, 0) << path;
+  if (d < 0) return {};
+  hid_t sp = H5Dget_space(d);
+  const auto n = H5Sget_simple_extent_npoints(sp);
+  std::vector<long long> out(static_cast<std::size_t>(n));
+  H5Dread(d, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return out;
+}
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("granflow_test_" + name)).string();
+}
+
+RunSummary quick_run(const std::string& file, std::vector<std::string> extra) {
+  std::vector<std::string> sets = {"contact.stiffness_scale=100", "output.file=" + file,
+                                   "output.frame_interval_s=0.02", "run.progress_interval_s=0"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  RunOptions ro;
+  ro.progress = false;
+  return run_scene(scene_from_text("", sets), ro);
+}
+
+}  // namespace
+
+TEST(ChannelRun, MassBalanceAndOutflowLog) {
+  const std::string file = temp_path("balance.h5");
+  // 0.45 s: the first grains reach the exit at about 0.25 s; fixed N at 800 switches on.
+  const RunSummary r = quick_run(file, {"run.duration_s=0.45"});
+  ASSERT_EQ(r.status, "complete");
+  EXPECT_EQ(r.inserted, static_cast<long long>(r.particles) + r.removed);
+  EXPECT_GT(r.removed, 50);
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const auto n = read_doubles(f, "observables/particle_count/value");
+  const auto ins = read_doubles(f, "observables/inserted_count/value");
+  const auto rem = read_doubles(f, "observables/removed_count/value");
+  ASSERT_EQ(n.size(), ins.size());
+  ASSERT_GT(n.size(), 40u);
+  for (std::size_t k = 0; k < n.size(); ++k) EXPECT_EQ(ins[k], n[k] + rem[k]) << "sample " << k;
+  // One outflow event per removed grain, each below the exit, moving down.
+  const auto ev_t = read_doubles(f, "observables/outflow_events/time");
+  const auto ev_v = read_doubles(f, "observables/outflow_events/velocity");
+  EXPECT_EQ(static_cast<long long>(ev_t.size()), r.removed);
+  for (std::size_t k = 0; k < ev_t.size(); ++k) EXPECT_LT(ev_v[2 * k + 1], 0.0);
+  // Frames: the number of occupied slots equals the count at the same time.
+  const auto ids = read_ints(f, "particles/all/id/value");
+  const auto ft = read_doubles(f, "particles/all/position/time");
+  const std::size_t cap = ids.size() / ft.size();
+  const auto last = ids.begin() + static_cast<long>((ft.size() - 1) * cap);
+  EXPECT_EQ(static_cast<std::size_t>(std::count_if(last, last + static_cast<long>(cap),
+                                                   [](long long i) { return i >= 0; })),
+            r.particles);
+  H5Fclose(f);
+  // The fixed-N mode held N at 800 once reached.
+  EXPECT_EQ(r.particles, 800u);
+  EXPECT_NEAR(r.achieved_inflow_per_s, 3000, 30);
+  std::filesystem::remove(file);
+}
+
+TEST(ChannelRun, DeterministicAcrossThreadCounts) {
+  // Enough grains (> 1024) for the parallel loops to engage.
+  const std::vector<std::string> sets = {"run.duration_s=0.12", "inflow.rate_per_s=20000",
+                                         "inflow.band_height_m=0.08", "inflow.fixed_n=0",
+                                         "output.frame_interval_s=0.03"};
+  auto with = [&](const std::string& file, int threads) {
+    auto s = sets;
+    s.push_back("run.threads=" + std::to_string(threads));
+    return quick_run(file, s);
+  };
+  const std::string a = temp_path("det1.h5"), b = temp_path("det2.h5");
+  const RunSummary ra = with(a, 1), rb = with(b, 2);
+  ASSERT_GT(ra.particles, 1100u);
+  // Every trajectory and observable dataset bit for bit (the scene record differs: it says
+  // run.threads).
+  hid_t fa = H5Fopen(a.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t fb = H5Fopen(b.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(fa, 0);
+  ASSERT_GE(fb, 0);
+  for (const char* path :
+       {"particles/all/position/value", "particles/all/velocity/value",
+        "particles/all/angular_velocity/value", "particles/all/radius/value",
+        "particles/all/position/time", "observables/particle_count/value",
+        "observables/outflow_events/time", "observables/outflow_events/velocity"}) {
+    const auto va = read_doubles(fa, path), vb = read_doubles(fb, path);
+    ASSERT_EQ(va.size(), vb.size()) << path;
+    EXPECT_EQ(std::memcmp(va.data(), vb.data(), va.size() * sizeof(double)), 0) << path;
+  }
+  EXPECT_EQ(read_ints(fa, "particles/all/id/value"), read_ints(fb, "particles/all/id/value"));
+  H5Fclose(fa);
+  H5Fclose(fb);
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+TEST(ChannelRun, GuardStopsUnstableRunAndKeepsFile) {
+  // dt = 40x the auto step with the set-up check off: the in-run guard must stop the run.
+  const std::string file = temp_path("guard.h5");
+  Scene probe = scene_from_text("", {"contact.stiffness_scale=100"});
+  const double dt = check_time_step(probe).dt_s * 40;
+  std::ostringstream dts;
+  dts.precision(17);
+  dts << dt;
+  const RunSummary r = quick_run(file, {"run.duration_s=0.4", "guard.enabled=true",
+                                        "guard.min_steps_per_contact=1", "run.dt_s=" + dts.str()});
+  EXPECT_TRUE(r.stopped_by_guard) << r.status;
+  EXPECT_NE(r.status.find("dt"), std::string::npos) << r.status;
+  EXPECT_NE(r.status.find("safe dt"), std::string::npos) << r.status;
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const auto x = read_doubles(f, "particles/all/position/value");
+  const auto ids = read_ints(f, "particles/all/id/value");
+  ASSERT_EQ(x.size(), 2 * ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    if (ids[k] >= 0) {
+      EXPECT_TRUE(std::isfinite(x[2 * k]) && std::isfinite(x[2 * k + 1]));
+    }
+  H5Fclose(f);
+  std::filesystem::remove(file);
+}

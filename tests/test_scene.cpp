@@ -1,0 +1,95 @@
+// Scene parsing and validation: defaults, overrides, and one clear message (key, value, allowed
+// range) for each class of bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dem/run_driver.hpp"
+#include "dem/scene.hpp"
+#include "dem/scene_keys.hpp"
+
+using namespace granflow;
+
+namespace {
+std::string error_of(const std::string& ini, const std::vector<std::string>& sets = {}) {
+  try {
+    Scene s = scene_from_text(ini, sets, "test.ini");
+    check_time_step(s);
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Scene, DefaultsAreThePapers) {
+  const Scene s = scene_from_text("", {});
+  EXPECT_EQ(s.dimension, 2);
+  EXPECT_DOUBLE_EQ(s.width_m, 0.06);
+  EXPECT_DOUBLE_EQ(s.height_m, 0.3);
+  EXPECT_DOUBLE_EQ(s.radius_m, 1e-3);
+  EXPECT_DOUBLE_EQ(s.k_n, 5e9);
+  EXPECT_DOUBLE_EQ(s.kappa_n, 300);
+  EXPECT_DOUBLE_EQ(s.kappa_t, 0.3);
+  EXPECT_DOUBLE_EQ(s.mu, 0.2);
+  EXPECT_DOUBLE_EQ(s.inflow_rate_per_s, 3000);
+  EXPECT_EQ(s.fixed_n, 800);
+  EXPECT_DOUBLE_EQ(s.duration_s, 15);
+  for (const auto& k : scene_keys()) {
+    EXPECT_FALSE(k.source.empty()) << k.name;
+    EXPECT_FALSE(k.help.empty()) << k.name;
+  }
+}
+
+TEST(Scene, SetOverridesFile) {
+  const Scene s = scene_from_text("[inflow]\nspeed_m_s = 2\n", {"inflow.speed_m_s=4"});
+  EXPECT_DOUBLE_EQ(s.inflow_speed_m_s, 4);
+  EXPECT_NE(s.given_text.find("inflow.speed_m_s=4"), std::string::npos);
+}
+
+TEST(Scene, StiffnessSofteningKeepsRestitutionParameter) {
+  // beta ~ kappa_n k_n^{-3/5} is unchanged by k -> k/f, kappa -> kappa f^{-3/5} (physics.md 7).
+  const Scene a = scene_from_text("", {});
+  const Scene b = scene_from_text("", {"contact.stiffness_scale=100"});
+  EXPECT_NEAR(b.k_n, a.k_n / 100, 1e-6);
+  EXPECT_NEAR(b.kappa_n * std::pow(b.k_n, -0.6), a.kappa_n * std::pow(a.k_n, -0.6), 1e-15);
+}
+
+TEST(Scene, UnknownKeyIsNamed) {
+  const std::string e = error_of("[channel]\nwidht_m = 0.06\n");
+  EXPECT_NE(e.find("channel.widht_m"), std::string::npos) << e;
+  EXPECT_NE(e.find("test.ini"), std::string::npos) << e;
+  EXPECT_NE(error_of("", {"nope.key=1"}).find("nope.key"), std::string::npos);
+}
+
+TEST(Scene, OutOfRangeNamesKeyValueAndRange) {
+  const std::string e = error_of("[contact]\nmu = -0.1\n");
+  EXPECT_NE(e.find("contact.mu"), std::string::npos) << e;
+  EXPECT_NE(e.find("-0.1"), std::string::npos) << e;
+  EXPECT_NE(e.find("[0, 100]"), std::string::npos) << e;
+  EXPECT_NE(error_of("[particles]\nradius_m = abc\n").find("not a number"), std::string::npos);
+  EXPECT_NE(error_of("[contact]\nnormal_law = hooke\n").find("kuwabara_kono|hertz|linear"),
+            std::string::npos);
+}
+
+TEST(Scene, ChannelGeometryChecks) {
+  const std::string wide = error_of("[channel]\nexit_width_m = 0.06\n");
+  EXPECT_NE(wide.find("channel.exit_width_m"), std::string::npos) << wide;
+  EXPECT_NE(wide.find("no bottom plate"), std::string::npos) << wide;
+  const std::string narrow = error_of("[channel]\nexit_width_m = 0.0015\n");
+  EXPECT_NE(narrow.find("narrower than a grain"), std::string::npos) << narrow;
+  EXPECT_NE(error_of("[channel]\nwidth_m = -1\n").find("channel.width_m"), std::string::npos);
+  EXPECT_EQ(error_of("[channel]\nexit_width_m = 0\n"), "");  // closed is allowed
+}
+
+TEST(Scene, TimeStepAboveLimitIsRefused) {
+  Scene s = scene_from_text("", {});
+  const TimeStepCheck c = check_time_step(s);
+  // Auto dt is t_contact / 50 at sqrt(2 g L) = 2.425 m/s for the paper's scene.
+  EXPECT_NEAR(c.impact_speed_m_s, std::sqrt(2 * 9.8 * 0.3), 1e-9);
+  EXPECT_NEAR(c.dt_s, c.contact_time_s / 50, 1e-18);
+  const std::string e = error_of("[run]\ndt_s = 1e-6\n");
+  EXPECT_NE(e.find("run.dt_s"), std::string::npos) << e;
+  EXPECT_NE(e.find("stability limit"), std::string::npos) << e;
+  EXPECT_EQ(error_of("[run]\ndt_s = 1e-6\n[guard]\nenabled = false\n"), "");
+}
