@@ -1,10 +1,210 @@
+// granflow bench: engine throughput in particle-steps per second, measured side by side for one
+// and for all threads, on (a) a dense packing of about 3000 grains settled in the closed paper
+// channel, (b) the paper's dilute inflow scene, (c) hexagonal packings of 10^3 ... 10^6 grains in
+// a wide closed box, so cost versus N is visible. Paper contact law and stiffness throughout.
+#include <omp.h>
+
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
 
 #include "apps/subcommands.hpp"
+#include "dem/channel.hpp"
+#include "dem/inflow.hpp"
+#include "dem/run_driver.hpp"
+#include "dem/scene.hpp"
+#include "dem/simulation.hpp"
+
+namespace po = boost::program_options;
 
 namespace granflow::app {
-int cmd_bench(int, char**) {
-  std::fprintf(stderr, "granflow bench: see below\n");
-  return 2;
+
+namespace {
+
+using PaperSim = Simulation<2, KuwabaraKonoNormal, ViscousCoulombTangential>;
+
+// The paper's law and grains (Sec. 3; density physics.md 1.3); dt = t_c(2.42 m/s)/50 (the run
+// command's auto step for the paper's channel).
+struct Paper {
+  Scene scene = scene_from_text("", {});
+  double dt = 0;
+  GrainSpec grain{1e-3, 1e-3, 3840, false, 0};
+  Paper() { dt = check_time_step(scene).dt_s; }
+  PaperSim make(const Channel<2>& ch) const {
+    SimulationConfig<2> c;
+    c.dt_s = dt;
+    c.gravity_m_s2 = Vec<2>(0, -9.8);
+    c.skin_m = scene.skin_m;
+    return PaperSim(KuwabaraKonoNormal{scene.k_n, scene.kappa_n},
+                    ViscousCoulombTangential{scene.kappa_t, scene.mu}, c, ch.walls);
+  }
+};
+
+// Hexagonal packing of n grains resting in a closed box of width w (rows touching, 1e-7 m gaps).
+void fill_hex(PaperSim& sim, const Paper& paper, std::size_t n, double w) {
+  const double r = 1e-3, dx = 2 * r + 1e-7, dy = std::sqrt(3.0) * r + 1e-7;
+  const auto per_row = static_cast<std::size_t>((w - 2 * r) / dx);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t row = k / per_row, col = k % per_row;
+    const double x = r + 1e-7 + col * dx + (row % 2 ? 0.5 * dx : 0.0);
+    const double y = r + 1e-7 + row * dy;
+    sim.add_particle(Vec<2>(x, y), Vec<2>::Zero(), r, paper.grain.mass(r), paper.grain.inertia(r),
+                     static_cast<std::int64_t>(k));
+  }
 }
+
+struct Timing {
+  double particle_steps_per_s;
+  double steps;
+};
+
+template <class Sim>
+Timing time_steps(Sim& sim, std::int64_t steps) {
+  const auto t0 = std::chrono::steady_clock::now();
+  double ps = 0;
+  for (std::int64_t k = 0; k < steps; ++k) {
+    sim.step();
+    ps += static_cast<double>(sim.particles().size());
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {ps / s, static_cast<double>(steps)};
+}
+
+void report(const char* name, std::size_t n, const Timing& one, const Timing& all, int threads) {
+  std::printf(
+      "%-22s N = %8zu   1 thread: %6.3g particle-steps/s (%5.1f ns each)   %d threads: "
+      "%6.3g /s (%5.1f ns), speed-up %.2f\n",
+      name, n, one.particle_steps_per_s, 1e9 / one.particle_steps_per_s, threads,
+      all.particle_steps_per_s, 1e9 / all.particle_steps_per_s,
+      all.particle_steps_per_s / one.particle_steps_per_s);
+  std::fflush(stdout);
+}
+
+PaperSim dense_packing(const Paper& paper) {
+  const Channel<2> ch = build_channel<2>(0.06, 0.3, 0.0, 0.0);
+  PaperSim sim = paper.make(ch);
+  fill_hex(sim, paper, 3000, 0.06);
+  sim.prime();
+  for (int k = 0; k < 20000; ++k) sim.step();  // let the lattice take its weight
+  return sim;
+}
+
+void write_lammps_data(const PaperSim& sim, const std::string& path) {
+  std::ofstream o(path);
+  o.precision(17);
+  const auto& p = sim.particles();
+  o << "granflow dense packing (3000 grains, closed paper channel)\n\n"
+    << p.size() << " atoms\n1 atom types\n\n"
+    << "0 0.06 xlo xhi\n-0.001 0.301 ylo yhi\n-0.001 0.001 zlo zhi\n\nAtoms # sphere\n\n";
+  for (std::size_t i = 0; i < p.size(); ++i)
+    o << i + 1 << " 1 " << 2 * p.radius[i] << " "
+      << 1.0 / p.inv_mass[i] / (4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3)) << " " << p.x[i].x()
+      << " " << p.x[i].y() << " 0\n";
+  o << "\nVelocities\n\n";
+  for (std::size_t i = 0; i < p.size(); ++i)
+    o << i + 1 << " " << p.v[i].x() << " " << p.v[i].y() << " 0 0 0 " << p.w[i] << "\n";
+}
+
+}  // namespace
+
+int cmd_bench(int argc, char** argv) {
+  po::options_description opts("granflow bench options");
+  std::string which, export_path;
+  std::int64_t steps = 0;
+  std::size_t max_n = 0;
+  opts.add_options()("help,h", "this help")("case",
+                                            po::value<std::string>(&which)->default_value("all"),
+                                            "dense | dilute | scaling | all")(
+      "steps", po::value<std::int64_t>(&steps)->default_value(2000), "steps timed per case")(
+      "max-n", po::value<std::size_t>(&max_n)->default_value(1000000),
+      "largest N of the scaling case")("export-lammps", po::value<std::string>(&export_path),
+                                       "write the settled dense packing as a LAMMPS data file (for "
+                                       "scripts/bench_lammps.sh) and exit");
+  po::variables_map vm;
+  try {
+    po::store(po::parse_command_line(argc, argv, opts), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "granflow bench: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  if (which != "all" && which != "dense" && which != "dilute" && which != "scaling") {
+    std::cerr << "granflow bench: --case '" << which
+              << "' unknown; allowed: dense|dilute|scaling|all\n";
+    return 2;
+  }
+  const Paper paper;
+  const int threads = omp_get_max_threads();
+  if (!export_path.empty()) {
+    omp_set_num_threads(threads);
+    const PaperSim sim = dense_packing(paper);
+    write_lammps_data(sim, export_path);
+    std::printf("wrote %zu grains to %s (dt = %.6g s)\n", sim.particles().size(),
+                export_path.c_str(), paper.dt);
+    return 0;
+  }
+  std::printf(
+      "granflow bench: paper law (k_n = %.3g N m^-3/2, kappa_n = %.3g, kappa_t = %.3g, "
+      "mu = %.2g), dt = %.4g s, %d threads available\n",
+      paper.scene.k_n, paper.scene.kappa_n, paper.scene.kappa_t, paper.scene.mu, paper.dt, threads);
+  auto measure = [&](auto make, const char* name) {
+    omp_set_num_threads(1);
+    auto a = make();
+    const Timing one = time_steps(a, steps);
+    omp_set_num_threads(threads);
+    auto b = make();
+    const Timing all = time_steps(b, steps);
+    report(name, b.particles().size(), one, all, threads);
+  };
+  if (which == "all" || which == "dense")
+    measure([&] { return dense_packing(paper); }, "dense packing");
+  if (which == "all" || which == "dilute") {
+    // The channel after 0.3 s of the paper's inflow at v0 = 0 (exit 18 mm): a dilute stream.
+    auto make = [&] {
+      const Channel<2> ch = build_channel<2>(0.06, 0.3, 0.018, 0.0);
+      PaperSim sim = paper.make(ch);
+      Inflow<2>::Config ic;
+      ic.rate_per_s = 3000;
+      ic.band_lo = Vec<2>(0, 0.28);
+      ic.band_hi = Vec<2>(0.06, 0.3);
+      Inflow<2> inflow(ic, paper.grain, 1);
+      double e = 0;
+      sim.prime();
+      const auto pass_every = static_cast<std::int64_t>(1e-5 / paper.dt);
+      for (std::int64_t k = 1; sim.time() < 0.3; ++k) {
+        sim.step();
+        if (k % pass_every == 0) inflow.pass(sim, sim.time(), 0, e, Vec<2>::Zero());
+      }
+      return sim;
+    };
+    measure(make, "dilute inflow (0.3 s)");
+  }
+  if (which == "all" || which == "scaling") {
+    for (std::size_t n = 1000; n <= max_n; n *= 10) {
+      const double w = std::sqrt(static_cast<double>(n)) * 2.2e-3;  // about square
+      auto make = [&] {
+        const Channel<2> ch = build_channel<2>(w, 2 * w, 0.0, 0.0);
+        PaperSim sim = paper.make(ch);
+        fill_hex(sim, paper, n, w);
+        sim.prime();
+        for (int k = 0; k < 200; ++k) sim.step();
+        return sim;
+      };
+      const std::int64_t saved = steps;
+      steps = std::max<std::int64_t>(20, static_cast<std::int64_t>(2e7 / n));
+      measure(make, "hex packing, wide box");
+      steps = saved;
+    }
+  }
+  return 0;
+}
+
 }  // namespace granflow::app

@@ -39,6 +39,8 @@ class NeighbourList {
   std::vector<std::uint32_t> wall_begin, wall_entry;
 
   std::size_t builds() const { return builds_; }
+  // Positions at the last build (the rebuild criterion measures displacements from them).
+  const std::vector<Vec<D>>& reference_positions() const { return x_at_build_; }
 
   // Re-orders `p` spatially (if reorder) and rebuilds all lists. Returns the permutation applied
   // (new slot k holds old slot order[k]).

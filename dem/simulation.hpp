@@ -85,27 +85,37 @@ class Simulation {
   // setting particles by hand).
   void prime() {
     rebuild();
-    const double h = 0.0;
-    compute_forces(h);
+    predict_velocities(0.0);
+    pair_forces();
+    sum_forces_and_kick(0.0);
   }
 
+  // One velocity-Verlet step: half kick + drift (with the predicted velocities and the largest
+  // displacement in the same pass), neighbour check, pair forces, then per-particle sums with the
+  // second half kick. Two parallel regions per step.
   void step() {
     const double dt = cfg_.dt_s, h = 0.5 * dt;
     const std::size_t n = p_.size();
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-    for (std::size_t i = 0; i < n; ++i) {
-      p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-      p_.w[i] += (h * p_.inv_inertia[i]) * p_.tau[i];
-      p_.x[i] += dt * p_.v[i];
+    const bool dirty = lists_dirty_ || n != nl_.reference_positions().size();
+    if (vp_.size() != n) {
+      vp_.resize(n);
+      if constexpr (Tangential::has_force) wp_.resize(n);
     }
     ++step_;
     time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;  // no drift from summing dt
-    if (lists_dirty_ || nl_.needs_rebuild(p_)) rebuild();
-    compute_forces(h);
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-    for (std::size_t i = 0; i < n; ++i) {
-      p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-      p_.w[i] += (h * p_.inv_inertia[i]) * p_.tau[i];
+    const double limit2 = 0.25 * nl_.skin() * nl_.skin();
+    double max_disp2 = 0.0;
+    // One parallel region per step; the rare rebuild runs on one thread between the loops.
+#pragma omp parallel if (n >= kParallelThreshold)
+    {
+      drift(dt, h, dirty, max_disp2);
+#pragma omp single
+      if (dirty || max_disp2 > limit2) {
+        rebuild();
+        predict_velocities(h);
+      }
+      pair_forces();
+      sum_forces_and_kick(h);
     }
   }
 
@@ -299,16 +309,36 @@ class Simulation {
     p_id_at_build_ = p_.id;
   }
 
-  void compute_forces(double h) {
+  // Velocities at the force evaluation: v_{n+1/2} + (dt/2) a_n = v_n + dt a_n (h = dt/2).
+  // Orphaned loops: inside step()'s parallel region they are shared among the threads, called
+  // outside one (prime(), after a rebuild) they run on the calling thread.
+  void drift(double dt, double h, bool dirty, double& max_disp2) {
     const std::size_t n = p_.size();
-    // Predicted velocities v_n + dt a_n (see the header comment); h = dt/2.
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+    const Vec<D>* ref = nl_.reference_positions().data();
+#pragma omp for schedule(static) reduction(max : max_disp2)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec<D> dv = (h * p_.inv_mass[i]) * p_.f[i];
+      p_.v[i] += dv;
+      p_.x[i] += dt * p_.v[i];
+      vp_[i] = p_.v[i] + dv;
+      const Spin<D> dw = (h * p_.inv_inertia[i]) * p_.tau[i];
+      p_.w[i] += dw;
+      if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + dw;
+      if (!dirty) max_disp2 = std::max(max_disp2, (p_.x[i] - ref[i]).squaredNorm());
+    }
+  }
+
+  void predict_velocities(double h) {
+    const std::size_t n = p_.size();
     for (std::size_t i = 0; i < n; ++i) {
       vp_[i] = p_.v[i] + (h * p_.inv_mass[i]) * p_.f[i];
       if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + (h * p_.inv_inertia[i]) * p_.tau[i];
     }
+  }
+
+  void pair_forces() {
     const std::size_t np = nl_.first.size();
-#pragma omp parallel for schedule(static) if (np >= kParallelThreshold)
+#pragma omp for schedule(static)
     for (std::size_t q = 0; q < np; ++q) {
       const std::uint32_t i = nl_.first[q], j = nl_.second[q];
       const Vec<D> d = p_.x[i] - p_.x[j];
@@ -321,11 +351,18 @@ class Simulation {
         continue;
       }
       const double r = std::sqrt(r2);
-      const Vec<D> nrm = d / r;
+      const Vec<D> nrm = d * (1.0 / r);
       const Vec<D> vrel = vp_[i] - vp_[j];
       const double fn = normal_.force(sum - r, -nrm.dot(vrel));
       Vec<D> f = fn * nrm;
-      if constexpr (Tangential::has_force) {
+      if constexpr (D == 2 && std::is_same_v<Tangential, ViscousCoulombTangential>) {
+        // In 2D the tangent is t = (-n_y, n_x) and v_t a scalar: no norm, no projection.
+        const Vec<2> t(-nrm.y(), nrm.x());
+        const double vt = vrel.dot(t) - (p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j]);
+        const double ft = -tangential_.factor(std::abs(vt), fn) * vt;
+        f += ft * t;
+        pair_spin_[q] = ft;  // n x (ft t) = ft
+      } else if constexpr (Tangential::has_force) {
         const Spin<D> arm = p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j];
         const Vec<D> vc = vrel - cross(arm, nrm);
         Vec<D> scratch;
@@ -337,8 +374,14 @@ class Simulation {
       }
       pair_force_[q] = f;
     }
+  }
+
+  // Per particle: its pairs in a fixed order, its walls, gravity; then the half kick with the
+  // new force (h = 0 only sets the forces).
+  void sum_forces_and_kick(double h) {
+    const std::size_t n = p_.size();
     const Vec<D> g = cfg_.gravity_m_s2;
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+#pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       Vec<D> f = g / p_.inv_mass[i];
       Spin<D> t = zero_spin<D>();
@@ -360,6 +403,8 @@ class Simulation {
       }
       p_.f[i] = f;
       p_.tau[i] = t;
+      p_.v[i] += (h * p_.inv_mass[i]) * f;
+      p_.w[i] += (h * p_.inv_inertia[i]) * t;
     }
   }
 
