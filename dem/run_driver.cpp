@@ -239,8 +239,12 @@ class Runner {
     const auto& p = sim_.particles();
     for (std::size_t i = 0; i < p.size(); ++i) {
       const Vec<D>& x = p.x[i];
-      bool out = x[0] < channel_.lo[0] || x[0] > channel_.hi[0] || x[1] > channel_.hi[1];
-      if constexpr (D == 3) out = out || x[2] < channel_.lo[2] || x[2] > channel_.hi[2];
+      // Below the exit plane a grain has left through the exit and is no longer confined.
+      bool out = x[1] > channel_.hi[1];
+      if (x[1] >= channel_.lo[1]) {
+        out = out || x[0] < channel_.lo[0] || x[0] > channel_.hi[0];
+        if constexpr (D == 3) out = out || x[2] < channel_.lo[2] || x[2] > channel_.hi[2];
+      }
       if (out) {
         std::ostringstream o;
         o << "grain id " << p.id[i] << " crossed a wall: centre at (";

@@ -22,3 +22,4 @@ add_test(NAME h5py_reads_trajectory
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_h5md.py $<TARGET_FILE:granflow>
                  ${CMAKE_CURRENT_BINARY_DIR}/h5py_check)
 set_tests_properties(h5py_reads_trajectory PROPERTIES LABELS scene)
+granflow_test(test_history unit)

@@ -152,3 +152,19 @@ TEST(ChannelRun, GuardStopsUnstableRunAndKeepsFile) {
   H5Fclose(f);
   std::filesystem::remove(file);
 }
+
+TEST(ChannelRun, GuardStopsOnExcessiveOverlap) {
+  // Stiffness softened 1e5 times: overlaps grow 1e5^(2/5) = 100 times, to tens of percent of R.
+  // The set-up check passes (dt scales with the contact time); the overlap guard must stop the run.
+  const std::string file = temp_path("overlap.h5");
+  RunOptions ro;
+  ro.progress = false;
+  const RunSummary r =
+      run_scene(scene_from_text("", {"contact.stiffness_scale=1e5", "output.file=" + file,
+                                     "run.duration_s=0.5", "run.progress_interval_s=0"}),
+                ro);
+  EXPECT_TRUE(r.stopped_by_guard) << r.status;
+  EXPECT_NE(r.status.find("guard.max_overlap_fraction"), std::string::npos) << r.status;
+  EXPECT_GT(r.max_overlap_over_radius, 0.05);
+  std::filesystem::remove(file);
+}
