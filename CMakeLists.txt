@@ -30,6 +30,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
 add_subdirectory(dem)
+add_subdirectory(theory)
 add_subdirectory(apps)
 
 include(CTest)

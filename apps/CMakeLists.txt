@@ -2,6 +2,7 @@ add_executable(granflow
   main.cpp
   cmd_run.cpp
   cmd_bench.cpp
+  cmd_fit.cpp
 )
-target_link_libraries(granflow PRIVATE granflow_dem)
+target_link_libraries(granflow PRIVATE granflow_dem granflow_theory)
 target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})

@@ -258,8 +258,7 @@ class Simulation {
     if constexpr (Tangential::has_history) save_history(old_pairs, old_walls);
     nl_.build(p_, walls_, true);
     const std::size_t np = nl_.first.size();
-    pair_force_.resize(np);
-    if constexpr (Tangential::has_force) pair_spin_.resize(np);
+    pair_.resize(np);
     if constexpr (Tangential::has_history) restore_history(old_pairs, old_walls);
     vp_.resize(p_.size());
     if constexpr (Tangential::has_force) wp_.resize(p_.size());
@@ -345,8 +344,7 @@ class Simulation {
       const double sum = p_.radius[i] + p_.radius[j];
       const double r2 = d.squaredNorm();
       if (r2 >= sum * sum) {
-        pair_force_[q].setZero();
-        if constexpr (Tangential::has_force) pair_spin_[q] = zero_spin<D>();
+        pair_[q] = PairResult{};
         if constexpr (Tangential::has_history) pair_hist_[q].setZero();
         continue;
       }
@@ -361,7 +359,7 @@ class Simulation {
         const double vt = vrel.dot(t) - (p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j]);
         const double ft = -tangential_.factor(std::abs(vt), fn) * vt;
         f += ft * t;
-        pair_spin_[q] = ft;  // n x (ft t) = ft
+        pair_[q].spin = ft;  // n x (ft t) = ft
       } else if constexpr (Tangential::has_force) {
         const Spin<D> arm = p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j];
         const Vec<D> vc = vrel - cross(arm, nrm);
@@ -370,9 +368,9 @@ class Simulation {
         if constexpr (Tangential::has_history) hist = &pair_hist_[q];
         const Vec<D> ft = tangential_force(vc, nrm, fn, hist);
         f += ft;
-        pair_spin_[q] = cross(nrm, ft);
+        pair_[q].spin = cross(nrm, ft);
       }
-      pair_force_[q] = f;
+      pair_[q].force = f;
     }
   }
 
@@ -384,17 +382,19 @@ class Simulation {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       Vec<D> f = g / p_.inv_mass[i];
-      Spin<D> t = zero_spin<D>();
-      const double ri = p_.radius[i];
+      Spin<D> spin_sum = zero_spin<D>();
       for (auto k = nl_.incident_begin[i]; k < nl_.incident_begin[i + 1]; ++k) {
-        const std::uint32_t e = nl_.incident[k], q = e >> 1;
+        const std::uint32_t e = nl_.incident[k];
+        const PairResult& r = pair_[e >> 1];
         if (e & 1u) {
-          f -= pair_force_[q];
+          f -= r.force;
         } else {
-          f += pair_force_[q];
+          f += r.force;
         }
-        if constexpr (Tangential::has_force) t += -ri * pair_spin_[q];
+        if constexpr (Tangential::has_force) spin_sum += r.spin;
       }
+      // Both bodies of a pair feel the torque -R (n x F_t) (physics.md 1.1).
+      Spin<D> t = -p_.radius[i] * spin_sum;
       for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e) {
         const WallContact c = wall_contact(i, e);
         f += c.force;
@@ -419,8 +419,17 @@ class Simulation {
   bool lists_dirty_ = true;
   std::vector<Vec<D>> vp_;
   std::vector<Spin<D>> wp_;
-  std::vector<Vec<D>> pair_force_;
-  std::vector<Spin<D>> pair_spin_;             // n x F_t per pair; only with tangential force
+  // Per pair: the force on the first particle and n x F_t (only with tangential force), in one
+  // record so the per-particle sum reads one stream.
+  struct PairWithSpin {
+    Vec<D> force = Vec<D>::Zero();
+    Spin<D> spin = zero_spin<D>();
+  };
+  struct PairOnlyForce {
+    Vec<D> force = Vec<D>::Zero();
+  };
+  using PairResult = std::conditional_t<Tangential::has_force, PairWithSpin, PairOnlyForce>;
+  std::vector<PairResult> pair_;
   std::vector<Vec<D>> pair_hist_, wall_hist_;  // only with history
   std::vector<std::int64_t> p_id_at_build_;    // only with history
 };

@@ -23,3 +23,7 @@ add_test(NAME h5py_reads_trajectory
                  ${CMAKE_CURRENT_BINARY_DIR}/h5py_check)
 set_tests_properties(h5py_reads_trajectory PROPERTIES LABELS scene)
 granflow_test(test_history unit)
+granflow_test(test_pour physics)
+granflow_test(test_theory unit)
+target_link_libraries(test_theory PRIVATE granflow_theory)
+granflow_test(test_inflow unit)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -82,4 +83,62 @@ TEST(Cli, UnknownCommand) {
   const Result r = run("frobnicate");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("unknown command"), std::string::npos);
+}
+
+TEST(Cli, FitBeverlooFromTable) {
+  // Exact 2D Beverloo data, C = 1.1, k = 1.5, d = 2 mm, n = 2.6e5 /m^2.
+  const std::string csv = tmp("beverloo.csv");
+  {
+    std::ofstream o(csv);
+    o.precision(17);
+    o << "D_m,Q\n";
+    for (double d = 0.006; d < 0.0301; d += 0.004)
+      o << d << "," << 1.1 * 2.6e5 * std::sqrt(9.8) * std::pow(d - 0.003, 1.5) << "\n";
+  }
+  Result r = run("fit beverloo " + csv + " --number-density 2.6e5 --json");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"C\": {\"value\": 1.1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"k\": {\"value\": 1.5"), std::string::npos) << r.output;
+  r = run("fit beverloo " + csv);  // no density given
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--number-density"), std::string::npos) << r.output;
+  {
+    std::ofstream o(csv);
+    o << "D_m,Q\n0.01,100\n0.02,x\n";
+  }
+  r = run("fit beverloo " + csv + " --number-density 2.6e5");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("row 3, column 'Q'"), std::string::npos) << r.output;
+  {
+    std::ofstream o(csv);
+    o << "D_m,Q\n0.01,100\n0.02,300\n";
+  }
+  r = run("fit beverloo " + csv + " --number-density 2.6e5");
+  EXPECT_EQ(r.code, 4);
+  EXPECT_NE(r.output.find("too few points"), std::string::npos) << r.output;
+  std::filesystem::remove(csv);
+}
+
+TEST(Cli, PredictCritical) {
+  const Result slow = run("predict critical --inflow 3000 --speed 2.42 --json");
+  const Result fast = run("predict critical --inflow 3000 --speed 4.68 --json");
+  ASSERT_EQ(slow.code, 0) << slow.output;
+  ASSERT_EQ(fast.code, 0) << fast.output;
+  auto dc = [](const std::string& s) {
+    const auto k = s.find("\"critical_exit_m\": ");
+    return std::stod(s.substr(k + 19));
+  };
+  EXPECT_LT(dc(fast.output), dc(slow.output));  // faster grains, smaller d_c
+  EXPECT_EQ(run("predict critical --inflow -1 --speed 2").code, 2);
+}
+
+TEST(Cli, InflowShortfallIsReported) {
+  const std::string out = tmp("crowded.h5");
+  const Result r = run("run -q -o " + out +
+                       " --set inflow.rate_per_s=200000 --set inflow.band_height_m=0.004"
+                       " --set run.duration_s=0.003 --set contact.stiffness_scale=100");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: inflow"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("queued"), std::string::npos) << r.output;
+  std::filesystem::remove(out);
 }

@@ -1,0 +1,241 @@
+// granflow fit beverloo|mankoc|hou TABLE.csv ...   and   granflow predict critical ...
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "apps/subcommands.hpp"
+#include "theory/beverloo.hpp"
+#include "theory/hou_scaling.hpp"
+#include "theory/pile_model.hpp"
+#include "theory/table.hpp"
+
+namespace po = boost::program_options;
+using namespace granflow::theory;
+
+namespace granflow::app {
+
+namespace {
+
+void print_fit(const FitResult& r, bool json, std::ostream& out) {
+  if (json) {
+    out << "{\"model\": \"" << r.model << "\", \"parameters\": {";
+    for (std::size_t k = 0; k < r.values.size(); ++k)
+      out << (k ? ", " : "") << "\"" << r.names[k] << "\": {\"value\": " << r.values[k]
+          << ", \"error\": " << r.errors[k] << "}";
+    out << "}, \"correlation\": [";
+    for (std::size_t a = 0; a < r.correlation.size(); ++a) {
+      out << (a ? ", " : "") << "[";
+      for (std::size_t b = 0; b < r.correlation.size(); ++b)
+        out << (b ? ", " : "") << r.correlation[a][b];
+      out << "]";
+    }
+    out << "], \"chi2\": " << r.chi2 << ", \"dof\": " << r.dof
+        << ", \"chi2_per_dof\": " << r.chi2_per_dof
+        << ", \"weighted\": " << (r.weighted ? "true" : "false") << ", \"aic\": " << r.aic
+        << ", \"bic\": " << r.bic << ", \"loo_rms\": " << r.loo_rms << ", \"residuals\": [";
+    for (std::size_t i = 0; i < r.residuals.size(); ++i) out << (i ? ", " : "") << r.residuals[i];
+    out << "]}\n";
+    return;
+  }
+  out << "model: " << r.model
+      << (r.weighted ? " (weighted by the sigma column)"
+                     : " (unweighted; errors scaled by sqrt(chi2/dof))")
+      << "\n";
+  for (std::size_t k = 0; k < r.values.size(); ++k) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  %-4s = %-14.8g +- %.3g\n", r.names[k].c_str(), r.values[k],
+                  r.errors[k]);
+    out << line;
+  }
+  if (r.values.size() > 1) {
+    out << "  correlation:";
+    for (std::size_t a = 0; a < r.correlation.size(); ++a)
+      for (std::size_t b = a + 1; b < r.correlation.size(); ++b)
+        out << " " << r.names[a] << "-" << r.names[b] << " " << r.correlation[a][b];
+    out << "\n";
+  }
+  char line[200];
+  std::snprintf(line, sizeof line,
+                "  chi2/dof = %.4g (dof %d)   AIC %.4g   BIC %.4g   leave-one-out rms %.4g\n",
+                r.chi2_per_dof, r.dof, r.aic, r.bic, r.loo_rms);
+  out << line << "  residuals:";
+  for (double e : r.residuals) out << " " << e;
+  out << "\n";
+}
+
+std::vector<double> optional_column(const Table& t, const std::string& name) {
+  return t.has(name) ? t.column(name) : std::vector<double>{};
+}
+
+}  // namespace
+
+int cmd_fit(int argc, char** argv) {
+  po::options_description opts("granflow fit options");
+  std::string exit_col, rate_col, sigma_col, form;
+  double grain = 0, number_density = 0, density = 0, g = 9.8;
+  int dim = 2;
+  opts.add_options()("help,h", "this help")("model", po::value<std::string>(),
+                                            "beverloo | mankoc | hou")(
+      "table", po::value<std::string>(), "CSV table with a header row")(
+      "dim", po::value<int>(&dim)->default_value(2), "2 (exponent 3/2) or 3 (exponent 5/2)")(
+      "grain-diameter", po::value<double>(&grain)->default_value(2e-3), "grain diameter d, m")(
+      "number-density", po::value<double>(&number_density),
+      "grains per m^2 (2D) or m^3 (3D) of the dense packing: fit a number rate")(
+      "density", po::value<double>(&density),
+      "bulk density, kg/m^2 (2D) or kg/m^3: fit a mass rate")(
+      "gravity", po::value<double>(&g)->default_value(9.8), "g, m/s^2 (paper: 9.8)")(
+      "free-exponent", "fit the Beverloo exponent too")(
+      "exit-column", po::value<std::string>(&exit_col)->default_value("D_m"),
+      "exit size column, m")("rate-column", po::value<std::string>(&rate_col)->default_value("Q"),
+                             "rate column")(
+      "sigma-column", po::value<std::string>(&sigma_col)->default_value("sigma_Q"),
+      "standard errors of the rate (optional column)")(
+      "form", po::value<std::string>(&form)->default_value("power"),
+      "hou: power | power_offset | saturating | all")(
+      "compare", "beverloo/mankoc: fit both and compare AIC, BIC and leave-one-out error")(
+      "json", "machine-readable output");
+  po::positional_options_description pos;
+  pos.add("model", 1).add("table", 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "granflow fit: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help") || !vm.count("model") || !vm.count("table")) {
+    std::cout
+        << "usage: granflow fit beverloo|mankoc|hou TABLE.csv [options]\n"
+        << "  beverloo/mankoc columns: D_m, Q [, sigma_Q];  hou columns: D_m, d_m, W_m, Qc\n\n"
+        << opts;
+    return vm.count("help") ? 0 : 2;
+  }
+  const std::string model = vm["model"].as<std::string>();
+  const bool json = vm.count("json");
+  try {
+    const Table t = read_csv(vm["table"].as<std::string>());
+    if (model == "hou") {
+      std::vector<HouPoint> pts;
+      const auto &e = t.column("D_m"), &d = t.column("d_m"), &w = t.column("W_m"),
+                 &q = t.column("Qc");
+      for (std::size_t i = 0; i < t.rows(); ++i) pts.push_back({e[i], d[i], w[i], q[i]});
+      const std::vector<std::string> forms =
+          form == "all" ? hou_forms() : std::vector<std::string>{form};
+      for (const auto& f : forms) {
+        const CollapseResult r = fit_hou(f, pts);
+        print_fit(r.fit, json, std::cout);
+        if (!json) {
+          std::cout << "  collapse: rms relative residual " << r.rms_relative << " overall;";
+          for (const auto& [k, v] : r.group_rms_relative) std::cout << " " << k << ": " << v << ";";
+          std::cout << "\n";
+        }
+      }
+      return 0;
+    }
+    if (model != "beverloo" && model != "mankoc") {
+      std::cerr << "granflow fit: unknown model '" << model << "'; allowed: beverloo|mankoc|hou\n";
+      return 2;
+    }
+    if ((number_density > 0) == (density > 0)) {
+      std::cerr << "granflow fit: give exactly one of --number-density (grains per m^" << dim
+                << ", > 0) or --density (kg per m^" << dim << ", > 0)\n";
+      return 2;
+    }
+    if (dim != 2 && dim != 3) {
+      std::cerr << "granflow fit: --dim " << dim << " out of range; allowed: 2 or 3\n";
+      return 2;
+    }
+    if (!(grain > 0)) {
+      std::cerr << "granflow fit: --grain-diameter " << grain << " must be > 0 m\n";
+      return 2;
+    }
+    DischargeSetup s;
+    s.dimension = dim;
+    s.grain_diameter_m = grain;
+    s.prefactor = (number_density > 0 ? number_density : density) * std::sqrt(g);
+    s.free_exponent = vm.count("free-exponent");
+    const auto& x = t.column(exit_col);
+    const auto& y = t.column(rate_col);
+    const auto sigma = optional_column(t, sigma_col);
+    if (model == "beverloo" || vm.count("compare"))
+      print_fit(fit_beverloo(s, x, y, sigma), json, std::cout);
+    if (model == "mankoc" || vm.count("compare"))
+      print_fit(fit_mankoc(s, x, y, sigma), json, std::cout);
+    return 0;
+  } catch (const TableError& e) {
+    std::cerr << "granflow fit: bad table: " << e.what() << "\n";
+    return 2;
+  } catch (const FitRefused& e) {
+    std::cerr << "granflow fit: refused: " << e.what() << "\n";
+    return 4;
+  }
+}
+
+int cmd_predict(int argc, char** argv) {
+  po::options_description opts(
+      "granflow predict critical options (pile-height model, theory/pile_model.hpp)");
+  PileParameters p;
+  double inflow = 3000, speed = 0, d_lo = 2.5e-3, d_hi = 0.059;
+  opts.add_options()("help,h", "this help")("what", po::value<std::string>(), "critical")(
+      "inflow", po::value<double>(&inflow)->default_value(3000),
+      "inflow Q_in, grains/s (paper: 3000)")(
+      "speed", po::value<double>(&speed),
+      "arrival speed at the exit, m/s (paper: sqrt(v0^2 + 2 g L))")(
+      "n-sat", po::value<double>(&p.n_sat_per_m2)->default_value(p.n_sat_per_m2),
+      "saturated exit number density, 1/m^2 (default: Hou's packing 0.65 for d = 2 mm)")(
+      "h-n", po::value<double>(&p.h_n_m)->default_value(p.h_n_m), "density build-up height, m")(
+      "a", po::value<double>(&p.a)->default_value(p.a),
+      "fraction of the arrival speed at the exit")(
+      "h-u", po::value<double>(&p.h_u_m)->default_value(p.h_u_m), "speed decay height, m")(
+      "c", po::value<double>(&p.c)->default_value(p.c), "exit speed floor sqrt(c g D)")(
+      "s", po::value<double>(&p.s)->default_value(p.s),
+      "fluctuation fraction of the arrival speed")(
+      "h-s", po::value<double>(&p.h_s_m)->default_value(p.h_s_m), "fluctuation decay height, m")(
+      "d-min", po::value<double>(&d_lo)->default_value(d_lo), "search bracket, m")(
+      "d-max", po::value<double>(&d_hi)->default_value(d_hi), "search bracket, m")("json",
+                                                                                   "JSON output");
+  po::positional_options_description pos;
+  pos.add("what", 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "granflow predict: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help") || !vm.count("what") || vm["what"].as<std::string>() != "critical" ||
+      !vm.count("speed")) {
+    std::cout << "usage: granflow predict critical --inflow Q --speed V [model parameters]\n\n"
+              << opts;
+    return vm.count("help") ? 0 : 2;
+  }
+  if (!(inflow > 0) || !(speed >= 0) || !(d_lo > 0 && d_hi > d_lo)) {
+    std::cerr << "granflow predict: need --inflow > 0, --speed >= 0 and 0 < --d-min < --d-max\n";
+    return 2;
+  }
+  try {
+    const double dc = critical_exit_size(p, inflow, speed, d_lo, d_hi);
+    const FluxMaximum m = max_dilute_flux(p, dc, speed);
+    if (vm.count("json")) {
+      std::printf(
+          "{\"inflow_per_s\": %.10g, \"arrival_speed_m_s\": %.10g, \"critical_exit_m\": %.10g, "
+          "\"pile_height_at_max_m\": %.10g}\n",
+          inflow, speed, dc, m.h_at_max_m);
+    } else {
+      std::printf(
+          "critical exit size d_c = %.4f mm for Q_in = %.0f grains/s at arrival speed %.3g m/s\n"
+          "(at d_c the dilute flux peaks at pile height %.2f mm; below d_c the flow turns dense)\n",
+          dc * 1e3, inflow, speed, m.h_at_max_m * 1e3);
+    }
+    return 0;
+  } catch (const std::domain_error& e) {
+    std::cerr << "granflow predict: " << e.what() << "\n";
+    return 4;
+  }
+}
+
+}  // namespace granflow::app

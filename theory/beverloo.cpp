@@ -1,0 +1,126 @@
+#include "theory/beverloo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace granflow::theory {
+
+double beverloo_exponent(int dimension) {
+  return dimension == 3 ? 2.5 : 1.5;
+}
+
+Model beverloo_model(const DischargeSetup& s) {
+  const double a = s.prefactor, d = s.grain_diameter_m, p_fixed = beverloo_exponent(s.dimension);
+  const bool free = s.free_exponent;
+  Model m;
+  m.name = free ? "beverloo (free exponent)" : "beverloo";
+  m.parameter_names =
+      free ? std::vector<std::string>{"C", "k", "p"} : std::vector<std::string>{"C", "k"};
+  m.value = [=](double x, const std::vector<double>& p) {
+    const double gap = x - p[1] * d;
+    if (gap <= 0) return 0.0;
+    return p[0] * a * std::pow(gap, free ? p[2] : p_fixed);
+  };
+  m.gradient = [=](double x, const std::vector<double>& p, std::vector<double>& g) {
+    const double e = free ? p[2] : p_fixed;
+    const double gap = x - p[1] * d;
+    if (gap <= 0) {
+      std::fill(g.begin(), g.end(), 0.0);
+      return;
+    }
+    const double q = a * std::pow(gap, e);
+    g[0] = q;
+    g[1] = -p[0] * a * e * d * std::pow(gap, e - 1);
+    if (free) g[2] = p[0] * q * std::log(gap);
+  };
+  return m;
+}
+
+Model mankoc_model(const DischargeSetup& s) {
+  const double a = s.prefactor, d = s.grain_diameter_m, e = beverloo_exponent(s.dimension);
+  Model m;
+  m.name = "mankoc";
+  m.parameter_names = {"C", "b"};
+  m.value = [=](double x, const std::vector<double>& p) {
+    const double gap = x - d;
+    if (gap <= 0) return 0.0;
+    return p[0] * a * std::pow(gap, e) * (1 - 0.5 * std::exp(-p[1] * gap / d));
+  };
+  return m;
+}
+
+namespace {
+
+void check_table(const std::vector<double>& x, const std::vector<double>& y) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!(x[i] > 0)) {
+      std::ostringstream o;
+      o << "row " << i + 1 << ": exit size " << x[i] << " m is not positive";
+      throw FitRefused(o.str());
+    }
+    if (!(y[i] > 0)) {
+      std::ostringstream o;
+      o << "row " << i + 1 << ": rate " << y[i] << " is not positive (a blocked exit is not on "
+        << "the dense branch)";
+      throw FitRefused(o.str());
+    }
+  }
+}
+
+}  // namespace
+
+FitResult fit_beverloo(const DischargeSetup& s, const std::vector<double>& x,
+                       const std::vector<double>& y, const std::vector<double>& sigma) {
+  check_table(x, y);
+  const std::size_t np = s.free_exponent ? 3 : 2;
+  if (x.size() <= np)
+    throw FitRefused("too few points: " + std::to_string(x.size()) + " for " + std::to_string(np) +
+                     " parameters");
+  const double e = beverloo_exponent(s.dimension);
+  // Start: straight line through (D, Q^{1/p}) by least squares.
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = static_cast<double>(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double t = std::pow(y[i], 1.0 / e);
+    sx += x[i];
+    sy += t;
+    sxx += x[i] * x[i];
+    sxy += x[i] * t;
+  }
+  const double den = n * sxx - sx * sx;
+  if (!(den > 1e-12 * n * sxx))
+    throw FitRefused("all exit sizes are equal: the law cannot be fitted");
+  const double slope = (n * sxy - sx * sy) / den, icpt = (sy - slope * sx) / n;
+  if (!(slope > 0))
+    throw FitRefused("the rate does not grow with the exit size: not a Beverloo branch");
+  const double c0 = std::pow(slope, e) / s.prefactor, k0 = -icpt / (slope * s.grain_diameter_m);
+  std::vector<double> start{c0, k0};
+  if (s.free_exponent) start.push_back(e);
+  const double dmin = *std::min_element(x.begin(), x.end());
+  FitResult r = fit(beverloo_model(s), x, y, sigma, start);
+  const double kd = r.values[1] * s.grain_diameter_m;
+  if (dmin <= kd) {
+    std::ostringstream o;
+    o << "the smallest exit D = " << dmin << " m is not above k d = " << kd
+      << " m: those points are not on the Beverloo branch; drop them or fit a form with "
+         "small-orifice corrections (mankoc)";
+    throw FitRefused(o.str());
+  }
+  return r;
+}
+
+FitResult fit_mankoc(const DischargeSetup& s, const std::vector<double>& x,
+                     const std::vector<double>& y, const std::vector<double>& sigma) {
+  check_table(x, y);
+  for (double xi : x)
+    if (xi <= s.grain_diameter_m)
+      throw FitRefused("an exit no wider than a grain (D <= d) is outside the Mankoc form");
+  // Start from the large-orifice limit: C from the largest exit, b = 0.05 (physics.md 3).
+  const auto imax = static_cast<std::size_t>(std::max_element(x.begin(), x.end()) - x.begin());
+  const double gap = x[imax] - s.grain_diameter_m;
+  const double c0 = y[imax] / (s.prefactor * std::pow(gap, beverloo_exponent(s.dimension)));
+  return fit(mankoc_model(s), x, y, sigma, {c0, 0.05});
+}
+
+}  // namespace granflow::theory

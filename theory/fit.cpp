@@ -1,0 +1,158 @@
+#include "theory/fit.hpp"
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_matrix.h>
+#include <gsl/gsl_multifit_nlinear.h>
+#include <gsl/gsl_vector.h>
+
+#include <cmath>
+#include <memory>
+
+namespace granflow::theory {
+
+namespace {
+
+struct Data {
+  const Model* model;
+  const std::vector<double>* x;
+  const std::vector<double>* y;
+  const std::vector<double>* sigma;
+  std::vector<double> p, grad;
+};
+
+std::vector<double> to_vector(const gsl_vector* v) {
+  std::vector<double> out(v->size);
+  for (std::size_t k = 0; k < v->size; ++k) out[k] = gsl_vector_get(v, k);
+  return out;
+}
+
+int residual_f(const gsl_vector* p, void* ctx, gsl_vector* r) {
+  auto* d = static_cast<Data*>(ctx);
+  d->p = to_vector(p);
+  for (std::size_t i = 0; i < d->x->size(); ++i) {
+    const double s = d->sigma->empty() ? 1.0 : (*d->sigma)[i];
+    const double v = d->model->value((*d->x)[i], d->p);
+    if (!std::isfinite(v)) return GSL_EDOM;
+    gsl_vector_set(r, i, (v - (*d->y)[i]) / s);
+  }
+  return GSL_SUCCESS;
+}
+
+int residual_df(const gsl_vector* p, void* ctx, gsl_matrix* J) {
+  auto* d = static_cast<Data*>(ctx);
+  d->p = to_vector(p);
+  d->grad.assign(d->p.size(), 0.0);
+  for (std::size_t i = 0; i < d->x->size(); ++i) {
+    const double s = d->sigma->empty() ? 1.0 : (*d->sigma)[i];
+    d->model->gradient((*d->x)[i], d->p, d->grad);
+    for (std::size_t k = 0; k < d->p.size(); ++k) gsl_matrix_set(J, i, k, d->grad[k] / s);
+  }
+  return GSL_SUCCESS;
+}
+
+struct Core {
+  std::vector<double> values;
+  std::vector<std::vector<double>> covariance;
+  double chi2;
+  int iterations;
+};
+
+Core solve(const Model& m, const std::vector<double>& x, const std::vector<double>& y,
+           const std::vector<double>& sigma, const std::vector<double>& start, int max_iter) {
+  const std::size_t n = x.size(), np = start.size();
+  Data data{&m, &x, &y, &sigma, {}, {}};
+  gsl_multifit_nlinear_fdf fdf;
+  fdf.f = residual_f;
+  fdf.df = m.gradient ? residual_df : nullptr;
+  fdf.fvv = nullptr;
+  fdf.n = n;
+  fdf.p = np;
+  fdf.params = &data;
+  gsl_multifit_nlinear_parameters params = gsl_multifit_nlinear_default_parameters();
+  std::unique_ptr<gsl_multifit_nlinear_workspace, void (*)(gsl_multifit_nlinear_workspace*)> w(
+      gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, n, np),
+      gsl_multifit_nlinear_free);
+  gsl_vector_view p0 = gsl_vector_view_array(const_cast<double*>(start.data()), np);
+  gsl_error_handler_t* old = gsl_set_error_handler_off();
+  int status = gsl_multifit_nlinear_init(&p0.vector, &fdf, w.get());
+  int info = 0;
+  if (status == GSL_SUCCESS)
+    status = gsl_multifit_nlinear_driver(static_cast<std::size_t>(max_iter), 1e-15, 1e-15, 1e-15,
+                                         nullptr, nullptr, &info, w.get());
+  gsl_set_error_handler(old);
+  if (status != GSL_SUCCESS && status != GSL_EMAXITER)
+    throw FitRefused(std::string("the fit did not converge: ") + gsl_strerror(status));
+  Core c;
+  c.values = to_vector(gsl_multifit_nlinear_position(w.get()));
+  const gsl_vector* r = gsl_multifit_nlinear_residual(w.get());
+  gsl_blas_ddot(r, r, &c.chi2);
+  c.iterations = static_cast<int>(gsl_multifit_nlinear_niter(w.get()));
+  gsl_matrix* cov = gsl_matrix_alloc(np, np);
+  gsl_multifit_nlinear_covar(gsl_multifit_nlinear_jac(w.get()), 0.0, cov);
+  c.covariance.assign(np, std::vector<double>(np));
+  for (std::size_t a = 0; a < np; ++a)
+    for (std::size_t b = 0; b < np; ++b) c.covariance[a][b] = gsl_matrix_get(cov, a, b);
+  gsl_matrix_free(cov);
+  return c;
+}
+
+}  // namespace
+
+FitResult fit(const Model& m, const std::vector<double>& x, const std::vector<double>& y,
+              const std::vector<double>& sigma, std::vector<double> start, const FitOptions& opt) {
+  const std::size_t n = x.size(), np = start.size();
+  if (y.size() != n || (!sigma.empty() && sigma.size() != n))
+    throw FitRefused("x, y and sigma have different lengths");
+  if (n <= np)
+    throw FitRefused("too few points: " + std::to_string(n) + " for " + std::to_string(np) +
+                     " parameters (need at least " + std::to_string(np + 1) + ")");
+  for (double s : sigma)
+    if (!(s > 0)) throw FitRefused("every sigma must be positive");
+  const Core c = solve(m, x, y, sigma, start, opt.max_iterations);
+  FitResult r;
+  r.model = m.name;
+  r.names = m.parameter_names;
+  r.values = c.values;
+  r.chi2 = c.chi2;
+  r.dof = static_cast<int>(n - np);
+  r.chi2_per_dof = c.chi2 / r.dof;
+  r.weighted = !sigma.empty();
+  r.iterations = c.iterations;
+  const double scale = r.weighted ? 1.0 : r.chi2_per_dof;
+  r.errors.resize(np);
+  for (std::size_t a = 0; a < np; ++a) r.errors[a] = std::sqrt(c.covariance[a][a] * scale);
+  r.correlation.assign(np, std::vector<double>(np));
+  for (std::size_t a = 0; a < np; ++a)
+    for (std::size_t b = 0; b < np; ++b)
+      r.correlation[a][b] = c.covariance[a][b] / std::sqrt(c.covariance[a][a] * c.covariance[b][b]);
+  double rss = 0;
+  r.residuals.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    r.residuals[i] = y[i] - m.value(x[i], r.values);
+    rss += r.residuals[i] * r.residuals[i];
+  }
+  const double k = static_cast<double>(np), nn = static_cast<double>(n);
+  const double base = r.weighted ? r.chi2 : nn * std::log(std::max(rss, 1e-300) / nn);
+  r.aic = base + 2 * k;
+  r.bic = base + k * std::log(nn);
+  if (opt.leave_one_out && n > np + 1) {
+    double s2 = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<double> xs, ys, ss;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        xs.push_back(x[j]);
+        ys.push_back(y[j]);
+        if (!sigma.empty()) ss.push_back(sigma[j]);
+      }
+      const Core ci = solve(m, xs, ys, ss, r.values, opt.max_iterations);
+      const double e = y[i] - m.value(x[i], ci.values);
+      s2 += e * e;
+    }
+    r.loo_rms = std::sqrt(s2 / nn);
+  }
+  return r;
+}
+
+}  // namespace granflow::theory

@@ -1,0 +1,35 @@
+// Hou-style scaling of the critical inflow (Hou et al., PRL 91, 204301 (2003); physics.md 2): the
+// rescaled critical rate depends on lambda = (D/d) (D/(W - D)) alone (D exit, d grain, W channel).
+// The paper's functional form F(lambda) is not in our sources, so forms are offered and fitted:
+//   power:        Q_c = a lambda^b
+//   power_offset: Q_c = a lambda^b + c
+//   saturating:   Q_c = a (1 - exp(-lambda / l0))
+// and the collapse is measured: how well points from different (W, d) fall on one curve.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "theory/fit.hpp"
+
+namespace granflow::theory {
+
+double hou_lambda(double exit_m, double grain_m, double width_m);
+
+Model hou_model(const std::string& form);  // throws FitRefused for an unknown form
+std::vector<std::string> hou_forms();
+
+struct HouPoint {
+  double exit_m, grain_m, width_m, critical_rate;
+};
+
+struct CollapseResult {
+  FitResult fit;
+  // rms of relative residuals per (W, d) group, and over all points
+  std::vector<std::pair<std::string, double>> group_rms_relative;
+  double rms_relative = 0;
+};
+
+CollapseResult fit_hou(const std::string& form, const std::vector<HouPoint>& points);
+
+}  // namespace granflow::theory

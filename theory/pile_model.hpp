@@ -1,0 +1,56 @@
+// The paper's explanation made quantitative: in dilute flow the outflow Q(h) first rises with
+// the pile height h above the exit (more grains at the exit) and then falls (collisions in the
+// pile slow them), so it has a maximum Q_max(D, v_arr). An inflow above Q_max cannot be carried
+// dilutely: the flow turns dense. The critical exit size d_c(v_arr) is the root of
+// Q_max(D, v_arr) = Q_in.
+//
+// Q(h) is the 2D effusion flux of a gas with number density n, downward mean speed u and
+// per-component velocity variance sigma^2 at the exit (physics.md 4, item 4):
+//     Q = n D [u Phi(u/sigma) + sigma phi(u/sigma)]
+// with laws for n, u, sigma against h (own proposal, to be calibrated on coarse-grained fields):
+//     n(h)     = n_sat (1 - exp(-h/h_n))
+//     u(h)     = a v_arr exp(-h/h_u) + sqrt(c g D)          (arrival speed decays in the pile;
+//                                                            a floor from the Beverloo exit speed)
+//     sigma(h) = s v_arr exp(-h/h_s) + sigma_floor
+#pragma once
+
+#include <string>
+
+namespace granflow::theory {
+
+struct PileParameters {
+  double n_sat_per_m2 = 4 * 0.65 / (3.14159265358979 * 4e-6);  // Hou's exit packing 0.65, d = 2 mm
+  double h_n_m = 4e-3;  // pile height over which the exit density builds up
+  double a = 1.0;       // fraction of the arrival speed kept at the exit
+  double h_u_m = 6e-3;  // pile height over which the arrival speed is lost
+  double c = 1.0;       // exit-speed floor u_floor = sqrt(c g D)
+  double s = 0.3;       // fluctuation fraction of the arrival speed
+  double h_s_m = 6e-3;
+  double sigma_floor_m_s = 0.0;
+  double g_m_s2 = 9.8;
+};
+
+struct PileState {
+  double n_per_m2, u_m_s, sigma_m_s;
+};
+
+PileState pile_state(const PileParameters& p, double h_m, double exit_m, double arrival_m_s);
+// Number flux through the exit [grains/s] (2D: per unit depth folded into n [1/m^2]).
+double effusion_flux(double n_per_m2, double exit_m, double u_m_s, double sigma_m_s);
+double dilute_flux(const PileParameters& p, double h_m, double exit_m, double arrival_m_s);
+
+struct FluxMaximum {
+  double q_max_per_s;
+  double h_at_max_m;
+};
+// Maximum over h in (0, h_limit] (golden-section/Brent minimisation, GSL) after a coarse scan
+// that brackets the global maximum.
+FluxMaximum max_dilute_flux(const PileParameters& p, double exit_m, double arrival_m_s,
+                            double h_limit_m = 0.1);
+
+// Root of Q_max(D) = Q_in for D in [d_lo, d_hi] (GSL Brent). Throws std::domain_error naming the
+// bracket when Q_max - Q_in does not change sign in it.
+double critical_exit_size(const PileParameters& p, double inflow_per_s, double arrival_m_s,
+                          double d_lo_m, double d_hi_m);
+
+}  // namespace granflow::theory
