@@ -31,6 +31,7 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
 add_subdirectory(dem)
 add_subdirectory(theory)
+add_subdirectory(coarsegrain)
 add_subdirectory(apps)
 
 include(CTest)

@@ -244,6 +244,7 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_cap
             ang_);
   }
   element("radius", "m", H5T_NATIVE_DOUBLE, {0, cap}, {1, chunk_rows}, &nan, rad_);
+  element("mass", "kg", H5T_NATIVE_DOUBLE, {0, cap}, {1, chunk_rows}, &nan, mass_);
   element("id", "", H5T_NATIVE_INT64, {0, cap}, {1, chunk_rows}, &no_id, id_);
   H5Gclose(all);
   H5Gclose(particles);
@@ -275,7 +276,7 @@ H5mdWriter::~H5mdWriter() {
 void H5mdWriter::grow_capacity(std::size_t needed) {
   std::size_t cap = capacity_;
   while (cap < needed) cap *= 2;
-  for (hid_t d : {pos_, vel_, ang_, rad_, id_}) {
+  for (hid_t d : {pos_, vel_, ang_, rad_, mass_, id_}) {
     std::vector<hsize_t> dims = dims_of(d);
     dims[1] = cap;
     check(H5Dset_extent(d, dims.data()), "grow capacity");
@@ -292,6 +293,7 @@ void H5mdWriter::write_frame(const FrameData& f) {
   write_slab(vel_, H5T_NATIVE_DOUBLE, k, f.count, f.velocity);
   write_slab(ang_, H5T_NATIVE_DOUBLE, k, f.count, f.angular_velocity);
   write_slab(rad_, H5T_NATIVE_DOUBLE, k, f.count, f.radius);
+  write_slab(mass_, H5T_NATIVE_DOUBLE, k, f.count, f.mass);
   write_slab(id_, H5T_NATIVE_INT64, k, f.count, f.id);
   ++frames_;
   flush();
@@ -347,7 +349,7 @@ void H5mdWriter::close() {
     H5Dclose(s.value);
   }
   series_.clear();
-  for (hid_t d : {step_, time_, pos_, vel_, ang_, rad_, id_, out_id_, out_time_, out_vel_})
+  for (hid_t d : {step_, time_, pos_, vel_, ang_, rad_, mass_, id_, out_id_, out_time_, out_vel_})
     if (d >= 0) H5Dclose(d);
   H5Fclose(file_);
   file_ = -1;

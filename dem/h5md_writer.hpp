@@ -6,7 +6,7 @@
 // Layout (granflow module, version 1, for what H5MD does not standardise):
 //   h5md/                 version, author, creator, modules/{units, granflow}
 //   particles/all/box     dimension, boundary, edges
-//   particles/all/{position, velocity, angular_velocity, radius, id}/{step, time, value}
+//   particles/all/{position, velocity, angular_velocity, radius, mass, id}/{step, time, value}
 //                         step and time hard-linked to position's
 //   observables/<name>/{step, time, value}   scalar time series
 //   observables/outflow_events/{id, time, velocity}   one row per removed grain (granflow)
@@ -33,6 +33,7 @@ struct FrameData {
   const double* velocity = nullptr;          // count * dim
   const double* angular_velocity = nullptr;  // count * spin_components
   const double* radius = nullptr;            // count
+  const double* mass = nullptr;              // count
   const std::int64_t* id = nullptr;          // count
 };
 
@@ -68,7 +69,7 @@ class H5mdWriter {
   std::size_t capacity_;
   std::size_t frames_ = 0;
   hid_t step_ = -1, time_ = -1;
-  hid_t pos_ = -1, vel_ = -1, ang_ = -1, rad_ = -1, id_ = -1;
+  hid_t pos_ = -1, vel_ = -1, ang_ = -1, rad_ = -1, mass_ = -1, id_ = -1;
   int spin_components_;
   std::map<std::string, Series> series_;
   hid_t out_id_ = -1, out_time_ = -1, out_vel_ = -1;

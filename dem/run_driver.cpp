@@ -346,7 +346,7 @@ class Runner {
     std::iota(order.begin(), order.end(), 0u);
     std::sort(order.begin(), order.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
     constexpr int sc = SpinTraits<D>::components;
-    std::vector<double> x(n * D), v(n * D), w(n * sc), r(n);
+    std::vector<double> x(n * D), v(n * D), w(n * sc), r(n), mass(n);
     std::vector<std::int64_t> id(n);
     for (std::size_t k = 0; k < n; ++k) {
       const auto i = order[k];
@@ -360,6 +360,7 @@ class Runner {
         for (int a = 0; a < 3; ++a) w[k * 3 + a] = p.w[i][a];
       }
       r[k] = p.radius[i];
+      mass[k] = 1.0 / p.inv_mass[i];
       id[k] = p.id[i];
     }
     FrameData f;
@@ -372,6 +373,7 @@ class Runner {
     f.velocity = v.data();
     f.angular_velocity = w.data();
     f.radius = r.data();
+    f.mass = mass.data();
     f.id = id.data();
     writer_->write_frame(f);
   }

@@ -11,6 +11,8 @@ packages=(
 )
 # LAMMPS is only needed for the side-by-side benchmark (scripts/bench_lammps.sh).
 if [[ "${GRANFLOW_WITH_LAMMPS:-0}" == "1" ]]; then packages+=(lammps); fi
+# matplotlib only for scripts/plot_maps.py.
+if [[ "${GRANFLOW_WITH_PLOTS:-0}" == "1" ]]; then packages+=(python3-matplotlib); fi
 
 missing=()
 for p in "${packages[@]}"; do

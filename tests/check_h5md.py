@@ -36,7 +36,7 @@ with h5py.File(out, "r") as f:
     check(f["particles/all/velocity/value"].attrs["unit"] == b"m s-1", "velocity unit")
     check(np.allclose(pos["time"][:], np.arange(nframes) * 0.05, atol=1e-9), "frame times")
     # step/time are hard links shared by all elements
-    for name in ("velocity", "angular_velocity", "radius", "id"):
+    for name in ("velocity", "angular_velocity", "radius", "mass", "id"):
         check(f[f"particles/all/{name}/step"].id == pos["step"].id or
               h5py.h5o.get_info(f[f"particles/all/{name}/step"].id).addr ==
               h5py.h5o.get_info(pos["step"].id).addr, f"{name}/step hard-linked")
@@ -56,6 +56,21 @@ with h5py.File(out, "r") as f:
     check(np.all(np.diff(e) >= -1e-9 * abs(e).max()), "dissipated energy never decreases")
     text = f["parameters/scene_resolved"][()].decode()
     check("stiffness_scale = 100" in text, "resolved scene records the override")
+
+# Coarse-grain the same trajectory and read fields.h5 back with h5py.
+fields = os.path.join(workdir, "h5py_fields.h5")
+subprocess.run([binary, "cg", out, "-o", fields, "--from", "0.2", "--width", "0.001"], check=True,
+               stdout=subprocess.DEVNULL)
+check(os.path.exists(os.path.join(workdir, "h5py_fields.xdmf")), "xdmf written beside fields.h5")
+with h5py.File(fields, "r") as f:
+    nu = f["fields/volume_fraction/mean"][:]
+    check(nu.shape == (len(f["grid/y"]), len(f["grid/x"])), "field shape [ny][nx]")
+    check(f["fields/granular_temperature"].attrs["unit"] == b"m2 s-2", "temperature unit")
+    check(0 < np.nanmax(nu) < 1, f"area fraction in (0, 1): max {np.nanmax(nu)}")
+    check(f.attrs["frames"] == 4, f"frames in [0.2, 0.35] s: {f.attrs['frames']}")
+bad = subprocess.run([binary, "cg", out, "--width", "-1", "-o", fields + ".bad"], capture_output=True, text=True)
+check(bad.returncode == 2 and "width" in bad.stderr, "negative width refused")
+check(not os.path.exists(fields + ".bad"), "no file for a refused run")
 
 if failures:
     print("FAILED:", *failures, sep="\n  ")

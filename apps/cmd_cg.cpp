@@ -1,0 +1,147 @@
+// granflow cg TRAJECTORY [options]: coarse-grained fields from a granflow H5MD trajectory or a
+// LAMMPS/LIGGGHTS dump, time-averaged over a window, written to fields.h5 + fields.xdmf.
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <sstream>
+
+#include "apps/subcommands.hpp"
+#include "coarsegrain/field_writer.hpp"
+#include "coarsegrain/fields.hpp"
+
+namespace po = boost::program_options;
+using namespace granflow::cg;
+
+namespace granflow::app {
+
+namespace {
+std::vector<double> parse_list(const std::string& s, const char* what) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end)
+      throw std::invalid_argument(std::string(what) + ": '" + item + "' is not a number");
+    out.push_back(v);
+  }
+  return out;
+}
+}  // namespace
+
+int cmd_cg(int argc, char** argv) {
+  po::options_description opts("granflow cg options");
+  std::string kernel, out, resolve, spacing_s, points_s, lo_s, hi_s;
+  double width = 0, t_from = -std::numeric_limits<double>::infinity(),
+         t_to = std::numeric_limits<double>::infinity();
+  ReaderOptions ro;
+  int blocks = 10;
+  opts.add_options()("help,h", "this help")("input", po::value<std::string>(), "trajectory file")(
+      "kernel", po::value<std::string>(&kernel)->default_value("gaussian"),
+      "gaussian | lucy | bin")(
+      "width", po::value<double>(&width)->default_value(1e-3),
+      "kernel width, m: Gaussian standard deviation (cut at 3 w) or Lucy/bin cutoff radius")(
+      "spacing", po::value<std::string>(&spacing_s)->default_value("0.001"),
+      "grid spacing per axis, m (one value or dx,dy[,dz])")(
+      "points", po::value<std::string>(&points_s),
+      "grid points per axis nx,ny[,nz] (instead of --spacing)")(
+      "lo", po::value<std::string>(&lo_s),
+      "domain lower corner x,y[,z], m (default: the trajectory's box)")(
+      "hi", po::value<std::string>(&hi_s), "domain upper corner, m")(
+      "from", po::value<double>(&t_from), "time window start, s (default: first frame)")(
+      "to", po::value<double>(&t_to), "time window end, s (default: last frame)")(
+      "resolve", po::value<std::string>(&resolve)->default_value("xyz"),
+      "axes kept; the others are averaged over (e.g. y for vertical profiles)")(
+      "blocks", po::value<int>(&blocks)->default_value(10),
+      "blocks of frames for standard errors (>= 2)")(
+      "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s (time = TIMESTEP * dt)")(
+      "density", po::value<double>(&ro.density_kg_m3),
+      "LAMMPS dumps without mass or radius: grain density, kg/m^3")(
+      "output,o", po::value<std::string>(&out)->default_value("fields.h5"),
+      "output file (.xdmf written beside it)");
+  po::positional_options_description pos;
+  pos.add("input", 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "granflow cg: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help") || !vm.count("input")) {
+    std::cout << "usage: granflow cg TRAJECTORY [options]\n\n" << opts;
+    return vm.count("help") ? 0 : 2;
+  }
+  try {
+    if (blocks < 2)
+      throw std::invalid_argument("--blocks " + std::to_string(blocks) + " must be >= 2");
+    const std::string input = vm["input"].as<std::string>();
+    auto reader = open_trajectory(input, ro);
+    Frame first;
+    if (!reader->next(first)) throw TrajectoryError("'" + input + "' has no frames");
+    reader->rewind();
+    const int dim = first.dim;
+    const Kernel k = Kernel::make(kernel, width, dim);
+    Grid g;
+    g.dim = dim;
+    const auto lo = vm.count("lo") ? parse_list(lo_s, "--lo") : first.box_lo;
+    const auto hi = vm.count("hi") ? parse_list(hi_s, "--hi") : first.box_hi;
+    if (lo.size() != static_cast<std::size_t>(dim) || hi.size() != static_cast<std::size_t>(dim))
+      throw std::invalid_argument("--lo/--hi need " + std::to_string(dim) + " values");
+    for (int a = 0; a < dim; ++a) {
+      if (!(hi[a] > lo[a]))
+        throw std::invalid_argument("domain: --hi must exceed --lo on every axis");
+      g.lo[a] = lo[a];
+      g.hi[a] = hi[a];
+    }
+    if (vm.count("points")) {
+      const auto n = parse_list(points_s, "--points");
+      if (n.size() != static_cast<std::size_t>(dim))
+        throw std::invalid_argument("--points needs " + std::to_string(dim) + " values");
+      for (int a = 0; a < dim; ++a) {
+        if (!(n[a] >= 1 && n[a] <= 1e5))
+          throw std::invalid_argument("--points: each count must be in [1, 1e5]");
+        g.n[a] = static_cast<int>(n[a]);
+      }
+    } else {
+      auto h = parse_list(spacing_s, "--spacing");
+      if (h.size() == 1) h.assign(dim, h[0]);
+      if (h.size() != static_cast<std::size_t>(dim))
+        throw std::invalid_argument("--spacing needs 1 or " + std::to_string(dim) + " values");
+      for (int a = 0; a < dim; ++a) {
+        if (!(h[a] > 0)) throw std::invalid_argument("--spacing must be > 0 m");
+        g.n[a] = std::max(1, static_cast<int>(std::ceil((g.hi[a] - g.lo[a]) / h[a] - 1e-9)));
+      }
+    }
+    CgOptions o;
+    o.t_from = t_from;
+    o.t_to = t_to;
+    o.blocks = blocks;
+    for (int a = 0; a < 3; ++a) o.resolve[a] = resolve.find("xyz"[a]) != std::string::npos;
+    const auto t0 = std::chrono::steady_clock::now();
+    const CgResult r = coarse_grain(*reader, g, k, o);
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    write_fields(out, r, input);
+    std::printf(
+        "coarse-grained %zu frames (t = %.4g ... %.4g s, %zu blocks) with a %s kernel of width "
+        "%.3g m "
+        "onto %d x %d%s points in %.2f s\nwrote %s and its .xdmf\n",
+        r.frames, r.t_first, r.t_last, r.blocks, k.name(), k.width_m, r.grid.n[0], r.grid.n[1],
+        dim == 3 ? (" x " + std::to_string(r.grid.n[2])).c_str() : "", secs, out.c_str());
+    return 0;
+  } catch (const TrajectoryError& e) {
+    std::cerr << "granflow cg: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "granflow cg: " << e.what() << "\n";
+    return 2;
+  }
+}
+
+}  // namespace granflow::app

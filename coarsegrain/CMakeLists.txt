@@ -1,0 +1,11 @@
+add_library(granflow_coarsegrain
+  lammps_dump_reader.cpp
+  h5md_reader.cpp
+  open_trajectory.cpp
+  fields.cpp
+  field_writer.cpp
+)
+target_include_directories(granflow_coarsegrain PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(granflow_coarsegrain SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(granflow_coarsegrain PUBLIC ${HDF5_C_LIBRARIES})
+target_compile_definitions(granflow_coarsegrain PUBLIC GRANFLOW_VERSION="${PROJECT_VERSION}")

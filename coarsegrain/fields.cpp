@@ -1,0 +1,224 @@
+#include "coarsegrain/fields.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace granflow::cg {
+
+void RawFields::resize(std::size_t points, int dim) {
+  number.assign(points, 0.0);
+  mass.assign(points, 0.0);
+  volume.assign(points, 0.0);
+  momentum.assign(points * dim, 0.0);
+  flux.assign(points * dim * dim, 0.0);
+}
+
+void RawFields::add(const RawFields& o) {
+  auto plus = [](std::vector<double>& a, const std::vector<double>& b) {
+    for (std::size_t i = 0; i < a.size(); ++i) a[i] += b[i];
+  };
+  plus(number, o.number);
+  plus(mass, o.mass);
+  plus(volume, o.volume);
+  plus(momentum, o.momentum);
+  plus(flux, o.flux);
+}
+
+void RawFields::scale(double s) {
+  for (auto* v : {&number, &mass, &volume, &momentum, &flux})
+    for (double& x : *v) x *= s;
+}
+
+void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
+  const int dim = f.dim;
+  const double c = k.cutoff_m;
+  const double vol_factor = dim == 2 ? M_PI : 4.0 / 3.0 * M_PI;  // disc area (2D: spheres' cut)
+  std::array<int, 3> lo_idx{0, 0, 0}, hi_idx{0, 0, 0};
+  for (std::size_t p = 0; p < f.size(); ++p) {
+    const double* x = &f.x[p * dim];
+    const double* v = &f.v[p * dim];
+    const double m = f.mass[p];
+    const double vol = vol_factor * std::pow(f.radius[p], dim);
+    bool outside = false;
+    for (int a = 0; a < dim; ++a) {
+      const double h = g.h(a);
+      lo_idx[a] = std::max(0, static_cast<int>(std::ceil((x[a] - c - g.lo[a]) / h - 0.5)));
+      hi_idx[a] =
+          std::min(g.n[a] - 1, static_cast<int>(std::floor((x[a] + c - g.lo[a]) / h - 0.5)));
+      outside = outside || lo_idx[a] > hi_idx[a];
+    }
+    if (outside) continue;
+    const int kz0 = dim == 3 ? lo_idx[2] : 0, kz1 = dim == 3 ? hi_idx[2] : 0;
+    for (int kz = kz0; kz <= kz1; ++kz) {
+      const double dz = dim == 3 ? g.coord(2, kz) - x[2] : 0.0;
+      for (int jy = lo_idx[1]; jy <= hi_idx[1]; ++jy) {
+        const double dy = g.coord(1, jy) - x[1];
+        for (int ix = lo_idx[0]; ix <= hi_idx[0]; ++ix) {
+          const double dx = g.coord(0, ix) - x[0];
+          const double phi = k(dx * dx + dy * dy + dz * dz);
+          if (phi == 0.0) continue;
+          const std::size_t q = g.index(ix, jy, kz);
+          out.number[q] += phi;
+          out.mass[q] += m * phi;
+          out.volume[q] += vol * phi;
+          for (int a = 0; a < dim; ++a) {
+            out.momentum[q * dim + a] += m * v[a] * phi;
+            for (int b = 0; b < dim; ++b)
+              out.flux[(q * dim + a) * dim + b] += m * v[a] * v[b] * phi;
+          }
+        }
+      }
+    }
+  }
+}
+
+DerivedFields derive(const RawFields& r, int dim) {
+  DerivedFields d;
+  const std::size_t n = r.number.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  d.number_density = r.number;
+  d.mass_density = r.mass;
+  d.volume_fraction = r.volume;
+  d.velocity.assign(n * dim, nan);
+  d.kinetic_stress.assign(n * dim * dim, nan);
+  d.temperature.assign(n, nan);
+  d.speed.assign(n, nan);
+  for (std::size_t q = 0; q < n; ++q) {
+    const double rho = r.mass[q];
+    if (!(rho > 0)) continue;
+    double s2 = 0, trace = 0;
+    for (int a = 0; a < dim; ++a) {
+      d.velocity[q * dim + a] = r.momentum[q * dim + a] / rho;
+      s2 += d.velocity[q * dim + a] * d.velocity[q * dim + a];
+    }
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b) {
+        // sigma_k = k - rho V V = sum m v' v' phi, exact with v' relative to the field at q.
+        const double s = r.flux[(q * dim + a) * dim + b] -
+                         rho * d.velocity[q * dim + a] * d.velocity[q * dim + b];
+        d.kinetic_stress[(q * dim + a) * dim + b] = s;
+        if (a == b) trace += s;
+      }
+    d.temperature[q] = trace / (dim * rho);
+    d.speed[q] = std::sqrt(s2);
+  }
+  return d;
+}
+
+RawFields reduce(const RawFields& r, const Grid& g, const std::array<bool, 3>& resolve, Grid& out) {
+  out = g;
+  const int dim = g.dim;
+  for (int a = 0; a < dim; ++a)
+    if (!resolve[a]) out.n[a] = 1;
+  RawFields o;
+  o.resize(out.points(), dim);
+  std::size_t merged = 1;
+  for (int a = 0; a < dim; ++a)
+    if (!resolve[a]) merged *= static_cast<std::size_t>(g.n[a]);
+  const int nz = dim == 3 ? g.n[2] : 1;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int i = 0; i < g.n[0]; ++i) {
+        const std::size_t q = g.index(i, j, k);
+        const std::size_t t =
+            out.index(resolve[0] ? i : 0, resolve[1] ? j : 0, (dim == 3 && resolve[2]) ? k : 0);
+        o.number[t] += r.number[q];
+        o.mass[t] += r.mass[q];
+        o.volume[t] += r.volume[q];
+        for (int a = 0; a < dim; ++a) {
+          o.momentum[t * dim + a] += r.momentum[q * dim + a];
+          for (int b = 0; b < dim; ++b)
+            o.flux[(t * dim + a) * dim + b] += r.flux[(q * dim + a) * dim + b];
+        }
+      }
+  o.scale(1.0 / static_cast<double>(merged));
+  return o;
+}
+
+namespace {
+
+void stderr_into(std::vector<double>& se, const std::vector<std::vector<double>>& blocks) {
+  const std::size_t b = blocks.size();
+  se.assign(blocks.empty() ? 0 : blocks[0].size(), std::numeric_limits<double>::quiet_NaN());
+  if (b < 2) return;
+  for (std::size_t i = 0; i < se.size(); ++i) {
+    double mean = 0;
+    for (const auto& v : blocks) mean += v[i];
+    mean /= static_cast<double>(b);
+    double var = 0;
+    for (const auto& v : blocks) var += (v[i] - mean) * (v[i] - mean);
+    se[i] = std::sqrt(var / static_cast<double>(b - 1) / static_cast<double>(b));
+  }
+}
+
+}  // namespace
+
+CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
+                      const CgOptions& o) {
+  const std::vector<double> times = reader.frame_times();
+  std::vector<double> in_window;
+  for (double t : times)
+    if (t >= o.t_from && t <= o.t_to) in_window.push_back(t);
+  if (in_window.empty()) {
+    std::string span = times.empty() ? "the trajectory has no frames"
+                                     : "frames span [" + std::to_string(times.front()) + ", " +
+                                           std::to_string(times.back()) + "] s";
+    throw TrajectoryError("no frame in the window [" + std::to_string(o.t_from) + ", " +
+                          std::to_string(o.t_to) + "] s: " + span);
+  }
+  const std::size_t nf = in_window.size();
+  const std::size_t nb = std::max<std::size_t>(1, std::min<std::size_t>(o.blocks, nf));
+  std::vector<RawFields> block(nb);
+  std::vector<std::size_t> block_frames(nb, 0);
+  for (auto& b : block) b.resize(g.points(), g.dim);
+  RawFields frame_fields;
+  Frame f;
+  std::size_t seen = 0;
+  reader.rewind();
+  CgResult res;
+  res.kernel = k;
+  while (reader.next(f)) {
+    if (f.time_s < o.t_from || f.time_s > o.t_to) continue;
+    if (f.dim != g.dim)
+      throw TrajectoryError("frame dimension " + std::to_string(f.dim) +
+                            " differs from the grid's");
+    const std::size_t bi = std::min(nb - 1, seen * nb / nf);
+    accumulate(f, g, k, block[bi]);
+    ++block_frames[bi];
+    if (seen == 0) res.t_first = f.time_s;
+    res.t_last = f.time_s;
+    ++seen;
+  }
+  if (seen != nf) throw TrajectoryError("the trajectory changed while it was read");
+  RawFields total;
+  total.resize(g.points(), g.dim);
+  for (std::size_t b = 0; b < nb; ++b) total.add(block[b]);
+  total.scale(1.0 / static_cast<double>(nf));
+  Grid out;
+  res.mean = derive(reduce(total, g, o.resolve, out), g.dim);
+  res.grid = out;
+  std::vector<DerivedFields> per_block;
+  for (std::size_t b = 0; b < nb; ++b) {
+    block[b].scale(1.0 / static_cast<double>(block_frames[b]));
+    Grid tmp;
+    per_block.push_back(derive(reduce(block[b], g, o.resolve, tmp), g.dim));
+  }
+  auto collect = [&](auto member) {
+    std::vector<std::vector<double>> v;
+    for (const auto& d : per_block) v.push_back(d.*member);
+    return v;
+  };
+  stderr_into(res.stderr_.number_density, collect(&DerivedFields::number_density));
+  stderr_into(res.stderr_.mass_density, collect(&DerivedFields::mass_density));
+  stderr_into(res.stderr_.volume_fraction, collect(&DerivedFields::volume_fraction));
+  stderr_into(res.stderr_.velocity, collect(&DerivedFields::velocity));
+  stderr_into(res.stderr_.kinetic_stress, collect(&DerivedFields::kinetic_stress));
+  stderr_into(res.stderr_.temperature, collect(&DerivedFields::temperature));
+  stderr_into(res.stderr_.speed, collect(&DerivedFields::speed));
+  res.frames = nf;
+  res.blocks = nb;
+  return res;
+}
+
+}  // namespace granflow::cg

@@ -1,0 +1,85 @@
+// Kernel coarse-graining of particle frames onto a regular grid (Goldhirsch 2010; Weinhart et al.
+// 2012; physics.md 5): number density, mass density, volume (area) fraction, momentum and momentum
+// flux are accumulated; velocity V = j / rho, kinetic stress sigma_k = k - rho V V and granular
+// temperature T = tr(sigma_k) / (D rho) [m^2/s^2] are derived.
+//
+// Time averaging (steady flows, the paper's maps): the additive fields are averaged over the
+// frames of the window and the derived ones formed from the averages, so T includes velocity
+// fluctuations in time about the time-averaged local velocity (MercuryCG's TimeAveragedCG does
+// the same). Standard errors come from B blocks of consecutive frames: each block's fields are
+// formed from its own averages and SE = std(block values) / sqrt(B). Frames within a block may be
+// correlated; blocks much longer than the correlation time are close to independent, which is
+// the assumption of this error.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "coarsegrain/frame.hpp"
+#include "coarsegrain/kernels.hpp"
+
+namespace granflow::cg {
+
+struct Grid {
+  int dim = 2;
+  std::array<double, 3> lo{}, hi{};
+  std::array<int, 3> n{1, 1, 1};
+  double h(int a) const { return (hi[a] - lo[a]) / n[a]; }
+  // Points at cell midpoints (MercuryCG's convention).
+  double coord(int a, int k) const { return lo[a] + (k + 0.5) * h(a); }
+  std::size_t points() const {
+    return static_cast<std::size_t>(n[0]) * n[1] * (dim == 3 ? n[2] : 1);
+  }
+  // Flat index; x fastest.
+  std::size_t index(int i, int j, int k = 0) const {
+    return (static_cast<std::size_t>(k) * n[1] + j) * n[0] + i;
+  }
+};
+
+// Additive fields of one frame or a sum of frames.
+struct RawFields {
+  std::vector<double> number, mass, volume;  // sum phi, sum m phi, sum V_i phi
+  std::vector<double> momentum;              // points * dim
+  std::vector<double> flux;                  // points * dim * dim (symmetric, stored full)
+  void resize(std::size_t points, int dim);
+  void add(const RawFields& o);
+  void scale(double s);
+};
+
+// Deposits one frame onto the grid (direct path: each particle onto the points within the cutoff).
+void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out);
+
+struct DerivedFields {
+  std::vector<double> number_density, mass_density, volume_fraction;
+  std::vector<double> velocity;        // points * dim
+  std::vector<double> kinetic_stress;  // points * dim * dim
+  std::vector<double> temperature;     // m^2/s^2
+  std::vector<double> speed;           // |V|
+};
+
+// Grid points with no mass get velocity and temperature NaN (undefined, not zero).
+DerivedFields derive(const RawFields& r, int dim);
+
+struct CgOptions {
+  double t_from = -1e300, t_to = 1e300;           // window [t_from, t_to], s
+  int blocks = 10;                                // for standard errors (fewer if fewer frames)
+  std::array<bool, 3> resolve{true, true, true};  // false: averaged over that axis
+};
+
+struct CgResult {
+  Grid grid;
+  Kernel kernel;
+  DerivedFields mean, stderr_;
+  std::size_t frames = 0, blocks = 0;
+  double t_first = 0, t_last = 0;
+};
+
+// Streams the reader through the window; throws TrajectoryError when no frame falls in it.
+CgResult coarse_grain(TrajectoryReader& r, const Grid& g, const Kernel& k, const CgOptions& o);
+
+// Averages additive fields over the axes not resolved (e.g. profiles along y only): the result
+// lives on a grid with one point along each averaged axis.
+RawFields reduce(const RawFields& r, const Grid& g, const std::array<bool, 3>& resolve, Grid& out);
+
+}  // namespace granflow::cg

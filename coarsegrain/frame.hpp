@@ -1,0 +1,48 @@
+// One trajectory frame as the coarse-graining module sees it, whatever wrote it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace granflow::cg {
+
+class TrajectoryError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Frame {
+  std::int64_t step = 0;
+  double time_s = 0;
+  int dim = 2;
+  std::vector<double> x, v;          // size() * dim, m and m/s
+  std::vector<double> radius, mass;  // m, kg
+  std::vector<std::int64_t> id;
+  std::vector<double> box_lo, box_hi;  // m
+  std::size_t size() const { return radius.size(); }
+};
+
+class TrajectoryReader {
+ public:
+  virtual ~TrajectoryReader() = default;
+  // Reads the next frame into f; false at the end of the trajectory.
+  virtual bool next(Frame& f) = 0;
+  // Times of all frames (a cheap scan), for choosing time windows and blocks.
+  virtual std::vector<double> frame_times() = 0;
+  virtual void rewind() = 0;
+};
+
+struct ReaderOptions {
+  double dump_dt_s = 0;      // LAMMPS: time = TIMESTEP * dt (required for dumps)
+  double density_kg_m3 = 0;  // LAMMPS without a mass (or radius) column: sphere mass from it
+  int dimension = 0;         // 0: from the file
+};
+
+// Opens a granflow H5MD trajectory or a LAMMPS/LIGGGHTS text dump (`dump custom` with id, x, y,
+// [z], vx, vy, [vz] and radius and/or mass, any column order), chosen by content.
+std::unique_ptr<TrajectoryReader> open_trajectory(const std::string& path, const ReaderOptions& o);
+
+}  // namespace granflow::cg

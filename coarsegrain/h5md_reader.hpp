@@ -1,0 +1,30 @@
+// granflow's H5MD trajectories (dem/h5md_writer.hpp), frame by frame; empty slots (id = -1) are
+// dropped.
+#pragma once
+
+#include <hdf5.h>
+
+#include "coarsegrain/frame.hpp"
+
+namespace granflow::cg {
+
+class H5mdReader : public TrajectoryReader {
+ public:
+  explicit H5mdReader(const std::string& path);
+  ~H5mdReader() override;
+  bool next(Frame& f) override;
+  std::vector<double> frame_times() override { return times_; }
+  void rewind() override { frame_ = 0; }
+
+ private:
+  std::vector<double> read_row(const char* element, std::size_t frame, std::size_t per_slot);
+  std::string path_;
+  hid_t file_ = -1;
+  std::vector<double> times_;
+  std::vector<long long> steps_;
+  std::size_t frame_ = 0, capacity_ = 0;
+  int dim_ = 2;
+  std::vector<double> lo_, hi_;
+};
+
+}  // namespace granflow::cg

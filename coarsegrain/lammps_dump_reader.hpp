@@ -1,0 +1,26 @@
+// LAMMPS / LIGGGHTS `dump custom` text files, read frame by frame (memory: one frame).
+#pragma once
+
+#include <fstream>
+
+#include "coarsegrain/frame.hpp"
+
+namespace granflow::cg {
+
+class LammpsDumpReader : public TrajectoryReader {
+ public:
+  LammpsDumpReader(const std::string& path, const ReaderOptions& o);
+  bool next(Frame& f) override;
+  std::vector<double> frame_times() override;
+  void rewind() override;
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const;
+  bool getline(std::string& line);
+  std::string path_;
+  ReaderOptions opt_;
+  std::ifstream in_;
+  std::size_t line_no_ = 0;
+};
+
+}  // namespace granflow::cg

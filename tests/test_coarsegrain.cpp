@@ -1,0 +1,321 @@
+// Coarse-graining against analytic results: mass conservation of the kernel, the packing fraction
+// of a lattice, rigid translation (V exact, T = 0), a sampled Maxwellian gas (T and drift within
+// sampling error), 2D and 3D; the same trajectory as granflow H5MD and as a LAMMPS dump gives the
+// same fields; the real LAMMPS trajectory in shared/data reads with its known frame facts; bad
+// input gets a clear error.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "coarsegrain/field_writer.hpp"
+#include "coarsegrain/fields.hpp"
+#include "coarsegrain/h5md_reader.hpp"
+#include "coarsegrain/lammps_dump_reader.hpp"
+#include "dem/h5md_writer.hpp"
+
+using namespace granflow::cg;
+
+namespace {
+
+// A reader over frames held in memory.
+class MemoryReader : public TrajectoryReader {
+ public:
+  explicit MemoryReader(std::vector<Frame> f) : frames_(std::move(f)) {}
+  bool next(Frame& f) override {
+    if (k_ >= frames_.size()) return false;
+    f = frames_[k_++];
+    return true;
+  }
+  std::vector<double> frame_times() override {
+    std::vector<double> t;
+    for (const auto& f : frames_) t.push_back(f.time_s);
+    return t;
+  }
+  void rewind() override { k_ = 0; }
+
+ private:
+  std::vector<Frame> frames_;
+  std::size_t k_ = 0;
+};
+
+Frame random_gas(int dim, std::size_t n, double box, double temperature,
+                 const std::vector<double>& drift, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, box);
+  std::normal_distribution<double> g(0, std::sqrt(temperature));
+  Frame f;
+  f.dim = dim;
+  f.box_lo.assign(dim, 0.0);
+  f.box_hi.assign(dim, box);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < dim; ++a) {
+      f.x.push_back(u(rng));
+      f.v.push_back(drift[a] + g(rng));
+    }
+    f.radius.push_back(5e-4);
+    f.mass.push_back(1e-6 * (1 + (i % 3)));
+    f.id.push_back(static_cast<std::int64_t>(i));
+  }
+  return f;
+}
+
+Grid grid_for(int dim, double lo, double hi, int n) {
+  Grid g;
+  g.dim = dim;
+  for (int a = 0; a < dim; ++a) {
+    g.lo[a] = lo;
+    g.hi[a] = hi;
+    g.n[a] = n;
+  }
+  return g;
+}
+
+CgResult one_frame(const Frame& f, const Grid& g, const Kernel& k) {
+  MemoryReader r({f});
+  return coarse_grain(r, g, k, {});
+}
+
+}  // namespace
+
+TEST(CoarseGrain, MassIntegralEqualsTotalMass) {
+  for (int dim : {2, 3}) {
+    for (const char* kname : {"gaussian", "lucy", "bin"}) {
+      Frame f = random_gas(dim, dim == 2 ? 300 : 100, 0.02, 0.0, {0, 0, 0}, 3);
+      for (double& x : f.x) x += 0.01;  // particles in [0.01, 0.03], far from the grid's edges
+      const Kernel k = Kernel::make(kname, 1e-3, dim);
+      const int n = dim == 2 ? 400 : 60;
+      const Grid g = grid_for(dim, 0.0, 0.04, n);
+      const CgResult r = one_frame(f, g, k);
+      double integral = 0, total = 0;
+      for (double m : r.mean.mass_density) integral += m;
+      for (int a = 0; a < dim; ++a) integral *= g.h(a);
+      for (double m : f.mass) total += m;
+      // Midpoint quadrature of a kernel cut at its support: the bin kernel's edge costs most.
+      const double tol = std::string(kname) == "bin" ? 2e-2 : (dim == 2 ? 2e-3 : 1e-2);
+      EXPECT_NEAR(integral / total, 1.0, tol) << kname << " " << dim << "D";
+    }
+  }
+}
+
+TEST(CoarseGrain, LatticePackingFraction) {
+  // Square lattice, spacing a = 2.5 mm, R = 1 mm: area fraction pi R^2 / a^2 = 0.50265.
+  Frame f;
+  f.dim = 2;
+  const double a = 2.5e-3, R = 1e-3;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) {
+      f.x.push_back((i + 0.5) * a);
+      f.x.push_back((j + 0.5) * a);
+      f.v.push_back(0);
+      f.v.push_back(0);
+      f.radius.push_back(R);
+      f.mass.push_back(1e-5);
+      f.id.push_back(i * 40 + j);
+    }
+  // Lucy is smooth at its cutoff, so the lattice sum converges fast (a truncated Gaussian
+  // carries a 0.3% lattice-sum error from its jump at 3 w).
+  const CgResult r = one_frame(f, grid_for(2, 0.0, 0.1, 100), Kernel::make("lucy", 8e-3, 2));
+  const Grid& g = r.grid;
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j) {
+      const double x = g.coord(0, i), y = g.coord(1, j);
+      if (x < 0.03 || x > 0.07 || y < 0.03 || y > 0.07) continue;
+      EXPECT_NEAR(r.mean.volume_fraction[g.index(i, j)], M_PI * R * R / (a * a), 1e-3);
+    }
+}
+
+TEST(CoarseGrain, RigidTranslationGivesExactVelocityAndZeroTemperature) {
+  for (int dim : {2, 3}) {
+    Frame f = random_gas(dim, 2000, 0.02, 0.0, {0.7, -2.3, 0.4}, 5);
+    const CgResult r =
+        one_frame(f, grid_for(dim, 0.0, 0.02, dim == 2 ? 40 : 12), Kernel::make("lucy", 3e-3, dim));
+    const double v[3] = {0.7, -2.3, 0.4};
+    std::size_t checked = 0;
+    for (std::size_t q = 0; q < r.grid.points(); ++q) {
+      if (!(r.mean.mass_density[q] > 0)) continue;
+      ++checked;
+      for (int a = 0; a < dim; ++a) EXPECT_NEAR(r.mean.velocity[q * dim + a], v[a], 1e-12);
+      EXPECT_NEAR(r.mean.temperature[q], 0.0, 1e-12);
+    }
+    EXPECT_GT(checked, 100u);
+  }
+}
+
+TEST(CoarseGrain, MaxwellianGasTemperatureAndDrift) {
+  // n = 2e6 / m^2 and w = 5 mm: about 600 grains per kernel, so the local-mean bias of T
+  // (1 - 1/N_eff) is 0.2%; the interior average has a sampling error of about 0.3%.
+  const double t0 = 0.25;  // m^2/s^2
+  for (int dim : {2, 3}) {
+    const std::size_t n = dim == 2 ? 20000 : 60000;
+    const double box = dim == 2 ? 0.1 : 0.04;
+    const double w = dim == 2 ? 5e-3 : 4e-3;
+    Frame f = random_gas(dim, n, box, t0, {0.3, -1.0, 0.2}, 11);
+    const CgResult r =
+        one_frame(f, grid_for(dim, 0.0, box, dim == 2 ? 20 : 8), Kernel::make("gaussian", w, dim));
+    double tsum = 0, vx = 0;
+    int count = 0;
+    const Grid& g = r.grid;
+    for (std::size_t q = 0; q < g.points(); ++q) {
+      const int i = static_cast<int>(q % g.n[0]), j = static_cast<int>((q / g.n[0]) % g.n[1]);
+      const int k = dim == 3 ? static_cast<int>(q / (g.n[0] * g.n[1])) : 0;
+      const double m = 3 * w;
+      auto inside = [&](int a, int idx) {
+        return g.coord(a, idx) > m && g.coord(a, idx) < box - m;
+      };
+      if (!inside(0, i) || !inside(1, j) || (dim == 3 && !inside(2, k))) continue;
+      tsum += r.mean.temperature[q];
+      vx += r.mean.velocity[q * dim];
+      ++count;
+    }
+    ASSERT_GT(count, 3);
+    EXPECT_NEAR(tsum / count / t0, 1.0, 0.02) << dim << "D";
+    EXPECT_NEAR(vx / count, 0.3, 0.02) << dim << "D";
+  }
+}
+
+TEST(CoarseGrain, SameFieldsFromH5mdAndLammpsDump) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string h5 = (dir / "granflow_cg_same.h5").string(),
+                    dump = (dir / "granflow_cg_same.dump").string();
+  std::vector<Frame> frames;
+  for (int k = 0; k < 4; ++k) {
+    Frame f = random_gas(2, 300, 0.03, 0.1, {0, -1, 0}, 20 + k);
+    f.step = 1000 * k;
+    f.time_s = 1000 * k * 1e-6;
+    frames.push_back(f);
+  }
+  {
+    granflow::H5mdWriter w(h5, 2, 256, {0, 0}, {0.03, 0.03}, "", "");
+    std::ofstream d(dump);
+    d.precision(17);
+    for (const auto& f : frames) {
+      std::vector<double> spin(f.size(), 0.0);
+      granflow::FrameData fd;
+      fd.step = f.step;
+      fd.time_s = f.time_s;
+      fd.count = f.size();
+      fd.position = f.x.data();
+      fd.velocity = f.v.data();
+      fd.angular_velocity = spin.data();
+      fd.radius = f.radius.data();
+      fd.mass = f.mass.data();
+      fd.id = f.id.data();
+      w.write_frame(fd);
+      d << "ITEM: TIMESTEP\n"
+        << f.step << "\nITEM: NUMBER OF ATOMS\n"
+        << f.size()
+        << "\nITEM: BOX BOUNDS ff ff pp\n0 0.03\n0 0.03\n-0.001 0.001\nITEM: ATOMS vy id mass x "
+           "radius y vx\n";
+      for (std::size_t i = 0; i < f.size(); ++i)
+        d << f.v[2 * i + 1] << " " << f.id[i] << " " << f.mass[i] << " " << f.x[2 * i] << " "
+          << f.radius[i] << " " << f.x[2 * i + 1] << " " << f.v[2 * i] << "\n";
+    }
+  }
+  ReaderOptions ro;
+  ro.dump_dt_s = 1e-6;
+  auto a = open_trajectory(h5, ro);
+  auto b = open_trajectory(dump, ro);
+  const Grid g = grid_for(2, 0.0, 0.03, 30);
+  const Kernel k = Kernel::make("gaussian", 1e-3, 2);
+  CgOptions o;
+  o.blocks = 2;
+  const CgResult ra = coarse_grain(*a, g, k, o), rb = coarse_grain(*b, g, k, o);
+  EXPECT_EQ(ra.frames, 4u);
+  EXPECT_EQ(rb.frames, 4u);
+  for (std::size_t q = 0; q < g.points(); ++q) {
+    EXPECT_NEAR(ra.mean.mass_density[q], rb.mean.mass_density[q],
+                1e-12 * (1 + std::abs(ra.mean.mass_density[q])));
+    if (ra.mean.mass_density[q] > 0) {
+      EXPECT_NEAR(ra.mean.temperature[q], rb.mean.temperature[q],
+                  1e-10 * (1 + std::abs(ra.mean.temperature[q])));
+    }
+  }
+  std::filesystem::remove(h5);
+  std::filesystem::remove(dump);
+}
+
+TEST(CoarseGrain, RealLammpsTrajectory) {
+  // shared/data/lammps/README.md: 21 frames every 0.04 s from t = 0 to 0.8 s, 0 to 1952 grains,
+  // box 60 mm x [-50, 305] mm, dt = 7.003e-7 s, all at z = 0.
+  const std::string path =
+      std::string(GRANFLOW_SOURCE_DIR) + "/../shared/data/lammps/channel_D10_v0_f100.lammpstrj";
+  ASSERT_TRUE(std::filesystem::exists(path)) << path << " (shared/ must sit beside the repository)";
+  ReaderOptions ro;
+  ro.dump_dt_s = 7.003e-7;
+  auto r = open_trajectory(path, ro);
+  const auto times = r->frame_times();
+  ASSERT_EQ(times.size(), 21u);
+  EXPECT_NEAR(times.back(), 0.8, 1e-3);
+  Frame f;
+  std::size_t first = 1, last = 0;
+  int frames = 0;
+  while (r->next(f)) {
+    if (frames == 0) first = f.size();
+    last = f.size();
+    EXPECT_EQ(f.dim, 2);
+    ++frames;
+  }
+  EXPECT_EQ(first, 0u);
+  EXPECT_EQ(last, 1952u);
+  EXPECT_NEAR(f.box_hi[0], 0.06, 1e-12);
+  EXPECT_NEAR(f.box_lo[1], -0.05, 1e-12);
+  // The pile above the exit (below the critical size) against the dilute stream higher up.
+  const Grid g = [] {
+    Grid x = grid_for(2, 0.0, 0.06, 60);
+    x.lo[1] = 0.0;
+    x.hi[1] = 0.3;
+    x.n[1] = 300;
+    return x;
+  }();
+  CgOptions o;
+  o.t_from = 0.6;
+  const CgResult c = coarse_grain(*r, g, Kernel::make("gaussian", 1e-3, 2), o);
+  EXPECT_EQ(c.frames, 6u);
+  auto nu_at = [&](double x, double y) {
+    return c.mean
+        .volume_fraction[c.grid.index(static_cast<int>(x / 1e-3), static_cast<int>(y / 1e-3))];
+  };
+  EXPECT_GT(nu_at(0.03, 0.01), 0.5);  // dense pile just above the exit
+  // The free-falling stream: area fraction Q pi R^2 / (W v), v = sqrt(2 g (0.29 m - y)) from a
+  // release near the middle of the insertion band; 0.095 at y = 0.15 m. Row average, 30%.
+  double row = 0;
+  for (int i = 2; i < 58; ++i) row += nu_at((i + 0.5) * 1e-3, 0.1505);
+  row /= 56;
+  const double expected = 3000 * M_PI * 1e-6 / (0.06 * std::sqrt(2 * 9.8 * (0.29 - 0.15)));
+  EXPECT_NEAR(row / expected, 1.0, 0.3) << row;
+}
+
+TEST(CoarseGrain, BadInputIsReported) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string junk = (dir / "granflow_cg_junk.txt").string();
+  std::ofstream(junk) << "hello\n";
+  EXPECT_THROW(open_trajectory(junk, {}), TrajectoryError);
+  const std::string trunc = (dir / "granflow_cg_trunc.dump").string();
+  std::ofstream(trunc)
+      << "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: BOX BOUNDS ff ff pp\n0 1\n0 1\n0 0\n"
+         "ITEM: ATOMS id x y vx vy radius mass\n1 0.1 0.1 0 0 0.01 1\n";
+  ReaderOptions ro;
+  ro.dump_dt_s = 1e-6;
+  auto r = open_trajectory(trunc, ro);
+  Frame f;
+  try {
+    r->next(f);
+    FAIL();
+  } catch (const TrajectoryError& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated frame"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(open_trajectory(trunc, {}), TrajectoryError);  // no dt
+  MemoryReader m({random_gas(2, 10, 0.01, 0, {0, 0, 0}, 1)});
+  CgOptions o;
+  o.t_from = 5;
+  o.t_to = 6;
+  EXPECT_THROW(coarse_grain(m, grid_for(2, 0, 0.01, 10), Kernel::make("lucy", 1e-3, 2), o),
+               TrajectoryError);
+  EXPECT_THROW(Kernel::make("gaussian", -1e-3, 2), std::invalid_argument);
+  std::filesystem::remove(junk);
+  std::filesystem::remove(trunc);
+}
