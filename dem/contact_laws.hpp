@@ -28,9 +28,14 @@ struct KuwabaraKonoNormal {
     const double s = std::sqrt(xi);
     return std::max(0.0, s * (k_n * xi + kappa_n * xi_dot));
   }
+  // Before the clamp: its sign change ends a viscoelastic contact.
+  double unclamped_force(double xi, double xi_dot) const {
+    return std::sqrt(xi) * (k_n * xi + kappa_n * xi_dot);
+  }
   double elastic_force(double xi) const { return k_n * xi * std::sqrt(xi); }
   double elastic_energy(double xi) const { return 0.4 * k_n * xi * xi * std::sqrt(xi); }
   double stiffness(double xi) const { return 1.5 * k_n * std::sqrt(xi); }
+  double damping(double xi) const { return kappa_n * std::sqrt(xi); }  // dF/d(xi_dot), N s/m
   // Largest overlap of an undamped collision at normal speed v (physics.md 1.4).
   double max_overlap(double m_eff, double v) const {
     return std::pow(1.25 * m_eff * v * v / k_n, 0.4);
@@ -48,9 +53,11 @@ struct HertzNormal {
   static constexpr const char* name = "hertz";
 
   double force(double xi, double /*xi_dot*/) const { return k_n * xi * std::sqrt(xi); }
+  double unclamped_force(double xi, double xi_dot) const { return force(xi, xi_dot); }
   double elastic_force(double xi) const { return k_n * xi * std::sqrt(xi); }
   double elastic_energy(double xi) const { return 0.4 * k_n * xi * xi * std::sqrt(xi); }
   double stiffness(double xi) const { return 1.5 * k_n * std::sqrt(xi); }
+  double damping(double /*xi*/) const { return 0.0; }
   double max_overlap(double m_eff, double v) const {
     return std::pow(1.25 * m_eff * v * v / k_n, 0.4);
   }
@@ -68,9 +75,11 @@ struct LinearNormal {
   double force(double xi, double xi_dot) const {
     return std::max(0.0, k_n * xi + gamma_n * xi_dot);
   }
+  double unclamped_force(double xi, double xi_dot) const { return k_n * xi + gamma_n * xi_dot; }
   double elastic_force(double xi) const { return k_n * xi; }
   double elastic_energy(double xi) const { return 0.5 * k_n * xi * xi; }
   double stiffness(double /*xi*/) const { return k_n; }
+  double damping(double /*xi*/) const { return gamma_n; }
   double max_overlap(double m_eff, double v) const { return v * std::sqrt(m_eff / k_n); }
   // Half period of the damped oscillator; independent of v.
   double contact_time(double m_eff, double /*v*/) const {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <ostream>
@@ -398,7 +399,10 @@ std::string TimeStepCheck::explain() const {
   std::ostringstream o;
   o << "dt = " << dt_s << " s; contact time " << contact_time_s << " s at the largest expected "
     << "impact speed " << impact_speed_m_s << " m/s; dt / t_contact = " << dt_s / contact_time_s
-    << " (limit " << dt_limit_s / contact_time_s << ", i.e. dt <= " << dt_limit_s << " s)";
+    << " (limit " << dt_limit_s / contact_time_s << ", i.e. dt <= " << dt_limit_s << " s";
+  if (dt_limit_s == damping_limit_s)
+    o << ", set by the damping: m_eff / gamma = " << damping_limit_s << " s";
+  o << ")";
   return o.str();
 }
 
@@ -408,14 +412,20 @@ TimeStepCheck check_time_step(Scene& s) {
       std::max(std::sqrt(s.inflow_speed_m_s * s.inflow_speed_m_s + 2.0 * s.g_m_s2 * s.height_m),
                kMinImpactSpeed);
   const double m_eff = 0.5 * grain_spec(s).mass(s.min_radius());
-  c.contact_time_s = std::visit(
-      [&](const auto& law) { return law.contact_time(m_eff, c.impact_speed_m_s); }, make_normal(s));
+  const NormalVariant law = make_normal(s);
+  c.contact_time_s =
+      std::visit([&](const auto& l) { return l.contact_time(m_eff, c.impact_speed_m_s); }, law);
+  // An explicit dashpot overshoots once dt exceeds m_eff / gamma (gamma = dF/dxi_dot at the
+  // largest overlap of the impact): the limit of strongly damped contacts.
+  const double gamma = std::visit(
+      [&](const auto& l) { return l.damping(l.max_overlap(m_eff, c.impact_speed_m_s)); }, law);
+  c.damping_limit_s = gamma > 0 ? m_eff / gamma : std::numeric_limits<double>::infinity();
   if (s.dt_s == 0.0) {
-    s.dt_s = c.contact_time_s / kAutoStepsPerContact;
+    s.dt_s = std::min(c.contact_time_s / kAutoStepsPerContact, 0.5 * c.damping_limit_s);
     s.values["run.dt_s"] = fmt(s.dt_s) + "  # auto";
   }
   c.dt_s = s.dt_s;
-  c.dt_limit_s = c.contact_time_s / s.min_steps_per_contact;
+  c.dt_limit_s = std::min(c.contact_time_s / s.min_steps_per_contact, c.damping_limit_s);
   if (s.guard_enabled && c.dt_s > c.dt_limit_s * (1 + 1e-12)) {
     std::ostringstream o;
     o << "key 'run.dt_s' = " << s.dt_s << " s is above the stability limit: " << c.explain()

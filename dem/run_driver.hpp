@@ -22,7 +22,8 @@ struct TimeStepCheck {
   double impact_speed_m_s;  // largest expected impact speed, sqrt(v0^2 + 2 g L)
   double contact_time_s;    // of a pair of the smallest grains at that speed
   double dt_s;              // resolved time step
-  double dt_limit_s;        // contact_time / guard.min_steps_per_contact
+  double dt_limit_s;        // min(contact_time / guard.min_steps_per_contact, damping limit)
+  double damping_limit_s;   // m_eff / (dF/dxi_dot at the largest overlap): explicit dashpot
   std::string explain() const;
 };
 

@@ -6,12 +6,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "collision_reference.hpp"
-#include "dem/simulation.hpp"
+#include "dem/binary_collision.hpp"
+#include "dem/collision_reference.hpp"
 
 using namespace granflow;
-using granflow::testing::reference_collision;
-using granflow::testing::restitution_pade;
 
 namespace {
 
@@ -33,70 +31,14 @@ struct Measured {
 // normal force returns to zero; both instants are interpolated linearly between steps.
 template <class Normal>
 Measured collide(const Normal& law, double v, bool wall, double steps_per_contact) {
-  const double m_eff = wall ? kMass : 0.5 * kMass;
-  const double t_c = law.contact_time(m_eff, v);
-  SimulationConfig<2> cfg;
-  cfg.dt_s = t_c / steps_per_contact;
-  cfg.skin_m = 0.5 * kRadius;
-  std::vector<Wall<2>> walls;
-  if (wall) walls.emplace_back(Vec<2>(-1.0, 0.0), std::array<Vec<2>, 1>{Vec<2>(2.0, 0.0)}, "floor");
-  Simulation<2, Normal, NoTangential> sim(law, NoTangential{}, cfg, walls);
-  const double gap = 0.3 * v * cfg.dt_s * 10;  // contact starts within the first steps
-  if (wall) {
-    sim.add_particle(Vec<2>(0.0, kRadius + gap), Vec<2>(0.0, -v), kRadius, kMass, kInertia, 0);
-  } else {
-    sim.add_particle(Vec<2>(-kRadius - gap / 2, 0.0), Vec<2>(v / 2, 0.0), kRadius, kMass, kInertia,
-                     0);
-    sim.add_particle(Vec<2>(kRadius + gap / 2, 0.0), Vec<2>(-v / 2, 0.0), kRadius, kMass, kInertia,
-                     1);
-  }
-  sim.prime();
-  const double e0 = sim.kinetic_energy();
-  auto state = [&](double& xi, double& xi_dot) {
-    const auto& p = sim.particles();
-    if (wall) {
-      xi = kRadius - p.x[0].y();
-      xi_dot = -p.v[0].y();
-    } else {
-      xi = 2 * kRadius - (p.x[1].x() - p.x[0].x());
-      xi_dot = -(p.v[1].x() - p.v[0].x());
-    }
-  };
-  // The force before the clamp at zero: its sign change is the end of a viscoelastic contact.
-  auto raw_force = [&](double x, double xd) {
-    if constexpr (requires { law.kappa_n; }) {
-      return law.elastic_force(x) + law.kappa_n * std::sqrt(x) * xd;
-    } else if constexpr (requires { law.gamma_n; }) {
-      return law.elastic_force(x) + law.gamma_n * xd;
-    } else {
-      (void)xd;
-      return law.elastic_force(x);
-    }
-  };
-  double xi, xid;
-  state(xi, xid);
-  double t_start = -1, t_end = -1;
-  double prev_xi = xi, prev_f = 0.0, prev_t = sim.time();
-  for (int k = 0; k < 100 * static_cast<int>(steps_per_contact) && t_end < 0; ++k) {
-    sim.step();
-    state(xi, xid);
-    const double f = xi > 0 ? raw_force(xi, xid) : 0.0;
-    const double step = sim.time() - prev_t;
-    if (t_start < 0) {
-      if (xi > 0) t_start = prev_t + step * (-prev_xi) / (xi - prev_xi);
-    } else if (xi <= 0) {
-      t_end = prev_t + step * prev_xi / (prev_xi - xi);
-    } else if (f <= 0 && prev_f > 0) {
-      t_end = prev_t + step * prev_f / (prev_f - f);
-    }
-    prev_xi = xi;
-    prev_f = f;
-    prev_t = sim.time();
-  }
-  // Let the grains separate fully before reading the outgoing speed.
-  for (int k = 0; k < 5 * static_cast<int>(steps_per_contact); ++k) sim.step();
-  state(xi, xid);
-  return {-xid / v, t_end - t_start, sim.kinetic_energy() / e0};
+  CollisionSetup c;
+  c.radius_m = kRadius;
+  c.mass_kg = kMass;
+  c.speed_m_s = v;
+  c.wall = wall;
+  c.dt_s = law.contact_time(wall ? kMass : 0.5 * kMass, v) / steps_per_contact;
+  const CollisionOutcome o = run_binary_collision(law, c);
+  return {o.restitution, o.duration_s, o.energy_ratio};
 }
 
 }  // namespace

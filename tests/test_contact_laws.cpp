@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "collision_reference.hpp"
+#include "dem/collision_reference.hpp"
 #include "dem/contact_laws.hpp"
 
 using namespace granflow;
@@ -62,6 +62,6 @@ TEST(ContactLaws, PadeReproducesSeriesCoefficients) {
                     (std::pow(2.0, 0.2) * std::pow(5.0, 0.4) * std::tgamma(2.1));
   EXPECT_NEAR(c1, 1.15344, 1e-5);
   const double x = 1e-3;  // beta^{1/2} v^{1/10} with v = 1
-  const double e = granflow::testing::restitution_pade(x * x, 1.0);
+  const double e = granflow::restitution_pade(x * x, 1.0);
   EXPECT_NEAR((1.0 - e) / (x * x), c1, 1e-3);
 }

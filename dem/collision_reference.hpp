@@ -10,7 +10,7 @@
 #include <functional>
 #include <stdexcept>
 
-namespace granflow::testing {
+namespace granflow {
 
 struct CollisionReference {
   double restitution;
@@ -79,4 +79,4 @@ inline double restitution_pade(double beta, double v) {
          (1 + 0.501086 * x + 1.15345 * x * x + 0.577977 * x * x * x + 0.532178 * x * x * x * x);
 }
 
-}  // namespace granflow::testing
+}  // namespace granflow
