@@ -5,5 +5,6 @@ int cmd_run(int argc, char** argv);
 int cmd_bench(int argc, char** argv);
 int cmd_fit(int argc, char** argv);
 int cmd_cg(int argc, char** argv);
+int cmd_convergence(int argc, char** argv);
 int cmd_predict(int argc, char** argv);
 }  // namespace granflow::app

@@ -170,6 +170,7 @@ class Runner {
     const double t_half = out.sim_time_s - half * dt;
     out.outflow_rate_per_s =
         t_half > 0 ? static_cast<double>(removed_ - removed_at_half) / t_half : 0.0;
+    out.outflow_rate_stderr_per_s = block_stderr(half * dt, out.sim_time_s, 8);
     out.achieved_inflow_per_s = achieved_rate();
     out.queued = inflow_.queued();
     out.max_overlap_over_radius = max_overlap_seen_;
@@ -217,6 +218,21 @@ class Runner {
     if (opt_.log) *opt_.log << "granflow: warning: " << msg << "\n";
   }
 
+  // Standard error of the outflow rate over [t0, t1] from `blocks` equal blocks; blocks much
+  // longer than a grain's passage through the exit are close to independent.
+  double block_stderr(double t0, double t1, int blocks) const {
+    if (!(t1 > t0) || removal_times_.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::vector<double> counts(blocks, 0.0);
+    const double w = (t1 - t0) / blocks;
+    for (double t : removal_times_)
+      if (t >= t0 && t < t1) counts[std::min(blocks - 1, static_cast<int>((t - t0) / w))] += 1;
+    double mean = 0, var = 0;
+    for (double c : counts) mean += c / w;
+    mean /= blocks;
+    for (double c : counts) var += (c / w - mean) * (c / w - mean);
+    return std::sqrt(var / (blocks - 1) / blocks);
+  }
+
   std::int64_t remove_outflow() {
     auto& p = sim_.particles();
     std::int64_t n = 0;
@@ -228,6 +244,7 @@ class Runner {
                      0.5 * squared_norm(p.w[i]) / p.inv_inertia[i] -
                      m * sim_.config().gravity_m_s2.dot(p.x[i] - energy_ref_);
       if (writer_) writer_->append_outflow(p.id[i], sim_.time(), p.v[i].data());
+      removal_times_.push_back(sim_.time());
       sim_.remove_particle(i);
       ++n;
     }
@@ -391,6 +408,7 @@ class Runner {
   double max_overlap_seen_ = 0;
   double particle_steps_ = 0;
   std::int64_t removed_ = 0;
+  std::vector<double> removal_times_;
 };
 
 }  // namespace

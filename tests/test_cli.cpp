@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -141,4 +143,30 @@ TEST(Cli, InflowShortfallIsReported) {
   EXPECT_NE(r.output.find("warning: inflow"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("queued"), std::string::npos) << r.output;
   std::filesystem::remove(out);
+}
+
+TEST(Cli, ConvergenceCollisionLadder) {
+  const std::string csv = tmp("conv.csv");
+  const Result r =
+      run("convergence collision --steps-per-contact 100,10 --stiffness-scale 1,100 --csv " + csv);
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_NE(header.find("error_restitution"), std::string::npos);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line.substr(line.find(',') + 1));
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+    rows.push_back(v);
+  }
+  ASSERT_EQ(rows.size(), 4u);
+  // columns after knob: value, dt, dt/tc, wall, cost, e, err_e, t_c, err_tc, err_energy
+  EXPECT_LT(rows[0][6], rows[1][6]);                     // 100 steps per contact beat 10
+  EXPECT_LT(rows[0][9], rows[1][9]);                     // and conserve energy better
+  EXPECT_NEAR(rows[2][5], rows[3][5], 1e-9);             // softening keeps the restitution
+  EXPECT_NEAR(rows[3][4], std::pow(100.0, -0.4), 1e-9);  // at 100^(-2/5) of the cost
+  std::filesystem::remove(csv);
 }

@@ -1,0 +1,246 @@
+// granflow convergence: error against run time for the accuracy knobs.
+//   granflow convergence collision [--speed V] [--wall] [--steps-per-contact a,b,..]
+//                                  [--stiffness-scale a,b,..] [--csv FILE]
+//     binary collisions through the engine; errors of restitution and contact duration against
+//     the independent ODE solution of the paper's (unsoftened) law, and of the energy for the
+//     elastic law; cost as engine wall time per collision.
+//   granflow convergence scene SCENE.ini --vary key=v1,v2,... [--vary ...] [--set k=v] [--csv F]
+//     runs the scene once per value of each knob (the others at the scene's values); the FIRST
+//     value of each ladder is its reference (list the most accurate first). Observables: steady
+//     outflow rate (second half, with its block standard error) and the coarse-grained area
+//     fraction above the exit (Gaussian w = 1 mm, exit column, 0-20 mm, second half).
+#include <unistd.h>
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "apps/subcommands.hpp"
+#include "coarsegrain/fields.hpp"
+#include "dem/binary_collision.hpp"
+#include "dem/collision_reference.hpp"
+#include "dem/run_driver.hpp"
+#include "dem/scene.hpp"
+
+namespace po = boost::program_options;
+
+namespace granflow::app {
+
+namespace {
+
+std::vector<double> numbers(const std::string& s, const std::string& what) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end || !(v > 0))
+      throw std::invalid_argument(what + ": '" + item + "' is not a positive number");
+    out.push_back(v);
+  }
+  if (out.empty()) throw std::invalid_argument(what + ": empty list");
+  return out;
+}
+
+int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
+  const double v = vm["speed"].as<double>();
+  const bool wall = vm.count("wall");
+  const auto steps = numbers(vm["steps-per-contact"].as<std::string>(), "--steps-per-contact");
+  const auto scales = numbers(vm["stiffness-scale"].as<std::string>(), "--stiffness-scale");
+  const Scene paper = scene_from_text("", {});
+  const double m = 4.0 / 3.0 * M_PI * std::pow(paper.radius_m, 3) * paper.density_kg_m3;
+  const double m_eff = wall ? m : 0.5 * m;
+  const KuwabaraKonoNormal law{paper.k_n, paper.kappa_n};
+  auto reference = [&](const KuwabaraKonoNormal& l) {
+    return reference_collision([&](double x, double xd) { return l.force(x, xd); }, m_eff, v,
+                               l.contact_time(m_eff, v));
+  };
+  const CollisionReference ref = reference(law);
+  // Cost of simulating a fixed physical time, relative to the paper's law at 50 steps per contact:
+  // the number of steps, dt_ref / dt (the wall time of one collision is the same for every
+  // softening at fixed steps per contact; a softer contact needs fewer steps per second).
+  const double dt_ref = law.contact_time(m_eff, v) / 50;
+  csv << "knob,value,dt_s,dt_over_t_contact,wall_s,relative_cost,restitution,error_restitution,"
+         "duration_s,error_duration,error_energy_elastic\n";
+  std::printf(
+      "binary %s collision at %.3g m/s, paper law (reading A): reference e = %.6f, t_c = %.4g s "
+      "(GSL ODE)\n",
+      wall ? "grain-wall" : "grain-grain", v, ref.restitution, ref.duration_s);
+  std::printf("%-16s %9s %11s %10s %10s %12s %12s %12s\n", "knob", "value", "dt/t_c", "rel. cost",
+              "e", "|e - e_ref|", "|t_c err|", "|dE| elastic");
+  auto row = [&](const char* knob, double value, const KuwabaraKonoNormal& l, double per_contact) {
+    CollisionSetup c;
+    c.mass_kg = m;
+    c.radius_m = paper.radius_m;
+    c.speed_m_s = v;
+    c.wall = wall;
+    c.dt_s = l.contact_time(m_eff, v) / per_contact;
+    const CollisionOutcome o = run_binary_collision(l, c);
+    const CollisionReference own = reference(l);
+    const CollisionOutcome el = run_binary_collision(HertzNormal{l.k_n}, c);
+    const double e_err = std::abs(o.restitution - ref.restitution);
+    // Softening changes the contact time by design (f^(2/5)): its error is against the softened
+    // law's own ODE solution.
+    const double t_err = std::abs(o.duration_s / own.duration_s - 1);
+    const double en_err = std::abs(el.energy_ratio - 1);
+    csv << knob << "," << value << "," << c.dt_s << "," << 1 / per_contact << "," << o.wall_s << ","
+        << dt_ref / c.dt_s << "," << o.restitution << "," << e_err << "," << o.duration_s << ","
+        << t_err << "," << en_err << "\n";
+    std::printf("%-16s %9.4g %11.4g %10.3g %10.6f %12.3g %12.3g %12.3g\n", knob, value,
+                1 / per_contact, dt_ref / c.dt_s, o.restitution, e_err, t_err, en_err);
+  };
+  for (double s : steps) row("steps_per_contact", s, law, s);
+  for (double f : scales) {
+    const KuwabaraKonoNormal soft{paper.k_n / f, paper.kappa_n * std::pow(f, -0.6)};
+    row("stiffness_scale", f, soft, 50);
+  }
+  return 0;
+}
+
+struct SceneRow {
+  std::string knob, value;
+  double wall_s, q, q_se, nu_exit, max_overlap;
+  long steps;
+};
+
+SceneRow run_one(const std::string& file, std::vector<std::string> sets, const std::string& knob,
+                 const std::string& value) {
+  const std::string out = (std::filesystem::temp_directory_path() /
+                           ("granflow_conv_" + std::to_string(::getpid()) + ".h5"))
+                              .string();
+  // The knob goes first: the first value given for a key wins, so it beats the fixed --set ones.
+  sets.insert(sets.begin(), knob + "=" + value);
+  sets.push_back("output.file=" + out);
+  Scene s = load_scene(file, sets);
+  RunOptions ro;
+  ro.progress = false;
+  const RunSummary r = run_scene(s, ro);
+  if (r.stopped_by_guard)
+    throw std::runtime_error(knob + " = " + value + ": stopped by the guard: " + r.status);
+  // Coarse-grained area fraction above the exit, second half of the run.
+  cg::ReaderOptions rop;
+  auto reader = cg::open_trajectory(out, rop);
+  cg::Grid g;
+  g.dim = s.dimension;
+  g.lo = {0.5 * (s.width_m - s.exit_width_m), 0.0, 0.0};
+  g.hi = {0.5 * (s.width_m + s.exit_width_m), 0.02, s.depth_m};
+  g.n = {std::max(1, static_cast<int>(s.exit_width_m / 1e-3)), 20, s.dimension == 3 ? 5 : 1};
+  cg::CgOptions o;
+  o.t_from = 0.5 * s.duration_s;
+  const cg::CgResult c =
+      cg::coarse_grain(*reader, g, cg::Kernel::make("gaussian", 1e-3, s.dimension), o);
+  double nu = 0;
+  for (double x : c.mean.volume_fraction) nu += x;
+  nu /= static_cast<double>(c.mean.volume_fraction.size());
+  std::filesystem::remove(out);
+  return {knob,
+          value,
+          r.wall_time_s,
+          r.outflow_rate_per_s,
+          r.outflow_rate_stderr_per_s,
+          nu,
+          r.max_overlap_over_radius,
+          static_cast<long>(r.steps)};
+}
+
+int scene_ladder(const po::variables_map& vm, std::ostream& csv) {
+  if (!vm.count("scene")) throw std::invalid_argument("convergence scene: give the scene file");
+  const std::string file = vm["scene"].as<std::string>();
+  std::vector<std::string> sets;
+  if (vm.count("set")) sets = vm["set"].as<std::vector<std::string>>();
+  if (!vm.count("vary"))
+    throw std::invalid_argument("convergence scene: give at least one --vary key=v1,v2,...");
+  csv << "knob,value,wall_s,steps,outflow_per_s,outflow_stderr_per_s,error_outflow,area_fraction_"
+         "exit,"
+         "error_area_fraction,max_overlap_over_R\n";
+  std::printf("%-26s %10s %9s %10s %9s %10s %8s %9s %8s\n", "knob", "value", "wall [s]", "Q [1/s]",
+              "SE", "|Q-Q_ref|", "nu_exit", "|dnu|", "ov/R");
+  for (const auto& v : vm["vary"].as<std::vector<std::string>>()) {
+    const auto eq = v.find('=');
+    if (eq == std::string::npos)
+      throw std::invalid_argument("--vary '" + v + "': expected key=v1,v2,...");
+    const std::string key = v.substr(0, eq);
+    std::vector<std::string> values;
+    std::stringstream ss(v.substr(eq + 1));
+    std::string item;
+    while (std::getline(ss, item, ',')) values.push_back(item);
+    SceneRow ref{};
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      const SceneRow r = run_one(file, sets, key, values[k]);
+      if (k == 0) ref = r;
+      const double eq_ = std::abs(r.q - ref.q), enu = std::abs(r.nu_exit - ref.nu_exit);
+      csv << key << "," << values[k] << "," << r.wall_s << "," << r.steps << "," << r.q << ","
+          << r.q_se << "," << eq_ << "," << r.nu_exit << "," << enu << "," << r.max_overlap << "\n";
+      std::printf("%-26s %10s %9.1f %10.1f %9.1f %10.1f %8.3f %9.3f %8.4f\n", key.c_str(),
+                  values[k].c_str(), r.wall_s, r.q, r.q_se, eq_, r.nu_exit, enu, r.max_overlap);
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int cmd_convergence(int argc, char** argv) {
+  po::options_description opts("granflow convergence options");
+  opts.add_options()("help,h", "this help")("mode", po::value<std::string>(), "collision | scene")(
+      "scene", po::value<std::string>(), "scene file (scene mode)")(
+      "speed", po::value<double>()->default_value(2.42),
+      "collision: impact speed, m/s (paper: sqrt(2 g L) = 2.42)")(
+      "wall", "collision: grain against a wall instead of two grains")(
+      "steps-per-contact", po::value<std::string>()->default_value("200,100,50,20,10,5"),
+      "collision: time steps per contact duration")(
+      "stiffness-scale", po::value<std::string>()->default_value("1,10,100,1000"),
+      "collision: softening f at 50 steps per contact")(
+      "vary", po::value<std::vector<std::string>>()->composing(),
+      "scene: key=v1,v2,... (most accurate first)")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "scene: fixed overrides key=value")("csv", po::value<std::string>(),
+                                          "also write the table as CSV");
+  po::positional_options_description pos;
+  pos.add("mode", 1).add("scene", 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "granflow convergence: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help") || !vm.count("mode")) {
+    std::cout << "usage: granflow convergence collision [options]\n"
+                 "       granflow convergence scene SCENE.ini --vary key=v1,v2,... [options]\n\n"
+              << opts;
+    return vm.count("help") ? 0 : 2;
+  }
+  std::ostringstream table;
+  table.precision(12);
+  try {
+    const std::string mode = vm["mode"].as<std::string>();
+    int rc;
+    if (mode == "collision") {
+      rc = collision_ladder(vm, table);
+    } else if (mode == "scene") {
+      rc = scene_ladder(vm, table);
+    } else {
+      std::cerr << "granflow convergence: unknown mode '" << mode
+                << "'; allowed: collision|scene\n";
+      return 2;
+    }
+    if (vm.count("csv")) std::ofstream(vm["csv"].as<std::string>()) << table.str();
+    return rc;
+  } catch (const SceneError& e) {
+    std::cerr << "granflow convergence: bad scene: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "granflow convergence: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace granflow::app

@@ -1,0 +1,53 @@
+#!/usr/bin/env python3
+"""Log-log error against run time from `granflow convergence` CSV files, one curve per knob.
+
+Usage: plot_convergence.py OUT.png collision.csv [scene.csv]
+Collision tables: restitution error and elastic energy error against wall time per collision.
+Scene tables: outflow-rate error against wall time per run, with the reference run's standard
+error drawn as the statistical floor (errors below it are not resolved)."""
+import csv
+import sys
+
+try:
+    import matplotlib
+except ImportError:
+    sys.exit("plot_convergence.py needs matplotlib: GRANFLOW_WITH_PLOTS=1 bash scripts/install-deps.sh")
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+out, files = sys.argv[1], sys.argv[2:]
+fig, axes = plt.subplots(1, len(files), figsize=(5.5 * len(files), 4.2), dpi=110, squeeze=False)
+for ax, path in zip(axes[0], files):
+    rows = list(csv.DictReader(open(path)))
+    knobs = sorted({r["knob"] for r in rows}, key=lambda k: [r["knob"] for r in rows].index(k))
+    scene = "outflow_per_s" in rows[0]
+    for knob in knobs:
+        rs = [r for r in rows if r["knob"] == knob]
+        if scene:
+            rs = rs[1:]  # the first is the reference (zero error by definition)
+            x = [float(r["wall_s"]) for r in rs]
+            y = [max(float(r["error_outflow"]), 1e-3) for r in rs]
+        else:
+            x = [float(r["relative_cost"]) for r in rs]
+            y = [max(float(r["error_restitution"]), 1e-9) for r in rs]
+        ax.loglog(x, y, "o-", label=knob)
+        for xi, yi, r in zip(x, y, rs):
+            ax.annotate(r["value"], (xi, yi), fontsize=7, textcoords="offset points", xytext=(3, 3))
+    if scene:
+        ref = float(rows[0]["outflow_stderr_per_s"])
+        ax.axhline(ref, color="gray", ls="--", label="statistical error of the reference")
+        ax.set_ylabel("|Q - Q_ref| (grains/s)")
+        ax.set_xlabel("wall time per run (s)")
+        ax.set_title("channel, D = 10 mm, v0 = 0 (dense, fixed N)", fontsize=9)
+    else:
+        el = [r for r in rows if r["knob"] == "steps_per_contact"]
+        ax.loglog([float(r["relative_cost"]) for r in el], [float(r["error_energy_elastic"]) for r in el], "s--",
+                  label="elastic energy error (steps_per_contact)")
+        ax.set_ylabel("|e - e_ref| (restitution)")
+        ax.set_xlabel("cost per simulated second (steps, relative to paper law at 50 steps/contact)")
+        ax.set_title("binary collision, paper law, vs GSL ODE", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+fig.tight_layout()
+fig.savefig(out)
+print("wrote", out)
