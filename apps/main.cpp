@@ -12,6 +12,7 @@ void usage(std::FILE* out) {
                "commands:\n"
                "  run     run a DEM scene, write an H5MD trajectory (granflow run --help)\n"
                "  bench   engine throughput in particle-steps per second per core\n"
+               "  check-stability  a scene's time step and contact law on its own extreme impacts\n"
                "  convergence  error against run time for dt, stiffness softening, ...\n"
                "  cg      coarse-grained density, velocity, temperature, stress fields\n"
                "  fit     Beverloo / Mankoc / Hou-scaling fits of (exit, rate) tables\n"
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   }
   if (cmd == "run") return granflow::app::cmd_run(argc - 1, argv + 1);
   if (cmd == "bench") return granflow::app::cmd_bench(argc - 1, argv + 1);
+  if (cmd == "check-stability") return granflow::app::cmd_check_stability(argc - 1, argv + 1);
   if (cmd == "convergence") return granflow::app::cmd_convergence(argc - 1, argv + 1);
   if (cmd == "cg") return granflow::app::cmd_cg(argc - 1, argv + 1);
   if (cmd == "fit") return granflow::app::cmd_fit(argc - 1, argv + 1);

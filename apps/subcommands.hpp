@@ -6,5 +6,6 @@ int cmd_bench(int argc, char** argv);
 int cmd_fit(int argc, char** argv);
 int cmd_cg(int argc, char** argv);
 int cmd_convergence(int argc, char** argv);
+int cmd_check_stability(int argc, char** argv);
 int cmd_predict(int argc, char** argv);
 }  // namespace granflow::app

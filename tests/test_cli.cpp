@@ -170,3 +170,19 @@ TEST(Cli, ConvergenceCollisionLadder) {
   EXPECT_NEAR(rows[3][4], std::pow(100.0, -0.4), 1e-9);  // at 100^(-2/5) of the cost
   std::filesystem::remove(csv);
 }
+
+TEST(Cli, CheckStability) {
+  const std::string scene = std::string(GRANFLOW_SOURCE_DIR) + "/data/scenes/huang2006.ini";
+  Result r = run("check-stability " + scene);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("all checks passed"), std::string::npos) << r.output;
+  // Softened 100 times, v0 = 4 m/s, dt above its limit with the guard off: a head-on wall impact
+  // at twice the arrival speed overlaps by more than the guard allows.
+  r = run("check-stability " + scene +
+          " --set contact.stiffness_scale=100 --set inflow.speed_m_s=4 --set run.dt_s=1e-6 --set "
+          "guard.enabled=false");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("FAIL"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("warning: dt is"), std::string::npos) << r.output;
+  EXPECT_EQ(run("check-stability --set contact.mu=-2").code, 2);
+}
