@@ -13,6 +13,7 @@
 #include <string>
 
 #include "apps/subcommands.hpp"
+#include "coarsegrain/fields.hpp"
 #include "dem/channel.hpp"
 #include "dem/inflow.hpp"
 #include "dem/run_driver.hpp"
@@ -109,6 +110,86 @@ void write_lammps_data(const PaperSim& sim, const std::string& path) {
     o << i + 1 << " " << p.v[i].x() << " " << p.v[i].y() << " 0 0 0 " << p.w[i] << "\n";
 }
 
+// Coarse-graining throughput on the paper's grid (1 mm spacing over the 60 x 300 mm channel,
+// Gaussian w = 1 mm): particle-frames per second on the direct and FFT paths, and how the cost
+// grows with particles, grid points and width. Frames are random grains in the channel (the cost
+// does not depend on where they are, only on how many grid points each one reaches).
+int bench_cg() {
+  using namespace granflow::cg;
+  class Frames : public TrajectoryReader {
+   public:
+    Frames(std::size_t n, std::size_t frames) : n_(n), count_(frames) {}
+    bool next(Frame& f) override {
+      if (k_ >= count_) return false;
+      SplitMix64 rng(k_ + 1);
+      f = Frame{};
+      f.time_s = 0.01 * static_cast<double>(k_++);
+      for (std::size_t i = 0; i < n_; ++i) {
+        f.x.push_back(rng.uniform(0, 0.06));
+        f.x.push_back(rng.uniform(0, 0.3));
+        f.v.push_back(rng.uniform(-1, 1));
+        f.v.push_back(rng.uniform(-3, 0));
+        f.radius.push_back(1e-3);
+        f.mass.push_back(1.6085e-5);
+        f.id.push_back(static_cast<std::int64_t>(i));
+      }
+      return true;
+    }
+    std::vector<double> frame_times() override {
+      std::vector<double> t;
+      for (std::size_t k = 0; k < count_; ++k) t.push_back(0.01 * static_cast<double>(k));
+      return t;
+    }
+    void rewind() override { k_ = 0; }
+
+   private:
+    std::size_t n_, count_, k_ = 0;
+  };
+  auto grid = [](double h) {
+    Grid g;
+    g.dim = 2;
+    g.lo = {0, 0, 0};
+    g.hi = {0.06, 0.3, 0};
+    g.n = {static_cast<int>(std::lround(0.06 / h)), static_cast<int>(std::lround(0.3 / h)), 1};
+    return g;
+  };
+  std::printf("granflow bench cg: 2D, channel 60 x 300 mm, 100 frames per window\n");
+  std::printf("%10s %9s %9s %11s %16s %16s\n", "particles", "h [mm]", "w [mm]", "points",
+              "direct [p-fr/s]", "fft [p-fr/s]");
+  auto one = [&](std::size_t n, double h, double w) {
+    const Grid g = grid(h);
+    const Kernel k = Kernel::make("gaussian", w, 2);
+    double rate[2];
+    const char* paths[2] = {"direct", "fft"};
+    for (int p = 0; p < 2; ++p) {
+      Frames frames(n, 100);
+      CgOptions o;
+      o.path = paths[p];
+      // Frame generation is timed apart and subtracted.
+      const auto g0 = std::chrono::steady_clock::now();
+      Frame f;
+      while (frames.next(f)) {
+      }
+      const double gen =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count();
+      frames.rewind();
+      const auto t0 = std::chrono::steady_clock::now();
+      coarse_grain(frames, g, k, o);
+      const double s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - gen;
+      rate[p] = static_cast<double>(n) * 100 / std::max(s, 1e-9);
+    }
+    std::printf("%10zu %9.2f %9.2f %11zu %16.3g %16.3g\n", n, h * 1e3, w * 1e3, grid(h).points(),
+                rate[0], rate[1]);
+  };
+  one(1000, 1e-3, 1e-3);  // the paper's grid
+  one(10000, 1e-3, 1e-3);
+  one(1000, 0.5e-3, 1e-3);
+  one(1000, 1e-3, 2e-3);
+  one(1000, 1e-3, 4e-3);
+  return 0;
+}
+
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
@@ -118,7 +199,7 @@ int cmd_bench(int argc, char** argv) {
   std::size_t max_n = 0;
   opts.add_options()("help,h", "this help")("case",
                                             po::value<std::string>(&which)->default_value("all"),
-                                            "dense | dilute | scaling | all")(
+                                            "dense | dilute | scaling | all (engine), cg")(
       "steps", po::value<std::int64_t>(&steps)->default_value(2000), "steps timed per case")(
       "max-n", po::value<std::size_t>(&max_n)->default_value(1000000),
       "largest N of the scaling case")("export-lammps", po::value<std::string>(&export_path),
@@ -136,11 +217,13 @@ int cmd_bench(int argc, char** argv) {
     std::cout << opts;
     return 0;
   }
-  if (which != "all" && which != "dense" && which != "dilute" && which != "scaling") {
+  if (which != "all" && which != "dense" && which != "dilute" && which != "scaling" &&
+      which != "cg") {
     std::cerr << "granflow bench: --case '" << which
-              << "' unknown; allowed: dense|dilute|scaling|all\n";
+              << "' unknown; allowed: dense|dilute|scaling|all|cg\n";
     return 2;
   }
+  if (which == "cg") return bench_cg();
   const Paper paper;
   const int threads = omp_get_max_threads();
   if (!export_path.empty()) {

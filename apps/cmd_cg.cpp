@@ -40,6 +40,7 @@ int cmd_cg(int argc, char** argv) {
          t_to = std::numeric_limits<double>::infinity();
   ReaderOptions ro;
   int blocks = 10;
+  std::string path = "auto";
   opts.add_options()("help,h", "this help")("input", po::value<std::string>(), "trajectory file")(
       "kernel", po::value<std::string>(&kernel)->default_value("gaussian"),
       "gaussian | lucy | bin")(
@@ -58,6 +59,8 @@ int cmd_cg(int argc, char** argv) {
       "axes kept; the others are averaged over (e.g. y for vertical profiles)")(
       "blocks", po::value<int>(&blocks)->default_value(10),
       "blocks of frames for standard errors (>= 2)")(
+      "path", po::value<std::string>(&path)->default_value("auto"),
+      "accumulation: direct | fft (cloud-in-cell on a 3x finer grid, FFTW convolution) | auto")(
       "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s (time = TIMESTEP * dt)")(
       "density", po::value<double>(&ro.density_kg_m3),
       "LAMMPS dumps without mass or radius: grain density, kg/m^3")(
@@ -122,6 +125,7 @@ int cmd_cg(int argc, char** argv) {
     o.t_from = t_from;
     o.t_to = t_to;
     o.blocks = blocks;
+    o.path = path;
     for (int a = 0; a < 3; ++a) o.resolve[a] = resolve.find("xyz"[a]) != std::string::npos;
     const auto t0 = std::chrono::steady_clock::now();
     const CgResult r = coarse_grain(*reader, g, k, o);
@@ -129,11 +133,13 @@ int cmd_cg(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     write_fields(out, r, input);
     std::printf(
-        "coarse-grained %zu frames (t = %.4g ... %.4g s, %zu blocks) with a %s kernel of width "
+        "coarse-grained %zu frames (t = %.4g ... %.4g s, %zu blocks, %s path) with a %s kernel of "
+        "width "
         "%.3g m "
         "onto %d x %d%s points in %.2f s\nwrote %s and its .xdmf\n",
-        r.frames, r.t_first, r.t_last, r.blocks, k.name(), k.width_m, r.grid.n[0], r.grid.n[1],
-        dim == 3 ? (" x " + std::to_string(r.grid.n[2])).c_str() : "", secs, out.c_str());
+        r.frames, r.t_first, r.t_last, r.blocks, r.path.c_str(), k.name(), k.width_m, r.grid.n[0],
+        r.grid.n[1], dim == 3 ? (" x " + std::to_string(r.grid.n[2])).c_str() : "", secs,
+        out.c_str());
     return 0;
   } catch (const TrajectoryError& e) {
     std::cerr << "granflow cg: " << e.what() << "\n";

@@ -1,5 +1,9 @@
 #include "coarsegrain/fields.hpp"
 
+#include <memory>
+
+#include "coarsegrain/fft_accumulator.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -172,24 +176,51 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
   std::vector<RawFields> block(nb);
   std::vector<std::size_t> block_frames(nb, 0);
   for (auto& b : block) b.resize(g.points(), g.dim);
-  RawFields frame_fields;
   Frame f;
   std::size_t seen = 0;
   reader.rewind();
   CgResult res;
   res.kernel = k;
+  std::unique_ptr<FftAccumulator> fft;
+  std::size_t fft_block = 0;
+  auto flush_fft = [&] {
+    if (fft) {
+      block[fft_block] = fft->fields(1.0);  // sums over the block's frames
+      fft->clear();
+    }
+  };
   while (reader.next(f)) {
     if (f.time_s < o.t_from || f.time_s > o.t_to) continue;
     if (f.dim != g.dim)
       throw TrajectoryError("frame dimension " + std::to_string(f.dim) +
                             " differs from the grid's");
+    if (seen == 0) {
+      res.path = o.path;
+      if (o.path == "auto")
+        res.path = direct_over_fft_cost(g, k, static_cast<double>(f.size()),
+                                        static_cast<double>(nf), o.refine) > 1
+                       ? "fft"
+                       : "direct";
+      if (res.path != "direct" && res.path != "fft")
+        throw std::invalid_argument("accumulation path '" + o.path + "'; allowed: auto|direct|fft");
+      if (res.path == "fft") fft = std::make_unique<FftAccumulator>(g, k, o.refine);
+    }
     const std::size_t bi = std::min(nb - 1, seen * nb / nf);
-    accumulate(f, g, k, block[bi]);
+    if (fft) {
+      if (bi != fft_block) {
+        flush_fft();
+        fft_block = bi;
+      }
+      fft->deposit(f);
+    } else {
+      accumulate(f, g, k, block[bi]);
+    }
     ++block_frames[bi];
     if (seen == 0) res.t_first = f.time_s;
     res.t_last = f.time_s;
     ++seen;
   }
+  flush_fft();
   if (seen != nf) throw TrajectoryError("the trajectory changed while it was read");
   RawFields total;
   total.resize(g.points(), g.dim);

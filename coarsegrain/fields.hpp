@@ -65,6 +65,9 @@ struct CgOptions {
   double t_from = -1e300, t_to = 1e300;           // window [t_from, t_to], s
   int blocks = 10;                                // for standard errors (fewer if fewer frames)
   std::array<bool, 3> resolve{true, true, true};  // false: averaged over that axis
+  // "direct", "fft" or "auto" (the faster by direct_over_fft_cost, fft_accumulator.hpp).
+  std::string path = "auto";
+  int refine = 3;  // FFT deposition grid: this many fine cells per output cell (odd)
 };
 
 struct CgResult {
@@ -72,6 +75,7 @@ struct CgResult {
   Kernel kernel;
   DerivedFields mean, stderr_;
   std::size_t frames = 0, blocks = 0;
+  std::string path;  // the accumulation path used
   double t_first = 0, t_last = 0;
 };
 

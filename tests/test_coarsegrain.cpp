@@ -320,3 +320,60 @@ TEST(CoarseGrain, BadInputIsReported) {
   std::filesystem::remove(junk);
   std::filesystem::remove(trunc);
 }
+
+TEST(CoarseGrain, FftPathEqualsDirectOnGridPoints) {
+  // Particles placed on points of the FFT's deposition grid (refine 3): cloud-in-cell puts all
+  // weight on one node and the convolution is the direct sum, to rounding.
+  for (int dim : {2, 3}) {
+    const int n = dim == 2 ? 30 : 12;
+    const Grid g = grid_for(dim, 0.0, 0.03, n);
+    const double hf = g.h(0) / 3;
+    Frame f = random_gas(dim, dim == 2 ? 400 : 300, 0.03, 0.2, {0.1, -0.5, 0.2}, 8);
+    for (double& x : f.x) x = (std::floor(x / hf) + 0.5) * hf;
+    for (const char* kname : {"gaussian", "lucy"}) {
+      // A width whose cutoff is no multiple of the grid: the truncated Gaussian jumps at its
+      // cutoff, and a point exactly there would fall on either side by rounding.
+      const Kernel k = Kernel::make(kname, 2.05e-3, dim);
+      MemoryReader a({f}), b({f});
+      CgOptions od, of;
+      od.path = "direct";
+      of.path = "fft";
+      const CgResult rd = coarse_grain(a, g, k, od), rf = coarse_grain(b, g, k, of);
+      EXPECT_EQ(rf.path, "fft");
+      double scale = 0;
+      for (double m : rd.mean.mass_density) scale = std::max(scale, m);
+      for (std::size_t q = 0; q < g.points(); ++q) {
+        EXPECT_NEAR(rf.mean.mass_density[q], rd.mean.mass_density[q], 1e-10 * scale)
+            << kname << dim;
+        EXPECT_NEAR(rf.mean.number_density[q] * 1e-6, rd.mean.number_density[q] * 1e-6,
+                    1e-10 * scale);
+      }
+    }
+  }
+}
+
+TEST(CoarseGrain, FftPathOffGridIsCloseAndConservesMass) {
+  // Off the fine grid, cloud-in-cell widens the kernel by (h/3)^2/6 per axis: with w = 2 h the
+  // interior fields of a dense random gas agree with the direct path to about 1e-3.
+  const Grid g = grid_for(2, 0.0, 0.05, 50);
+  Frame f = random_gas(2, 20000, 0.05, 0.2, {0, 0, 0}, 9);
+  const Kernel k = Kernel::make("gaussian", 2e-3, 2);
+  MemoryReader a({f}), b({f});
+  CgOptions od, of;
+  od.path = "direct";
+  of.path = "fft";
+  const CgResult rd = coarse_grain(a, g, k, od), rf = coarse_grain(b, g, k, of);
+  double worst = 0;
+  for (int j = 8; j < 42; ++j)
+    for (int i = 8; i < 42; ++i) {
+      const std::size_t q = g.index(i, j);
+      worst = std::max(worst, std::abs(rf.mean.mass_density[q] / rd.mean.mass_density[q] - 1));
+    }
+  EXPECT_LT(worst, 5e-3);
+  double mf = 0, md = 0;
+  for (std::size_t q = 0; q < g.points(); ++q) {
+    mf += rf.mean.mass_density[q];
+    md += rd.mean.mass_density[q];
+  }
+  EXPECT_NEAR(mf / md, 1.0, 1e-3);
+}
