@@ -168,3 +168,39 @@ TEST(ChannelRun, GuardStopsOnExcessiveOverlap) {
   EXPECT_GT(r.max_overlap_over_radius, 0.05);
   std::filesystem::remove(file);
 }
+
+TEST(ChannelRun, PolydisperseAndThreeDimensionalScenesRun) {
+  // Radii uniform in [0.8, 1.2] mm (2D), and the 3D channel (depth 6 mm, slot exit): both run
+  // to completion with the guard on, every grain inside the walls, radii as asked.
+  const std::string file = temp_path("poly.h5");
+  RunSummary r =
+      quick_run(file, {"run.duration_s=0.3", "particles.radius_distribution=uniform",
+                       "particles.radius_min_m=0.0008", "particles.radius_max_m=0.0012"});
+  EXPECT_EQ(r.status, "complete");
+  EXPECT_EQ(r.inserted, static_cast<long long>(r.particles) + r.removed);
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const auto radius = read_doubles(f, "particles/all/radius/value");
+  const auto mass = read_doubles(f, "particles/all/mass/value");
+  double lo = 1, hi = 0;
+  for (std::size_t k = 0; k < radius.size(); ++k) {
+    if (std::isnan(radius[k])) continue;
+    lo = std::min(lo, radius[k]);
+    hi = std::max(hi, radius[k]);
+    EXPECT_NEAR(mass[k], 4.0 / 3.0 * M_PI * std::pow(radius[k], 3) * 3840, 1e-12);
+  }
+  H5Fclose(f);
+  EXPECT_GE(lo, 0.0008);
+  EXPECT_LE(hi, 0.0012);
+  EXPECT_LT(lo, 0.00085);  // the distribution is sampled across its range
+  EXPECT_GT(hi, 0.00115);
+  std::filesystem::remove(file);
+
+  const std::string file3 = temp_path("three_d.h5");
+  r = quick_run(file3, {"run.duration_s=0.3", "scene.dimension=3", "channel.depth_m=0.006",
+                        "inflow.rate_per_s=1500"});
+  EXPECT_EQ(r.status, "complete") << r.status;
+  EXPECT_GT(r.removed, 0);  // grains reached the slot and left through it
+  EXPECT_EQ(r.inserted, static_cast<long long>(r.particles) + r.removed);
+  std::filesystem::remove(file3);
+}
