@@ -54,10 +54,12 @@ void write_fields(const std::string& path, const CgResult& r, const std::string&
   attr_num(f, "t_last_s", r.t_last);
   attr_num(f, "frames", static_cast<double>(r.frames));
   attr_num(f, "blocks", static_cast<double>(r.blocks));
-  attr_str(f, "conventions",
-           "time-averaged additive fields, derived fields from the averages; stderr from block "
-           "averages; kinetic stress compression-positive (sum m v' v' phi); temperature per unit "
-           "mass, tr(sigma_k)/(D rho); NaN where there is no mass");
+  attr_str(
+      f, "conventions",
+      "time-averaged additive fields, derived fields from the averages; stderr from block "
+      "averages; kinetic and contact stress compression-positive (sum m v' v' phi, sum f b psi); "
+      "temperature per unit "
+      "mass, tr(sigma_k)/(D rho); NaN where there is no mass");
   hid_t grid = H5Gcreate2(f, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const char* axes[3] = {"x", "y", "z"};
   for (int a = 0; a < dim; ++a) {
@@ -94,6 +96,13 @@ void write_fields(const std::string& path, const CgResult& r, const std::string&
   put("speed", "m s-1", r.mean.speed, r.stderr_.speed, 1);
   put("kinetic_stress", st.c_str(), r.mean.kinetic_stress, r.stderr_.kinetic_stress, dim * dim);
   put("granular_temperature", "m2 s-2", r.mean.temperature, r.stderr_.temperature, 1);
+  if (!r.mean.contact_stress.empty()) {
+    put("contact_stress", st.c_str(), r.mean.contact_stress, r.stderr_.contact_stress, dim * dim);
+    put("stress", st.c_str(), r.mean.stress, r.stderr_.stress, dim * dim);
+    const std::string fd = dim == 2 ? "N m-2" : "N m-3";
+    put("wall_force_density", fd.c_str(), r.mean.wall_force_density, r.stderr_.wall_force_density,
+        dim);
+  }
   H5Gclose(fields);
   H5Fclose(f);
   if (std::rename(tmp.c_str(), path.c_str()) != 0)

@@ -20,17 +20,20 @@ void RawFields::resize(std::size_t points, int dim) {
 
 void RawFields::add(const RawFields& o) {
   auto plus = [](std::vector<double>& a, const std::vector<double>& b) {
-    for (std::size_t i = 0; i < a.size(); ++i) a[i] += b[i];
+    if (a.empty() && !b.empty()) a.assign(b.size(), 0.0);
+    for (std::size_t i = 0; i < b.size(); ++i) a[i] += b[i];
   };
   plus(number, o.number);
   plus(mass, o.mass);
   plus(volume, o.volume);
   plus(momentum, o.momentum);
   plus(flux, o.flux);
+  plus(contact, o.contact);
+  plus(boundary, o.boundary);
 }
 
 void RawFields::scale(double s) {
-  for (auto* v : {&number, &mass, &volume, &momentum, &flux})
+  for (auto* v : {&number, &mass, &volume, &momentum, &flux, &contact, &boundary})
     for (double& x : *v) x *= s;
 }
 
@@ -77,6 +80,63 @@ void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) 
   }
 }
 
+void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
+  const int dim = f.dim;
+  if (out.contact.empty()) out.contact.assign(g.points() * dim * dim, 0.0);
+  if (out.boundary.empty()) out.boundary.assign(g.points() * dim, 0.0);
+  // Gauss-Legendre nodes and weights on [0, 1].
+  static const double node[8] = {0.0198550717512319, 0.1016667612931866, 0.2372337950418355,
+                                 0.4082826787521751, 0.5917173212478249, 0.7627662049581645,
+                                 0.8983332387068134, 0.9801449282487681};
+  static const double weight[8] = {0.0506142681451881, 0.1111905172266872, 0.1568533229389436,
+                                   0.1813418916891810, 0.1813418916891810, 0.1568533229389436,
+                                   0.1111905172266872, 0.0506142681451881};
+  const double c = k.cutoff_m;
+  for (std::size_t q = 0; q < f.contacts(); ++q) {
+    const double* ctr = &f.contact_centre[q * dim];
+    const double* fo = &f.contact_force[q * dim];
+    const double* b = &f.contact_branch[q * dim];
+    // Grid points within a cutoff of the segment from the centre to centre - b.
+    std::array<int, 3> lo{0, 0, 0}, hi{0, 0, 0};
+    bool outside = false;
+    for (int a = 0; a < dim; ++a) {
+      const double x0 = std::min(ctr[a], ctr[a] - b[a]) - c,
+                   x1 = std::max(ctr[a], ctr[a] - b[a]) + c;
+      lo[a] = std::max(0, static_cast<int>(std::ceil((x0 - g.lo[a]) / g.h(a) - 0.5)));
+      hi[a] = std::min(g.n[a] - 1, static_cast<int>(std::floor((x1 - g.lo[a]) / g.h(a) - 0.5)));
+      outside = outside || lo[a] > hi[a];
+    }
+    if (outside) continue;
+    const int kz0 = dim == 3 ? lo[2] : 0, kz1 = dim == 3 ? hi[2] : 0;
+    for (int kz = kz0; kz <= kz1; ++kz)
+      for (int jy = lo[1]; jy <= hi[1]; ++jy)
+        for (int ix = lo[0]; ix <= hi[0]; ++ix) {
+          const double p[3] = {g.coord(0, ix), g.coord(1, jy), dim == 3 ? g.coord(2, kz) : 0.0};
+          double psi = 0;
+          for (int n = 0; n < 8; ++n) {
+            double r2 = 0;
+            for (int a = 0; a < dim; ++a) {
+              const double d = p[a] - (ctr[a] - node[n] * b[a]);
+              r2 += d * d;
+            }
+            psi += weight[n] * k(r2);
+          }
+          const std::size_t gq = g.index(ix, jy, kz);
+          if (!f.contact_wall.empty() && f.contact_wall[q]) {
+            // The wall's force density, smeared around the contact point c = centre - b.
+            double r2 = 0;
+            for (int a = 0; a < dim; ++a) r2 += (p[a] - (ctr[a] - b[a])) * (p[a] - (ctr[a] - b[a]));
+            const double phi = k(r2);
+            for (int a = 0; a < dim; ++a) out.boundary[gq * dim + a] += fo[a] * phi;
+          }
+          if (psi == 0.0) continue;
+          for (int a = 0; a < dim; ++a)
+            for (int bb = 0; bb < dim; ++bb)
+              out.contact[(gq * dim + a) * dim + bb] += fo[a] * b[bb] * psi;
+        }
+  }
+}
+
 DerivedFields derive(const RawFields& r, int dim) {
   DerivedFields d;
   const std::size_t n = r.number.size();
@@ -88,6 +148,11 @@ DerivedFields derive(const RawFields& r, int dim) {
   d.kinetic_stress.assign(n * dim * dim, nan);
   d.temperature.assign(n, nan);
   d.speed.assign(n, nan);
+  if (!r.contact.empty()) {
+    d.contact_stress = r.contact;
+    d.stress.assign(n * dim * dim, nan);
+    d.wall_force_density = r.boundary;
+  }
   for (std::size_t q = 0; q < n; ++q) {
     const double rho = r.mass[q];
     if (!(rho > 0)) continue;
@@ -106,6 +171,10 @@ DerivedFields derive(const RawFields& r, int dim) {
       }
     d.temperature[q] = trace / (dim * rho);
     d.speed[q] = std::sqrt(s2);
+    if (!r.contact.empty())
+      for (int c = 0; c < dim * dim; ++c)
+        d.stress[q * dim * dim + c] =
+            d.kinetic_stress[q * dim * dim + c] + r.contact[q * dim * dim + c];
   }
   return d;
 }
@@ -134,6 +203,15 @@ RawFields reduce(const RawFields& r, const Grid& g, const std::array<bool, 3>& r
           o.momentum[t * dim + a] += r.momentum[q * dim + a];
           for (int b = 0; b < dim; ++b)
             o.flux[(t * dim + a) * dim + b] += r.flux[(q * dim + a) * dim + b];
+        }
+        if (!r.contact.empty()) {
+          if (o.contact.empty()) o.contact.assign(out.points() * dim * dim, 0.0);
+          for (int c = 0; c < dim * dim; ++c)
+            o.contact[t * dim * dim + c] += r.contact[q * dim * dim + c];
+        }
+        if (!r.boundary.empty()) {
+          if (o.boundary.empty()) o.boundary.assign(out.points() * dim, 0.0);
+          for (int c = 0; c < dim; ++c) o.boundary[t * dim + c] += r.boundary[q * dim + c];
         }
       }
   o.scale(1.0 / static_cast<double>(merged));
@@ -185,7 +263,11 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
   std::size_t fft_block = 0;
   auto flush_fft = [&] {
     if (fft) {
+      auto contact = std::move(block[fft_block].contact);  // the contact terms are direct
+      auto boundary = std::move(block[fft_block].boundary);
       block[fft_block] = fft->fields(1.0);  // sums over the block's frames
+      block[fft_block].contact = std::move(contact);
+      block[fft_block].boundary = std::move(boundary);
       fft->clear();
     }
   };
@@ -215,6 +297,7 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
     } else {
       accumulate(f, g, k, block[bi]);
     }
+    if (f.has_contacts) accumulate_contacts(f, g, k, block[bi]);
     ++block_frames[bi];
     if (seen == 0) res.t_first = f.time_s;
     res.t_last = f.time_s;
@@ -247,6 +330,11 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
   stderr_into(res.stderr_.kinetic_stress, collect(&DerivedFields::kinetic_stress));
   stderr_into(res.stderr_.temperature, collect(&DerivedFields::temperature));
   stderr_into(res.stderr_.speed, collect(&DerivedFields::speed));
+  if (!res.mean.contact_stress.empty()) {
+    stderr_into(res.stderr_.contact_stress, collect(&DerivedFields::contact_stress));
+    stderr_into(res.stderr_.stress, collect(&DerivedFields::stress));
+    stderr_into(res.stderr_.wall_force_density, collect(&DerivedFields::wall_force_density));
+  }
   res.frames = nf;
   res.blocks = nb;
   return res;

@@ -42,6 +42,8 @@ struct RawFields {
   std::vector<double> number, mass, volume;  // sum phi, sum m phi, sum V_i phi
   std::vector<double> momentum;              // points * dim
   std::vector<double> flux;                  // points * dim * dim (symmetric, stored full)
+  std::vector<double> contact;               // points * dim * dim: sum f (x) b psi (if contacts)
+  std::vector<double> boundary;              // points * dim: wall force density sum f phi(r - c)
   void resize(std::size_t points, int dim);
   void add(const RawFields& o);
   void scale(double s);
@@ -49,13 +51,20 @@ struct RawFields {
 
 // Deposits one frame onto the grid (direct path: each particle onto the points within the cutoff).
 void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out);
+// The contact stress of one frame: each contact adds f (x) b psi(r), psi the line integral of
+// the kernel along the branch vector from the grain's centre (Goldhirsch 2010; Weinhart et al.
+// 2012 for wall contacts, whose branch ends at the contact point), by 8-point Gauss-Legendre.
+void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFields& out);
 
 struct DerivedFields {
   std::vector<double> number_density, mass_density, volume_fraction;
-  std::vector<double> velocity;        // points * dim
-  std::vector<double> kinetic_stress;  // points * dim * dim
-  std::vector<double> temperature;     // m^2/s^2
-  std::vector<double> speed;           // |V|
+  std::vector<double> velocity;            // points * dim
+  std::vector<double> kinetic_stress;      // points * dim * dim
+  std::vector<double> contact_stress;      // points * dim * dim (empty without contacts)
+  std::vector<double> stress;              // kinetic + contact, compression-positive
+  std::vector<double> wall_force_density;  // points * dim, N m^-D (Weinhart et al. 2012)
+  std::vector<double> temperature;         // m^2/s^2
+  std::vector<double> speed;               // |V|
 };
 
 // Grid points with no mass get velocity and temperature NaN (undefined, not zero).

@@ -22,7 +22,14 @@ struct Frame {
   std::vector<double> radius, mass;  // m, kg
   std::vector<std::int64_t> id;
   std::vector<double> box_lo, box_hi;  // m
+  // Contacts, when the trajectory carries them: force on grain contact_id[k] (N) and branch
+  // vector (m) from the other centre (or the wall contact point) to its centre; pairs once.
+  bool has_contacts = false;
+  std::vector<double> contact_force, contact_branch;  // n_contacts * dim
+  std::vector<double> contact_centre;                 // n_contacts * dim: centre of the grain
+  std::vector<char> contact_wall;                     // 1: a wall contact (branch ends at it)
   std::size_t size() const { return radius.size(); }
+  std::size_t contacts() const { return contact_force.size() / static_cast<std::size_t>(dim); }
 };
 
 class TrajectoryReader {
@@ -33,6 +40,27 @@ class TrajectoryReader {
   // Times of all frames (a cheap scan), for choosing time windows and blocks.
   virtual std::vector<double> frame_times() = 0;
   virtual void rewind() = 0;
+};
+
+// Frames held in memory (tests, and programs that coarse-grain their own simulation on line).
+class MemoryTrajectory : public TrajectoryReader {
+ public:
+  explicit MemoryTrajectory(std::vector<Frame> frames) : frames_(std::move(frames)) {}
+  bool next(Frame& f) override {
+    if (k_ >= frames_.size()) return false;
+    f = frames_[k_++];
+    return true;
+  }
+  std::vector<double> frame_times() override {
+    std::vector<double> t;
+    for (const auto& f : frames_) t.push_back(f.time_s);
+    return t;
+  }
+  void rewind() override { k_ = 0; }
+
+ private:
+  std::vector<Frame> frames_;
+  std::size_t k_ = 0;
 };
 
 struct ReaderOptions {

@@ -1,5 +1,6 @@
 #include "coarsegrain/h5md_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace granflow::cg {
@@ -65,6 +66,19 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
     H5Aclose(a);
   }
   H5Gclose(box);
+  if (H5Lexists(file_, "contacts", H5P_DEFAULT) > 0) {
+    contacts_ = true;
+    for (auto [name, vec] :
+         {std::pair{"contacts/offset", &c_offset_}, std::pair{"contacts/count", &c_count_}}) {
+      hid_t ds = H5Dopen2(file_, name, H5P_DEFAULT);
+      vec->resize(dims_of(ds)[0]);
+      H5Dread(ds, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, vec->data());
+      H5Dclose(ds);
+    }
+    if (c_offset_.size() != times_.size())
+      throw TrajectoryError(path + ": contacts/ has " + std::to_string(c_offset_.size()) +
+                            " frames, particles/ has " + std::to_string(times_.size()));
+  }
   hi_.resize(dim_);
   for (int a = 0; a < dim_; ++a) hi_[a] = lo_[a] + e[a];
 }
@@ -119,6 +133,49 @@ bool H5mdReader::next(Frame& f) {
     f.radius.push_back(r[i]);
     f.mass.push_back(m[i]);
     f.id.push_back(static_cast<std::int64_t>(ids[i]));
+  }
+  f.has_contacts = contacts_;
+  f.contact_force.clear();
+  f.contact_branch.clear();
+  f.contact_centre.clear();
+  f.contact_wall.clear();
+  if (contacts_ && c_count_[k] > 0) {
+    const hsize_t n = static_cast<hsize_t>(c_count_[k]), start = static_cast<hsize_t>(c_offset_[k]);
+    std::vector<double> force(n * dim_), branch(n * dim_);
+    std::vector<long long> cid(n), other(n);
+    auto read = [&](const char* name, hid_t type, void* out, hsize_t width) {
+      hid_t ds = H5Dopen2(file_, name, H5P_DEFAULT);
+      hid_t fs = H5Dget_space(ds);
+      const hsize_t st[2] = {start, 0}, ct[2] = {n, width};
+      H5Sselect_hyperslab(fs, H5S_SELECT_SET, st, nullptr, ct, nullptr);
+      const hsize_t total = n * width;
+      hid_t ms = H5Screate_simple(1, &total, nullptr);
+      H5Dread(ds, type, ms, fs, H5P_DEFAULT, out);
+      H5Sclose(ms);
+      H5Sclose(fs);
+      H5Dclose(ds);
+    };
+    read("contacts/id", H5T_NATIVE_LLONG, cid.data(), 1);
+    read("contacts/other", H5T_NATIVE_LLONG, other.data(), 1);
+    read("contacts/force", H5T_NATIVE_DOUBLE, force.data(), dim_);
+    read("contacts/branch", H5T_NATIVE_DOUBLE, branch.data(), dim_);
+    // Centre of each contact's grain, by id.
+    std::vector<std::pair<long long, std::size_t>> by_id;
+    for (std::size_t i = 0; i < f.id.size(); ++i) by_id.emplace_back(f.id[i], i);
+    std::sort(by_id.begin(), by_id.end());
+    for (hsize_t c = 0; c < n; ++c) {
+      auto it = std::lower_bound(by_id.begin(), by_id.end(),
+                                 std::pair<long long, std::size_t>{cid[c], 0});
+      if (it == by_id.end() || it->first != cid[c])
+        throw TrajectoryError(path_ + ": contact of grain id " + std::to_string(cid[c]) +
+                              " at frame " + std::to_string(k) + " names no grain of that frame");
+      f.contact_wall.push_back(other[c] < 0 ? 1 : 0);
+      for (int a = 0; a < dim_; ++a) {
+        f.contact_centre.push_back(f.x[it->second * dim_ + a]);
+        f.contact_force.push_back(force[c * dim_ + a]);
+        f.contact_branch.push_back(branch[c * dim_ + a]);
+      }
+    }
   }
   return true;
 }

@@ -25,6 +25,8 @@ class H5mdReader : public TrajectoryReader {
   std::size_t frame_ = 0, capacity_ = 0;
   int dim_ = 2;
   std::vector<double> lo_, hi_;
+  bool contacts_ = false;
+  std::vector<long long> c_offset_, c_count_;
 };
 
 }  // namespace granflow::cg

@@ -329,6 +329,63 @@ void H5mdWriter::append_outflow(std::int64_t id, double time_s, const double* ve
   ++outflow_rows_;
 }
 
+void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
+                                const std::int64_t* id, const std::int64_t* other,
+                                const double* force, const double* branch) {
+  const hsize_t d = dim_;
+  if (c_id_ < 0) {
+    hid_t g = make_group(file_, "contacts");
+    attr_string(g, "description",
+                "granflow module: rows offset[k] .. offset[k] + count[k] - 1 are the contacts of "
+                "frame k; force on grain `id` from `other` (other < 0: wall -1 - other), branch "
+                "= centre of id minus centre of other (or minus the wall contact point)");
+    c_step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
+    c_time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {256}, false, nullptr);
+    attr_string(c_time_, "unit", "s");
+    c_offset_ = extensible(g, "offset", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
+    c_count_ = extensible(g, "count", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
+    c_id_ = extensible(g, "id", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr);
+    c_other_ = extensible(g, "other", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr);
+    c_force_ = extensible(g, "force", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr);
+    attr_string(c_force_, "unit", "N");
+    c_branch_ = extensible(g, "branch", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr);
+    attr_string(c_branch_, "unit", "m");
+    H5Gclose(g);
+  }
+  const std::int64_t offset = static_cast<std::int64_t>(contact_rows_),
+                     count = static_cast<std::int64_t>(n);
+  append_row(c_step_, H5T_NATIVE_INT64, contact_frames_, &step);
+  append_row(c_time_, H5T_NATIVE_DOUBLE, contact_frames_, &time_s);
+  append_row(c_offset_, H5T_NATIVE_INT64, contact_frames_, &offset);
+  append_row(c_count_, H5T_NATIVE_INT64, contact_frames_, &count);
+  ++contact_frames_;
+  if (n > 0) {
+    // Extend once and write the block of rows.
+    auto block = [&](hid_t ds, hid_t type, const void* data, hsize_t width) {
+      std::vector<hsize_t> dims = dims_of(ds);
+      dims[0] = contact_rows_ + n;
+      check(H5Dset_extent(ds, dims.data()), "extend contacts");
+      hid_t fs = H5Dget_space(ds);
+      std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
+      start[0] = contact_rows_;
+      cnt[0] = n;
+      if (dims.size() > 1) cnt[1] = width;
+      check(H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr),
+            "select");
+      hid_t ms = H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr);
+      check(H5Dwrite(ds, type, ms, fs, H5P_DEFAULT, data), "write contacts");
+      H5Sclose(ms);
+      H5Sclose(fs);
+    };
+    block(c_id_, H5T_NATIVE_INT64, id, 1);
+    block(c_other_, H5T_NATIVE_INT64, other, 1);
+    block(c_force_, H5T_NATIVE_DOUBLE, force, d);
+    block(c_branch_, H5T_NATIVE_DOUBLE, branch, d);
+    contact_rows_ += n;
+  }
+  flush();
+}
+
 void H5mdWriter::set_status(const std::string& status) {
   hid_t h5md = H5Gopen2(file_, "h5md", H5P_DEFAULT);
   H5Adelete(h5md, "granflow_status");
@@ -349,7 +406,8 @@ void H5mdWriter::close() {
     H5Dclose(s.value);
   }
   series_.clear();
-  for (hid_t d : {step_, time_, pos_, vel_, ang_, rad_, mass_, id_, out_id_, out_time_, out_vel_})
+  for (hid_t d : {step_, time_, pos_, vel_, ang_, rad_, mass_, id_, out_id_, out_time_, out_vel_,
+                  c_step_, c_time_, c_offset_, c_count_, c_id_, c_other_, c_force_, c_branch_})
     if (d >= 0) H5Dclose(d);
   H5Fclose(file_);
   file_ = -1;

@@ -50,6 +50,11 @@ class H5mdWriter {
   void append_observable(const std::string& name, const std::string& unit, std::int64_t step,
                          double time_s, double value);
   void append_outflow(std::int64_t id, double time_s, const double* velocity);
+  // Contacts of one frame (granflow module): rows [offset[k], offset[k] + count[k]) of
+  // contacts/{id, other, force, branch} belong to frame k (step/time as for the particles).
+  // other < 0: a wall, index -1 - other.
+  void write_contacts(std::int64_t step, double time_s, std::size_t n, const std::int64_t* id,
+                      const std::int64_t* other, const double* force, const double* branch);
   void set_status(const std::string& status);
   void flush();
   void close();
@@ -73,6 +78,9 @@ class H5mdWriter {
   int spin_components_;
   std::map<std::string, Series> series_;
   hid_t out_id_ = -1, out_time_ = -1, out_vel_ = -1;
+  hid_t c_step_ = -1, c_time_ = -1, c_offset_ = -1, c_count_ = -1, c_id_ = -1, c_other_ = -1,
+        c_force_ = -1, c_branch_ = -1;
+  std::size_t contact_frames_ = 0, contact_rows_ = 0;
   std::size_t outflow_rows_ = 0;
 };
 

@@ -394,6 +394,21 @@ class Runner {
     f.mass = mass.data();
     f.id = id.data();
     writer_->write_frame(f);
+    if (s_.output_contacts) {
+      const auto cs = sim_.contacts();
+      std::vector<std::int64_t> a(cs.size()), b(cs.size());
+      std::vector<double> fo(cs.size() * D), br(cs.size() * D);
+      for (std::size_t k = 0; k < cs.size(); ++k) {
+        a[k] = cs[k].id;
+        b[k] = cs[k].other;
+        for (int d = 0; d < D; ++d) {
+          fo[k * D + d] = cs[k].force[d];
+          br[k * D + d] = cs[k].branch[d];
+        }
+      }
+      writer_->write_contacts(f.step, f.time_s, cs.size(), a.data(), b.data(), fo.data(),
+                              br.data());
+    }
   }
 
   const Scene& s_;

@@ -44,11 +44,11 @@ struct RunSummary {
   double sim_time_s = 0, wall_time_s = 0, dt_s = 0;
   std::size_t particles = 0;
   std::int64_t inserted = 0, removed = 0;
-  double outflow_rate_per_s = 0;       // over the second half of the run
+  double outflow_rate_per_s = 0;         // over the second half of the run
   double outflow_rate_stderr_per_s = 0;  // from 8 blocks of the second half (NaN if no outflow)
-  double achieved_inflow_per_s = 0;    // rate-driven insertions per second of rate-driven inflow
-  double queued = 0;                   // grains due but not placed at the end
-  double max_overlap_over_radius = 0;  // over all guard checks
+  double achieved_inflow_per_s = 0;      // rate-driven insertions per second of rate-driven inflow
+  double queued = 0;                     // grains due but not placed at the end
+  double max_overlap_over_radius = 0;    // over all guard checks
   double kinetic_energy_J = 0;
   double particle_steps_per_s = 0;
   std::size_t frames = 0;

@@ -208,6 +208,7 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   s.output_file = str("output.file");
   s.frame_interval_s = real("output.frame_interval_s");
   s.capacity = integer("output.capacity");
+  s.output_contacts = str("output.contacts") == "true";
   s.outflow_interval_s = real("observers.outflow_interval_s");
   s.count_interval_s = real("observers.count_interval_s");
   s.energy_interval_s = real("observers.energy_interval_s");

@@ -45,6 +45,7 @@ struct Scene {
   std::string output_file;
   double frame_interval_s = 0;
   std::int64_t capacity = 0;
+  bool output_contacts = false;
   // observers
   double outflow_interval_s = 0, count_interval_s = 0, energy_interval_s = 0,
          contacts_interval_s = 0;

@@ -156,6 +156,8 @@ std::vector<KeySpec> make_table() {
       text("output.file", "run.h5", "own choice", "H5MD trajectory file"),
       real("output.frame_interval_s", "s", "0.01", "own choice: 100 frames per simulated second", 0,
            1e7, true, true, "interval between trajectory frames (0: first and last only)"),
+      boolean("output.contacts", "false", "opt-in: no field nobody asked for",
+              "write every contact (force, branch vector) with each frame, for the contact stress"),
       integer("output.capacity", "1", "0", "0 = auto: grows by doubling as N grows", 0, 1e9,
               "particle slots per frame (id = -1 in empty slots)"),
       real("observers.outflow_interval_s", "s", "0.01", "own choice", 0, 1e7, true, true,

@@ -141,7 +141,19 @@ class Simulation {
 
   // Brings the lists up to date after insertions or removals (between steps).
   void refresh_lists() {
-    if (lists_dirty_) rebuild();
+    if (!lists_dirty_) return;
+    rebuild();
+    // Re-ordered particles: per-pair results are re-evaluated with the current velocities (the
+    // next step evaluates everything afresh anyway).
+    vp_ = p_.v;
+    if constexpr (Tangential::has_force) wp_ = p_.w;
+    if constexpr (Tangential::has_history) {
+      const auto springs = pair_hist_;  // an extra evaluation must not stretch the springs
+      pair_forces();
+      pair_hist_ = springs;
+    } else {
+      pair_forces();
+    }
   }
 
   ContactStats contact_stats() {
@@ -190,6 +202,33 @@ class Simulation {
     for (std::size_t i = 0; i < p_.size(); ++i)
       for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e)
         out[nl_.wall_entry[e]] -= wall_contact(i, e).force;
+    return out;
+  }
+
+  // Every contact of the current state with the force of the last evaluation: pairs (force on
+  // the first body, branch vector r_i - r_j) and wall contacts (force on the grain, branch
+  // vector r_i - contact point, other = -1 - wall index). For the contact stress.
+  struct ContactRecord {
+    std::int64_t id, other;
+    Vec<D> force, branch;
+  };
+  std::vector<ContactRecord> contacts() {
+    refresh_lists();
+    std::vector<ContactRecord> out;
+    for (std::size_t q = 0; q < nl_.first.size(); ++q) {
+      const auto i = nl_.first[q], j = nl_.second[q];
+      const Vec<D> d = p_.x[i] - p_.x[j];
+      const double sum = p_.radius[i] + p_.radius[j];
+      if (d.squaredNorm() >= sum * sum) continue;
+      out.push_back({p_.id[i], p_.id[j], pair_[q].force, d});
+    }
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e) {
+        const Vec<D> c = walls_[nl_.wall_entry[e]].closest_point(p_.x[i]);
+        if ((p_.x[i] - c).squaredNorm() >= p_.radius[i] * p_.radius[i]) continue;
+        out.push_back({p_.id[i], -1 - static_cast<std::int64_t>(nl_.wall_entry[e]),
+                       wall_contact(i, e).force, p_.x[i] - c});
+      }
     return out;
   }
 

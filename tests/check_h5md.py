@@ -13,7 +13,8 @@ os.makedirs(workdir, exist_ok=True)
 out = os.path.join(workdir, "h5py_check.h5")
 subprocess.run([binary, "run", "-q", "-o", out, "--set", "contact.stiffness_scale=100",
                 "--set", "run.duration_s=0.35", "--set", "output.frame_interval_s=0.05",
-                "--set", "observers.energy_interval_s=0.05"], check=True, stdout=subprocess.DEVNULL)
+                "--set", "observers.energy_interval_s=0.05", "--set", "output.contacts=true"],
+               check=True, stdout=subprocess.DEVNULL)
 failures = []
 
 
@@ -54,6 +55,16 @@ with h5py.File(out, "r") as f:
     e = f["observables/energy_dissipated/value"][:]
     check((e >= -1e-9 * abs(e).max()).all(), "dissipated energy is non-negative")
     check(np.all(np.diff(e) >= -1e-9 * abs(e).max()), "dissipated energy never decreases")
+    c = f["contacts"]
+    check(len(c["offset"]) == nframes and c["force"].shape[1] == 2, "contacts per frame")
+    # Independent count of the last frame's grain-grain overlaps from positions and radii.
+    live = ids[-1] >= 0
+    xy, rad = x[-1][live], f["particles/all/radius/value"][-1][live]
+    dist = np.sqrt(((xy[:, None, :] - xy[None, :, :]) ** 2).sum(-1))
+    overl = (dist < rad[:, None] + rad[None, :]) & np.triu(np.ones_like(dist, bool), 1)
+    k0, k1 = c["offset"][-1], c["offset"][-1] + c["count"][-1]
+    pairs = int((c["other"][k0:k1] >= 0).sum())
+    check(pairs == int(overl.sum()), f"grain-grain contacts {pairs} = overlapping pairs {int(overl.sum())}")
     text = f["parameters/scene_resolved"][()].decode()
     check("stiffness_scale = 100" in text, "resolved scene records the override")
 
@@ -68,6 +79,9 @@ with h5py.File(fields, "r") as f:
     check(f["fields/granular_temperature"].attrs["unit"] == b"m2 s-2", "temperature unit")
     check(0 < np.nanmax(nu) < 1, f"area fraction in (0, 1): max {np.nanmax(nu)}")
     check(f.attrs["frames"] == 4, f"frames in [0.2, 0.35] s: {f.attrs['frames']}")
+    check("stress" in f["fields"] and "wall_force_density" in f["fields"], "contact stress from contacts")
+    s = f["fields/stress/mean"][:]
+    check(s.shape[-2:] == (2, 2), "stress is a 2x2 tensor per point")
 bad = subprocess.run([binary, "cg", out, "--width", "-1", "-o", fields + ".bad"], capture_output=True, text=True)
 check(bad.returncode == 2 and "width" in bad.stderr, "negative width refused")
 check(not os.path.exists(fields + ".bad"), "no file for a refused run")

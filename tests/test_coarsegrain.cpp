@@ -22,26 +22,7 @@ using namespace granflow::cg;
 
 namespace {
 
-// A reader over frames held in memory.
-class MemoryReader : public TrajectoryReader {
- public:
-  explicit MemoryReader(std::vector<Frame> f) : frames_(std::move(f)) {}
-  bool next(Frame& f) override {
-    if (k_ >= frames_.size()) return false;
-    f = frames_[k_++];
-    return true;
-  }
-  std::vector<double> frame_times() override {
-    std::vector<double> t;
-    for (const auto& f : frames_) t.push_back(f.time_s);
-    return t;
-  }
-  void rewind() override { k_ = 0; }
-
- private:
-  std::vector<Frame> frames_;
-  std::size_t k_ = 0;
-};
+using MemoryReader = MemoryTrajectory;
 
 Frame random_gas(int dim, std::size_t n, double box, double temperature,
                  const std::vector<double>& drift, unsigned seed) {
