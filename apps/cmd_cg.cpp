@@ -59,6 +59,8 @@ int cmd_cg(int argc, char** argv) {
       "axes kept; the others are averaged over (e.g. y for vertical profiles)")(
       "blocks", po::value<int>(&blocks)->default_value(10),
       "blocks of frames for standard errors (>= 2)")(
+      "window", po::value<double>(), "running window: length, s (one fields file per window)")(
+      "stride", po::value<double>(), "running window: stride, s (default: the window length)")(
       "path", po::value<std::string>(&path)->default_value("auto"),
       "accumulation: direct | fft (cloud-in-cell on a 3x finer grid, FFTW convolution) | auto")(
       "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s (time = TIMESTEP * dt)")(
@@ -127,6 +129,43 @@ int cmd_cg(int argc, char** argv) {
     o.blocks = blocks;
     o.path = path;
     for (int a = 0; a < 3; ++a) o.resolve[a] = resolve.find("xyz"[a]) != std::string::npos;
+    if (vm.count("window")) {
+      // Running window: one fields file per window, and a temporal XDMF collection over them.
+      const double win = vm["window"].as<double>();
+      const double stride = vm.count("stride") ? vm["stride"].as<double>() : win;
+      if (!(win > 0) || !(stride > 0))
+        throw std::invalid_argument("--window and --stride must be > 0 s");
+      const auto times = reader->frame_times();
+      double start = std::max(t_from, times.empty() ? 0.0 : times.front());
+      const double end = std::min(t_to, times.empty() ? 0.0 : times.back());
+      const std::string stem = out.size() > 3 && out.substr(out.size() - 3) == ".h5"
+                                   ? out.substr(0, out.size() - 3)
+                                   : out;
+      std::vector<std::pair<std::string, CgResult>> series;
+      for (int w = 0; start + win <= end + 1e-6 * win; ++w, start += stride) {
+        CgOptions ow = o;
+        // Frame times are whole steps, off the nominal output times by up to half a step.
+        const double slack = 1e-4 * std::min(win, stride);
+        ow.t_from = start - slack;
+        ow.t_to = start + win + slack;
+        char name[32];
+        std::snprintf(name, sizeof name, "_%04d.h5", w);
+        const std::string file = stem + name;
+        CgResult r = coarse_grain(*reader, g, k, ow);
+        write_fields(file, r, input);
+        series.emplace_back(file, std::move(r));
+      }
+      if (series.empty())
+        throw TrajectoryError("no complete window of " + std::to_string(win) +
+                              " s fits in the frames' span");
+      write_series_xdmf(stem + "_series.xdmf", series);
+      std::printf(
+          "coarse-grained %zu windows of %.4g s every %.4g s (%s path); wrote %s_0000.h5 ... and "
+          "%s_series.xdmf\n",
+          series.size(), win, stride, series.front().second.path.c_str(), stem.c_str(),
+          stem.c_str());
+      return 0;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const CgResult r = coarse_grain(*reader, g, k, o);
     const double secs =

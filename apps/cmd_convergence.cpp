@@ -113,8 +113,8 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   const std::string out = (std::filesystem::temp_directory_path() /
                            ("granflow_conv_" + std::to_string(::getpid()) + ".h5"))
                               .string();
-  // The knob goes first: the first value given for a key wins, so it beats the fixed --set ones.
-  sets.insert(sets.begin(), knob + "=" + value);
+  // The knob goes last: of repeated --set keys the last one wins.
+  sets.push_back(knob + "=" + value);
   sets.push_back("output.file=" + out);
   Scene s = load_scene(file, sets);
   RunOptions ro;

@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace granflow::cg {
@@ -37,6 +38,53 @@ void dataset(hid_t parent, const char* name, const std::vector<hsize_t>& dims,
 }
 
 }  // namespace
+
+std::string xdmf_grid(const CgResult& r, const std::string& h5name, bool with_time) {
+  const Grid& g = r.grid;
+  const int dim = g.dim;
+  const char* axes[3] = {"x", "y", "z"};
+  std::string dims_text;
+  for (int a = dim - 1; a >= 0; --a) {
+    if (a != dim - 1) dims_text += ' ';
+    dims_text += std::to_string(g.n[a]);
+  }
+  std::ostringstream x;
+  x << "  <Grid Name=\"fields\" GridType=\"Uniform\">\n";
+  if (with_time) x << "   <Time Value=\"" << 0.5 * (r.t_first + r.t_last) << "\"/>\n";
+  x << "   <Topology TopologyType=\"" << (dim == 2 ? "2DRectMesh" : "3DRectMesh")
+    << "\" Dimensions=\"" << dims_text << "\"/>\n"
+    << "   <Geometry GeometryType=\"" << (dim == 2 ? "VXVY" : "VXVYVZ") << "\">\n";
+  for (int a = 0; a < dim; ++a)
+    x << "    <DataItem Dimensions=\"" << g.n[a]
+      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/grid/" << axes[a]
+      << "</DataItem>\n";
+  x << "   </Geometry>\n";
+  for (const char* name :
+       {"number_density", "mass_density", "volume_fraction", "speed", "granular_temperature"})
+    x << "   <Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+      << "    <DataItem Dimensions=\"" << dims_text
+      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/fields/" << name
+      << "/mean</DataItem>\n   </Attribute>\n";
+  x << "   <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n"
+    << "    <DataItem Dimensions=\"" << dims_text << " " << dim
+    << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name
+    << ":/fields/velocity/mean</DataItem>\n   </Attribute>\n";
+  x << "  </Grid>\n";
+  return x.str();
+}
+
+void write_series_xdmf(const std::string& path,
+                       const std::vector<std::pair<std::string, CgResult>>& windows) {
+  std::ofstream x(path);
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+    << "  <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& [file, r] : windows)
+    x << xdmf_grid(
+        r,
+        file.substr(file.find_last_of('/') == std::string::npos ? 0 : file.find_last_of('/') + 1),
+        true);
+  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+}
 
 void write_fields(const std::string& path, const CgResult& r, const std::string& source) {
   const Grid& g = r.grid;
@@ -112,36 +160,13 @@ void write_fields(const std::string& path, const CgResult& r, const std::string&
   std::string xdmf = path;
   const auto dot = xdmf.rfind(".h5");
   xdmf = (dot == std::string::npos ? xdmf : xdmf.substr(0, dot)) + ".xdmf";
-  std::string h5name =
-      path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
   std::ofstream x(xdmf);
-  std::string dims_text;
-  for (std::size_t k = 0; k < shape.size(); ++k) {
-    if (k) dims_text += ' ';
-    dims_text += std::to_string(shape[k]);
-  }
-  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n  <Grid Name=\"fields\" "
-       "GridType=\"Uniform\">\n"
-    << "   <Topology TopologyType=\"" << (dim == 2 ? "2DRectMesh" : "3DRectMesh")
-    << "\" Dimensions=\"" << dims_text << "\"/>\n"
-    << "   <Geometry GeometryType=\"" << (dim == 2 ? "VXVY" : "VXVYVZ") << "\">\n";
-  for (int a = 0; a < dim; ++a)
-    x << "    <DataItem Dimensions=\"" << g.n[a]
-      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/grid/" << axes[a]
-      << "</DataItem>\n";
-  x << "   </Geometry>\n";
-  for (const char* name :
-       {"number_density", "mass_density", "volume_fraction", "speed", "granular_temperature"})
-    x << "   <Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-      << "    <DataItem Dimensions=\"" << dims_text
-      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/fields/" << name
-      << "/mean</DataItem>\n   </Attribute>\n";
-  if (dim == 3 || dim == 2)
-    x << "   <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n"
-      << "    <DataItem Dimensions=\"" << dims_text << " " << dim
-      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name
-      << ":/fields/velocity/mean</DataItem>\n   </Attribute>\n";
-  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+    << xdmf_grid(r,
+                 path.substr(
+                     path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1),
+                 false)
+    << " </Domain>\n</Xdmf>\n";
 }
 
 }  // namespace granflow::cg

@@ -13,4 +13,11 @@ namespace granflow::cg {
 
 void write_fields(const std::string& path, const CgResult& r, const std::string& source);
 
+// The XDMF <Grid> element of one result (fields in `h5name`), with a <Time> at the window's
+// middle when with_time.
+std::string xdmf_grid(const CgResult& r, const std::string& h5name, bool with_time);
+// A temporal collection over the files of a running window, for ParaView's time slider.
+void write_series_xdmf(const std::string& path,
+                       const std::vector<std::pair<std::string, CgResult>>& windows);
+
 }  // namespace granflow::cg

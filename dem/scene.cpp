@@ -124,7 +124,7 @@ std::string unknown_key_hint(const std::string& key) {
 Scene scene_from_text(const std::string& ini_text, const std::vector<std::string>& overrides,
                       const std::string& origin) {
   std::map<std::string, std::string> given;
-  // Overrides first: the first value stored wins, so --set beats the file.
+  // Overrides first, so --set beats the file; of repeated --set keys the last one wins.
   for (const auto& o : overrides) {
     const auto eq = o.find('=');
     if (eq == std::string::npos) throw SceneError("--set '" + o + "': expected section.key=value");

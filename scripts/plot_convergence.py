@@ -3,7 +3,8 @@
 
 Usage: plot_convergence.py OUT.png collision.csv [scene.csv]
 Collision tables: restitution error and elastic energy error against wall time per collision.
-Scene tables: outflow-rate error against wall time per run, with the reference run's standard
+Scene tables: outflow-rate error against the steps per run (the cost; wall times of a shared
+machine are noisy, the step count is not), with the reference run's standard
 error drawn as the statistical floor (errors below it are not resolved)."""
 import csv
 import sys
@@ -25,7 +26,7 @@ for ax, path in zip(axes[0], files):
         rs = [r for r in rows if r["knob"] == knob]
         if scene:
             rs = rs[1:]  # the first is the reference (zero error by definition)
-            x = [float(r["wall_s"]) for r in rs]
+            x = [float(r["steps"]) for r in rs]
             y = [max(float(r["error_outflow"]), 1e-3) for r in rs]
         else:
             x = [float(r["relative_cost"]) for r in rs]
@@ -37,7 +38,7 @@ for ax, path in zip(axes[0], files):
         ref = float(rows[0]["outflow_stderr_per_s"])
         ax.axhline(ref, color="gray", ls="--", label="statistical error of the reference")
         ax.set_ylabel("|Q - Q_ref| (grains/s)")
-        ax.set_xlabel("wall time per run (s)")
+        ax.set_xlabel("time steps per run (cost; N fixed at 800)")
         ax.set_title("channel, D = 10 mm, v0 = 0 (dense, fixed N)", fontsize=9)
     else:
         el = [r for r in rows if r["knob"] == "steps_per_contact"]
@@ -45,7 +46,7 @@ for ax, path in zip(axes[0], files):
                   label="elastic energy error (steps_per_contact)")
         ax.set_ylabel("|e - e_ref| (restitution)")
         ax.set_xlabel("cost per simulated second (steps, relative to paper law at 50 steps/contact)")
-        ax.set_title("binary collision, paper law, vs GSL ODE", fontsize=9)
+        ax.set_title("binary collision, paper law, vs GSL ODE: " + path.split("/")[-1], fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
 fig.tight_layout()

@@ -82,6 +82,16 @@ with h5py.File(fields, "r") as f:
     check("stress" in f["fields"] and "wall_force_density" in f["fields"], "contact stress from contacts")
     s = f["fields/stress/mean"][:]
     check(s.shape[-2:] == (2, 2), "stress is a 2x2 tensor per point")
+# Running window: [0.2, 0.3] and [0.25, 0.35] s, frames every 0.05 s, ends included.
+series = os.path.join(workdir, "series.h5")
+subprocess.run([binary, "cg", out, "-o", series, "--from", "0.2", "--window", "0.1", "--stride", "0.05"],
+               check=True, stdout=subprocess.DEVNULL)
+for k in (0, 1):
+    with h5py.File(os.path.join(workdir, f"series_{k:04d}.h5"), "r") as f:
+        check(f.attrs["frames"] == 3, f"window {k}: 3 frames, got {f.attrs['frames']}")
+        check(abs(f.attrs["t_first_s"] - (0.2 + 0.05 * k)) < 1e-6, f"window {k} start")
+check(not os.path.exists(os.path.join(workdir, "series_0002.h5")), "no third window")
+check("Temporal" in open(os.path.join(workdir, "series_series.xdmf")).read(), "temporal xdmf")
 bad = subprocess.run([binary, "cg", out, "--width", "-1", "-o", fields + ".bad"], capture_output=True, text=True)
 check(bad.returncode == 2 and "width" in bad.stderr, "negative width refused")
 check(not os.path.exists(fields + ".bad"), "no file for a refused run")

@@ -93,3 +93,8 @@ TEST(Scene, TimeStepAboveLimitIsRefused) {
   EXPECT_NE(e.find("stability limit"), std::string::npos) << e;
   EXPECT_EQ(error_of("[run]\ndt_s = 1e-6\n[guard]\nenabled = false\n"), "");
 }
+
+TEST(Scene, LastSetWins) {
+  const Scene s = scene_from_text("", {"contact.stiffness_scale=100", "contact.stiffness_scale=30"});
+  EXPECT_DOUBLE_EQ(s.stiffness_scale, 30);
+}
