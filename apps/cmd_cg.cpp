@@ -59,6 +59,11 @@ int cmd_cg(int argc, char** argv) {
       "axes kept; the others are averaged over (e.g. y for vertical profiles)")(
       "blocks", po::value<int>(&blocks)->default_value(10),
       "blocks of frames for standard errors (>= 2)")(
+      "contacts", po::value<std::string>(&ro.contacts_path),
+      "LAMMPS: contact dump (dump local of property/local patom1 patom2 and pair/local fx fy "
+      "[fz]) at the atom dump's steps, for the contact stress")(
+      "contact-columns", po::value<std::string>(&ro.contact_columns),
+      "LAMMPS: ENTRIES names of id1,id2,fx,fy[,fz], e.g. c_ids[1],c_ids[2],c_pl[1],c_pl[2]")(
       "window", po::value<double>(), "running window: length, s (one fields file per window)")(
       "stride", po::value<double>(), "running window: stride, s (default: the window length)")(
       "path", po::value<std::string>(&path)->default_value("auto"),

@@ -67,6 +67,12 @@ struct ReaderOptions {
   double dump_dt_s = 0;      // LAMMPS: time = TIMESTEP * dt (required for dumps)
   double density_kg_m3 = 0;  // LAMMPS without a mass (or radius) column: sphere mass from it
   int dimension = 0;         // 0: from the file
+  // LAMMPS contact forces (`compute property/local patom1 patom2` + `compute pair/local fx fy
+  // [fz]` written by `dump local` at the same steps as the atom dump): the file and the ENTRIES
+  // column names of id1, id2, fx, fy[, fz], comma-separated. fx.. is the force on id1 from id2;
+  // the branch vector is taken from the atom positions.
+  std::string contacts_path;
+  std::string contact_columns;
 };
 
 // Opens a granflow H5MD trajectory or a LAMMPS/LIGGGHTS text dump (`dump custom` with id, x, y,

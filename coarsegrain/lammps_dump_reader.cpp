@@ -1,6 +1,7 @@
 #include "coarsegrain/lammps_dump_reader.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <map>
 #include <sstream>
@@ -14,6 +15,91 @@ LammpsDumpReader::LammpsDumpReader(const std::string& path, const ReaderOptions&
     throw TrajectoryError(path +
                           ": a LAMMPS dump stores steps, not times: give the time step "
                           "(--dt, > 0 s)");
+  if (!o.contacts_path.empty()) {
+    contacts_.open(o.contacts_path);
+    if (!contacts_) throw TrajectoryError("cannot open contact dump '" + o.contacts_path + "'");
+    std::stringstream ss(o.contact_columns);
+    std::string name;
+    while (std::getline(ss, name, ',')) contact_names_.push_back(name);
+    if (contact_names_.size() < 4)
+      throw TrajectoryError("contact columns '" + o.contact_columns +
+                            "': give the ENTRIES names of id1,id2,fx,fy[,fz] (e.g. "
+                            "c_ids[1],c_ids[2],c_pl[1],c_pl[2])");
+  }
+}
+
+void LammpsDumpReader::read_contacts(Frame& f) {
+  auto fail_c = [&](const std::string& what) {
+    throw TrajectoryError(opt_.contacts_path + ":" + std::to_string(contact_line_) + ": " + what);
+  };
+  auto line_c = [&](std::string& line) {
+    if (!std::getline(contacts_, line)) return false;
+    ++contact_line_;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return true;
+  };
+  std::string line;
+  do {
+    if (!line_c(line)) fail_c("ends before step " + std::to_string(f.step) + " of the atom dump");
+  } while (line.find_first_not_of(" \t") == std::string::npos);
+  if (line.rfind("ITEM: TIMESTEP", 0) != 0) fail_c("expected 'ITEM: TIMESTEP'");
+  if (!line_c(line)) fail_c("truncated frame");
+  const long long step = std::strtoll(line.c_str(), nullptr, 10);
+  if (step != f.step)
+    fail_c("step " + std::to_string(step) + " where the atom dump has step " +
+           std::to_string(f.step) + " (dump both at the same interval)");
+  if (!line_c(line) || line.rfind("ITEM: NUMBER OF ENTRIES", 0) != 0)
+    fail_c("expected 'ITEM: NUMBER OF ENTRIES'");
+  if (!line_c(line)) fail_c("truncated frame");
+  const long long n = std::strtoll(line.c_str(), nullptr, 10);
+  if (!line_c(line) || line.rfind("ITEM: BOX BOUNDS", 0) != 0)
+    fail_c("expected 'ITEM: BOX BOUNDS'");
+  for (int a = 0; a < 3; ++a)
+    if (!line_c(line)) fail_c("truncated box bounds");
+  if (!line_c(line) || line.rfind("ITEM: ENTRIES", 0) != 0) fail_c("expected 'ITEM: ENTRIES ...'");
+  std::map<std::string, int> col;
+  {
+    std::istringstream h(line.substr(13));
+    std::string name;
+    int k = 0;
+    while (h >> name) col[name] = k++;
+  }
+  std::vector<int> idx;
+  for (const auto& name : contact_names_) {
+    if (!col.count(name)) fail_c("no column '" + name + "' in ENTRIES");
+    idx.push_back(col[name]);
+  }
+  std::map<std::int64_t, std::size_t> where;
+  for (std::size_t i = 0; i < f.id.size(); ++i) where[f.id[i]] = i;
+  const int dim = f.dim;
+  f.has_contacts = true;
+  f.contact_force.clear();
+  f.contact_branch.clear();
+  f.contact_centre.clear();
+  f.contact_wall.clear();
+  std::vector<double> cells(col.size());
+  for (long long e = 0; e < n; ++e) {
+    if (!line_c(line)) fail_c("truncated frame at step " + std::to_string(step));
+    const char* p = line.c_str();
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      char* end = nullptr;
+      cells[c] = std::strtod(p, &end);
+      if (end == p)
+        fail_c("entry line has fewer than " + std::to_string(cells.size()) + " numbers");
+      p = end;
+    }
+    const auto a = where.find(static_cast<std::int64_t>(cells[idx[0]]));
+    const auto b = where.find(static_cast<std::int64_t>(cells[idx[1]]));
+    if (a == where.end() || b == where.end())
+      fail_c("contact names an atom id missing from the atom dump");
+    for (int d = 0; d < dim; ++d) {
+      const double xi = f.x[a->second * dim + d], xj = f.x[b->second * dim + d];
+      f.contact_centre.push_back(xi);
+      f.contact_branch.push_back(xi - xj);
+      f.contact_force.push_back(d + 2 < static_cast<int>(idx.size()) ? cells[idx[2 + d]] : 0.0);
+    }
+    f.contact_wall.push_back(0);
+  }
 }
 
 void LammpsDumpReader::fail(const std::string& what) const {
@@ -31,6 +117,11 @@ void LammpsDumpReader::rewind() {
   in_.clear();
   in_.seekg(0);
   line_no_ = 0;
+  if (contacts_.is_open()) {
+    contacts_.clear();
+    contacts_.seekg(0);
+    contact_line_ = 0;
+  }
 }
 
 std::vector<double> LammpsDumpReader::frame_times() {
@@ -138,6 +229,7 @@ bool LammpsDumpReader::next(Frame& f) {
     fail(
         "grains of a 2D frame have different z: a 2D analysis would project them onto one plane "
         "(set the dimension to 3 to keep z)");
+  if (contacts_.is_open()) read_contacts(f);
   return true;
 }
 

@@ -17,10 +17,14 @@ class LammpsDumpReader : public TrajectoryReader {
  private:
   [[noreturn]] void fail(const std::string& what) const;
   bool getline(std::string& line);
+  void read_contacts(Frame& f);
   std::string path_;
   ReaderOptions opt_;
   std::ifstream in_;
   std::size_t line_no_ = 0;
+  std::ifstream contacts_;
+  std::size_t contact_line_ = 0;
+  std::vector<std::string> contact_names_;
 };
 
 }  // namespace granflow::cg

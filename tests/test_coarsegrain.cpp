@@ -358,3 +358,50 @@ TEST(CoarseGrain, FftPathOffGridIsCloseAndConservesMass) {
   }
   EXPECT_NEAR(mf / md, 1.0, 1e-3);
 }
+
+TEST(CoarseGrain, LammpsContactDumpGivesTheColumnsWeight) {
+  // A static column from LAMMPS (tests/data/lammps_column/README.md): with its pair forces the
+  // coarse-grained sigma_yy equals the weight above, g * integral of rho, away from the floor
+  // (the wall contacts are not in LAMMPS's local dump, so the floor region is left out) and the
+  // top surface. 5%: three frames of a crystal-like packing.
+  const std::string dir = std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/lammps_column/";
+  ReaderOptions ro;
+  ro.dump_dt_s = 4e-7;
+  ro.contacts_path = dir + "contacts.dump";
+  ro.contact_columns = "c_ids[1],c_ids[2],c_pl[1],c_pl[2]";
+  auto r = open_trajectory(dir + "atoms.dump", ro);
+  Grid g = grid_for(2, 0.0, 0.03, 30);
+  g.hi[1] = 0.08;
+  g.n[1] = 160;
+  CgOptions o;
+  o.resolve = {false, true, false};
+  o.blocks = 3;
+  const double w = 1e-3;
+  const CgResult c = coarse_grain(*r, g, Kernel::make("gaussian", w, 2), o);
+  ASSERT_EQ(c.frames, 3u);
+  ASSERT_FALSE(c.mean.stress.empty());
+  const double h = c.grid.h(1);
+  std::vector<double> weight(c.grid.n[1]);
+  double acc = 0;
+  for (int j = c.grid.n[1] - 1; j >= 0; --j) {
+    acc += c.mean.mass_density[j] * 9.8 * h;
+    weight[j] = acc - 0.5 * c.mean.mass_density[j] * 9.8 * h;
+  }
+  Frame f;
+  r->rewind();
+  r->next(f);
+  double top = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) top = std::max(top, f.x[2 * i + 1]);
+  int checked = 0;
+  for (int j = 0; j < c.grid.n[1]; ++j) {
+    const double y = c.grid.coord(1, j);
+    if (y < 3 * w || y > top - 5 * w) continue;
+    EXPECT_NEAR(c.mean.stress[j * 4 + 3] / weight[j], 1.0, 0.05) << "y = " << y;
+    ++checked;
+  }
+  EXPECT_GT(checked, 50);
+  // A wrong column name is reported.
+  ro.contact_columns = "c_ids[1],c_ids[2],c_fx,c_fy";
+  auto bad = open_trajectory(dir + "atoms.dump", ro);
+  EXPECT_THROW(bad->next(f), TrajectoryError);
+}

@@ -95,6 +95,7 @@ TEST(Scene, TimeStepAboveLimitIsRefused) {
 }
 
 TEST(Scene, LastSetWins) {
-  const Scene s = scene_from_text("", {"contact.stiffness_scale=100", "contact.stiffness_scale=30"});
+  const Scene s =
+      scene_from_text("", {"contact.stiffness_scale=100", "contact.stiffness_scale=30"});
   EXPECT_DOUBLE_EQ(s.stiffness_scale, 30);
 }
