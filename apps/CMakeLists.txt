@@ -9,3 +9,5 @@ add_executable(granflow
 )
 target_link_libraries(granflow PRIVATE granflow_dem granflow_theory granflow_coarsegrain)
 target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})
+# `granflow cg --maps` runs the map script found beside the executable.
+configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY_DIR}/plot_maps.py COPYONLY)

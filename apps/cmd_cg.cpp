@@ -1,5 +1,6 @@
 // granflow cg TRAJECTORY [options]: coarse-grained fields from a granflow H5MD trajectory or a
 // LAMMPS/LIGGGHTS dump, time-averaged over a window, written to fields.h5 + fields.xdmf.
+#include <unistd.h>
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cmath>
@@ -64,6 +65,9 @@ int cmd_cg(int argc, char** argv) {
       "[fz]) at the atom dump's steps, for the contact stress")(
       "contact-columns", po::value<std::string>(&ro.contact_columns),
       "LAMMPS: ENTRIES names of id1,id2,fx,fy[,fz], e.g. c_ids[1],c_ids[2],c_pl[1],c_pl[2]")(
+      "maps", po::value<std::string>(),
+      "also write PREFIX_density.png and PREFIX_speed.png (needs python3-matplotlib: "
+      "GRANFLOW_WITH_PLOTS=1 bash scripts/install-deps.sh)")(
       "window", po::value<double>(), "running window: length, s (one fields file per window)")(
       "stride", po::value<double>(), "running window: stride, s (default: the window length)")(
       "path", po::value<std::string>(&path)->default_value("auto"),
@@ -176,6 +180,26 @@ int cmd_cg(int argc, char** argv) {
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     write_fields(out, r, input);
+    if (vm.count("maps")) {
+      // The script sits beside this executable (apps/CMakeLists.txt copies it there).
+      char self[4096];
+      const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+      std::string dir = ".";
+      if (len > 0) {
+        self[len] = 0;
+        dir = std::string(self);
+        dir = dir.substr(0, dir.find_last_of('/'));
+      }
+      const std::string python =
+          access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
+      const std::string cmd = python + " '" + dir + "/plot_maps.py' '" + out + "' '" +
+                              vm["maps"].as<std::string>() + "'";
+      if (std::system(cmd.c_str()) != 0) {
+        std::cerr << "granflow cg: the maps were not written (" << cmd
+                  << " failed); fields.h5 is complete\n";
+        return 1;
+      }
+    }
     std::printf(
         "coarse-grained %zu frames (t = %.4g ... %.4g s, %zu blocks, %s path) with a %s kernel of "
         "width "

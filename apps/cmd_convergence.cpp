@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "apps/subcommands.hpp"
@@ -103,9 +104,9 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
 }
 
 struct SceneRow {
-  std::string knob, value;
-  double wall_s, q, q_se, nu_exit, max_overlap;
-  long steps;
+  std::string knob, value, status = "complete";
+  double wall_s = 0, q = 0, q_se = 0, nu_exit = 0, max_overlap = 0;
+  long steps = 0;
 };
 
 SceneRow run_one(const std::string& file, std::vector<std::string> sets, const std::string& knob,
@@ -138,14 +139,14 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   for (double x : c.mean.volume_fraction) nu += x;
   nu /= static_cast<double>(c.mean.volume_fraction.size());
   std::filesystem::remove(out);
-  return {knob,
-          value,
-          r.wall_time_s,
-          r.outflow_rate_per_s,
-          r.outflow_rate_stderr_per_s,
-          nu,
-          r.max_overlap_over_radius,
-          static_cast<long>(r.steps)};
+  SceneRow row{knob, value, "complete"};
+  row.wall_s = r.wall_time_s;
+  row.q = r.outflow_rate_per_s;
+  row.q_se = r.outflow_rate_stderr_per_s;
+  row.nu_exit = nu;
+  row.max_overlap = r.max_overlap_over_radius;
+  row.steps = static_cast<long>(r.steps);
+  return row;
 }
 
 int scene_ladder(const po::variables_map& vm, std::ostream& csv) {
@@ -172,6 +173,12 @@ int scene_ladder(const po::variables_map& vm, std::ostream& csv) {
     SceneRow ref{};
     for (std::size_t k = 0; k < values.size(); ++k) {
       const SceneRow r = run_one(file, sets, key, values[k]);
+      if (r.status != "complete") {
+        std::printf("%-26s %10s %s\n", key.c_str(), values[k].c_str(), r.status.c_str());
+        csv << key << "," << values[k] << "," << r.wall_s << "," << r.steps << ",,,,,,"
+            << r.max_overlap << "\n";
+        continue;
+      }
       if (k == 0) ref = r;
       const double eq_ = std::abs(r.q - ref.q), enu = std::abs(r.nu_exit - ref.nu_exit);
       csv << key << "," << values[k] << "," << r.wall_s << "," << r.steps << "," << r.q << ","

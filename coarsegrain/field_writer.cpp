@@ -140,6 +140,10 @@ void write_fields(const std::string& path, const CgResult& r, const std::string&
   put("number_density", nd.c_str(), r.mean.number_density, r.stderr_.number_density, 1);
   put("mass_density", md.c_str(), r.mean.mass_density, r.stderr_.mass_density, 1);
   put("volume_fraction", "1", r.mean.volume_fraction, r.stderr_.volume_fraction, 1);
+  const std::string mom = dim == 2 ? "kg m-1 s-1" : "kg m-2 s-1";
+  put("momentum", mom.c_str(), r.mean.momentum, r.stderr_.momentum, dim);
+  put("momentum_flux", (dim == 2 ? "kg s-2" : "kg m-1 s-2"), r.mean.momentum_flux,
+      r.stderr_.momentum_flux, dim * dim);
   put("velocity", "m s-1", r.mean.velocity, r.stderr_.velocity, dim);
   put("speed", "m s-1", r.mean.speed, r.stderr_.speed, 1);
   put("kinetic_stress", st.c_str(), r.mean.kinetic_stress, r.stderr_.kinetic_stress, dim * dim);

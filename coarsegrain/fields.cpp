@@ -84,13 +84,6 @@ void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFiel
   const int dim = f.dim;
   if (out.contact.empty()) out.contact.assign(g.points() * dim * dim, 0.0);
   if (out.boundary.empty()) out.boundary.assign(g.points() * dim, 0.0);
-  // Gauss-Legendre nodes and weights on [0, 1].
-  static const double node[8] = {0.0198550717512319, 0.1016667612931866, 0.2372337950418355,
-                                 0.4082826787521751, 0.5917173212478249, 0.7627662049581645,
-                                 0.8983332387068134, 0.9801449282487681};
-  static const double weight[8] = {0.0506142681451881, 0.1111905172266872, 0.1568533229389436,
-                                   0.1813418916891810, 0.1813418916891810, 0.1568533229389436,
-                                   0.1111905172266872, 0.0506142681451881};
   const double c = k.cutoff_m;
   for (std::size_t q = 0; q < f.contacts(); ++q) {
     const double* ctr = &f.contact_centre[q * dim];
@@ -112,15 +105,7 @@ void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFiel
       for (int jy = lo[1]; jy <= hi[1]; ++jy)
         for (int ix = lo[0]; ix <= hi[0]; ++ix) {
           const double p[3] = {g.coord(0, ix), g.coord(1, jy), dim == 3 ? g.coord(2, kz) : 0.0};
-          double psi = 0;
-          for (int n = 0; n < 8; ++n) {
-            double r2 = 0;
-            for (int a = 0; a < dim; ++a) {
-              const double d = p[a] - (ctr[a] - node[n] * b[a]);
-              r2 += d * d;
-            }
-            psi += weight[n] * k(r2);
-          }
+          const double psi = k.line_integral(p, ctr, b);
           const std::size_t gq = g.index(ix, jy, kz);
           if (!f.contact_wall.empty() && f.contact_wall[q]) {
             // The wall's force density, smeared around the contact point c = centre - b.
@@ -144,6 +129,8 @@ DerivedFields derive(const RawFields& r, int dim) {
   d.number_density = r.number;
   d.mass_density = r.mass;
   d.volume_fraction = r.volume;
+  d.momentum = r.momentum;
+  d.momentum_flux = r.flux;
   d.velocity.assign(n * dim, nan);
   d.kinetic_stress.assign(n * dim * dim, nan);
   d.temperature.assign(n, nan);
@@ -326,6 +313,8 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
   stderr_into(res.stderr_.number_density, collect(&DerivedFields::number_density));
   stderr_into(res.stderr_.mass_density, collect(&DerivedFields::mass_density));
   stderr_into(res.stderr_.volume_fraction, collect(&DerivedFields::volume_fraction));
+  stderr_into(res.stderr_.momentum, collect(&DerivedFields::momentum));
+  stderr_into(res.stderr_.momentum_flux, collect(&DerivedFields::momentum_flux));
   stderr_into(res.stderr_.velocity, collect(&DerivedFields::velocity));
   stderr_into(res.stderr_.kinetic_stress, collect(&DerivedFields::kinetic_stress));
   stderr_into(res.stderr_.temperature, collect(&DerivedFields::temperature));

@@ -53,11 +53,13 @@ struct RawFields {
 void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out);
 // The contact stress of one frame: each contact adds f (x) b psi(r), psi the line integral of
 // the kernel along the branch vector from the grain's centre (Goldhirsch 2010; Weinhart et al.
-// 2012 for wall contacts, whose branch ends at the contact point), by 8-point Gauss-Legendre.
+// 2012 for wall contacts, whose branch ends at the contact point), Kernel::line_integral.
 void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFields& out);
 
 struct DerivedFields {
   std::vector<double> number_density, mass_density, volume_fraction;
+  std::vector<double> momentum;            // points * dim, j = sum m v phi
+  std::vector<double> momentum_flux;       // points * dim * dim, k = sum m v v phi
   std::vector<double> velocity;            // points * dim
   std::vector<double> kinetic_stress;      // points * dim * dim
   std::vector<double> contact_stress;      // points * dim * dim (empty without contacts)

@@ -58,6 +58,54 @@ struct Kernel {
     return kind == KernelKind::Gaussian ? "gaussian" : kind == KernelKind::Lucy ? "lucy" : "bin";
   }
 
+  // psi = integral over s in [0, 1] of phi(p - (c - s b)): the kernel along the segment from c to
+  // c - b (a contact's branch vector), for the contact stress. Exact for the Gaussian (erf, over
+  // the part of the segment inside the cutoff) and the bin kernel (the length inside); the Lucy
+  // kernel by 16-point Gauss-Legendre over the part inside, where it is smooth.
+  double line_integral(const double* p, const double* c, const double* b) const {
+    double d0b = 0, d02 = 0, l2 = 0;
+    for (int a = 0; a < dim; ++a) {
+      const double d = p[a] - c[a];
+      d0b += d * b[a];
+      d02 += d * d;
+      l2 += b[a] * b[a];
+    }
+    if (l2 == 0.0) return (*this)(d02);
+    const double l = std::sqrt(l2), s_star = -d0b / l2;
+    const double t2 = std::max(0.0, d02 - d0b * d0b / l2);  // squared distance to the line
+    const double c2 = cutoff_m * cutoff_m;
+    if (t2 >= c2) return 0.0;
+    const double half = std::sqrt(c2 - t2) / l;
+    const double s1 = std::max(0.0, s_star - half), s2 = std::min(1.0, s_star + half);
+    if (s2 <= s1) return 0.0;
+    switch (kind) {
+      case KernelKind::Gaussian: {
+        const double k = l / (std::sqrt(2.0) * width_m);
+        return norm * std::exp(-t2 * inv_2w2) * (std::sqrt(M_PI) / (2 * k)) *
+               (std::erf(k * (s2 - s_star)) - std::erf(k * (s1 - s_star)));
+      }
+      case KernelKind::Bin:
+        return norm * (s2 - s1);
+      case KernelKind::Lucy: {
+        static const double x[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274,
+                                    0.6178762444026438, 0.7554044083550030, 0.8656312023878318,
+                                    0.9445750230732326, 0.9894009349916499};
+        static const double w[8] = {0.1894506104550685, 0.1826034150449236, 0.1691565193950025,
+                                    0.1495959888165767, 0.1246289712555339, 0.0951585116824928,
+                                    0.0622535239386479, 0.0271524594117541};
+        const double mid = 0.5 * (s1 + s2), hw = 0.5 * (s2 - s1);
+        double sum = 0;
+        for (int i = 0; i < 8; ++i)
+          for (int sign : {-1, 1}) {
+            const double s = mid + sign * hw * x[i], u = s - s_star;
+            sum += w[i] * (*this)(t2 + l2 * u * u);
+          }
+        return hw * sum;
+      }
+    }
+    return 0.0;
+  }
+
   // phi at squared distance r2 [m^2]; zero beyond the cutoff.
   double operator()(double r2) const {
     if (r2 >= cutoff_m * cutoff_m) return 0.0;

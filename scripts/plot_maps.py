@@ -23,8 +23,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 ap = argparse.ArgumentParser()
 ap.add_argument("fields")
 ap.add_argument("prefix")
-ap.add_argument("--width-mm", type=float, default=60)
-ap.add_argument("--exit-mm", type=float, default=18)
+ap.add_argument("--width-mm", type=float, default=None, help="default: from the source trajectory's scene, else 60")
+ap.add_argument("--exit-mm", type=float, default=None, help="default: from the source trajectory's scene, else 18")
 ap.add_argument("--ymax-mm", type=float, default=100)
 a = ap.parse_args()
 
@@ -36,7 +36,24 @@ with h5py.File(a.fields, "r") as f:
     frames = int(f.attrs["frames"])
     t0, t1 = f.attrs["t_first_s"], f.attrs["t_last_s"]
     kernel, width = f.attrs["kernel"], f.attrs["width_m"]
+    source = f.attrs.get("source", b"")
 kernel = kernel.decode() if isinstance(kernel, bytes) else kernel
+source = source.decode() if isinstance(source, bytes) else source
+
+# Channel width and exit from the trajectory's own scene record, when it is a granflow file.
+scene = {}
+try:
+    with h5py.File(source, "r") as t:
+        for line in t["parameters/scene_resolved"][()].decode().splitlines():
+            if "=" in line:
+                k, v = line.split("=", 1)
+                scene[k.strip()] = v.split("#")[0].strip()
+except (OSError, KeyError, TypeError):
+    pass
+if a.width_mm is None:
+    a.width_mm = float(scene.get("width_m", 0.06)) * 1e3
+if a.exit_mm is None:
+    a.exit_mm = float(scene.get("exit_width_m", 0.018)) * 1e3
 
 sel = (y >= -10) & (y <= a.ymax_mm)
 w, e = a.width_mm, a.exit_mm

@@ -405,3 +405,34 @@ TEST(CoarseGrain, LammpsContactDumpGivesTheColumnsWeight) {
   auto bad = open_trajectory(dir + "atoms.dump", ro);
   EXPECT_THROW(bad->next(f), TrajectoryError);
 }
+
+TEST(CoarseGrain, KernelLineIntegralAgainstQuadrature) {
+  // psi over a segment against a 200000-point midpoint sum, for random points and segments
+  // that cross the cutoff; the midpoint rule's own error (the Gaussian and the bin jump at the
+  // cutoff) is below 1e-5 of the peak.
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-2e-3, 2e-3);
+  for (int dim : {2, 3})
+    for (const char* kname : {"gaussian", "lucy", "bin"}) {
+      const Kernel k = Kernel::make(kname, 1e-3, dim);
+      const double peak = k(0.0);
+      for (int trial = 0; trial < 50; ++trial) {
+        double p[3] = {0, 0, 0}, c[3] = {0, 0, 0}, b[3] = {0, 0, 0};
+        for (int a = 0; a < dim; ++a) {
+          p[a] = u(rng);
+          c[a] = u(rng);
+          b[a] = 1.5 * u(rng);
+        }
+        const int n = 200000;
+        double sum = 0;
+        for (int i = 0; i < n; ++i) {
+          const double s = (i + 0.5) / n;
+          double r2 = 0;
+          for (int a = 0; a < dim; ++a)
+            r2 += (p[a] - (c[a] - s * b[a])) * (p[a] - (c[a] - s * b[a]));
+          sum += k(r2);
+        }
+        EXPECT_NEAR(k.line_integral(p, c, b), sum / n, 1e-5 * peak) << kname << " " << dim << "D";
+      }
+    }
+}
