@@ -121,8 +121,15 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   RunOptions ro;
   ro.progress = false;
   const RunSummary r = run_scene(s, ro);
-  if (r.stopped_by_guard)
-    throw std::runtime_error(knob + " = " + value + ": stopped by the guard: " + r.status);
+  if (r.stopped_by_guard) {
+    std::filesystem::remove(out);
+    SceneRow row{knob, value, "stopped by the guard: " + r.status};
+    row.wall_s = r.wall_time_s;
+    row.q = row.q_se = row.nu_exit = std::numeric_limits<double>::quiet_NaN();
+    row.max_overlap = r.max_overlap_over_radius;
+    row.steps = static_cast<long>(r.steps);
+    return row;
+  }
   // Coarse-grained area fraction above the exit, second half of the run.
   cg::ReaderOptions rop;
   auto reader = cg::open_trajectory(out, rop);

@@ -25,6 +25,7 @@ for ax, path in zip(axes[0], files):
     for knob in knobs:
         rs = [r for r in rows if r["knob"] == knob]
         if scene:
+            rs = [r for r in rs if r["outflow_per_s"]]  # runs the guard stopped have no value
             rs = rs[1:]  # the first is the reference (zero error by definition)
             x = [float(r["steps"]) for r in rs]
             y = [max(float(r["error_outflow"]), 1e-3) for r in rs]
