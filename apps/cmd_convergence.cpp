@@ -198,6 +198,67 @@ int scene_ladder(const po::variables_map& vm, std::ostream& csv) {
   return 0;
 }
 
+// Coarse-graining knobs on a trajectory: kernel width and averaging window. Observable: the area
+// fraction field; error: rms difference from the ladder's first (reference) setting over the
+// points where the reference exceeds 0.05, next to the rms standard error of the field itself
+// (the statistical floor). Cost: wall time of the coarse-graining.
+int cg_ladder(const po::variables_map& vm, std::ostream& csv) {
+  if (!vm.count("scene")) throw std::invalid_argument("convergence cg: give the trajectory file");
+  const std::string file = vm["scene"].as<std::string>();
+  cg::ReaderOptions ro;
+  if (vm.count("dt")) ro.dump_dt_s = vm["dt"].as<double>();
+  auto reader = cg::open_trajectory(file, ro);
+  const auto times = reader->frame_times();
+  cg::Frame first;
+  if (!reader->next(first)) throw cg::TrajectoryError("'" + file + "' has no frames");
+  cg::Grid g;
+  g.dim = first.dim;
+  for (int a = 0; a < g.dim; ++a) {
+    g.lo[a] = first.box_lo[a];
+    g.hi[a] = first.box_hi[a];
+    g.n[a] = std::max(1, static_cast<int>(std::lround((g.hi[a] - g.lo[a]) / 1e-3)));
+  }
+  const double t_end = times.back();
+  const auto widths = numbers(vm["widths"].as<std::string>(), "--widths");
+  const auto windows = numbers(vm["windows"].as<std::string>(), "--windows");
+  csv << "knob,value,wall_s,frames,rms_error_area_fraction,rms_stderr_area_fraction\n";
+  std::printf("%-10s %9s %9s %7s %14s %14s\n", "knob", "value", "wall [s]", "frames", "rms |dnu|",
+              "rms SE(nu)");
+  auto run = [&](double width, double window, cg::CgResult& out) {
+    cg::CgOptions o;
+    o.t_from = t_end - window - 1e-9;
+    const auto t0 = std::chrono::steady_clock::now();
+    out = cg::coarse_grain(*reader, g, cg::Kernel::make("gaussian", width, g.dim), o);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  auto ladder = [&](const char* knob, const std::vector<double>& values, bool is_width) {
+    cg::CgResult ref;
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      cg::CgResult r;
+      const double wall = is_width ? run(values[k], windows[0], r) : run(widths[0], values[k], r);
+      if (k == 0) ref = r;
+      double e2 = 0, s2 = 0;
+      std::size_t n = 0;
+      for (std::size_t q = 0; q < r.mean.volume_fraction.size(); ++q) {
+        if (!(ref.mean.volume_fraction[q] > 0.05)) continue;
+        const double d = r.mean.volume_fraction[q] - ref.mean.volume_fraction[q];
+        e2 += d * d;
+        const double se = r.stderr_.volume_fraction[q];
+        if (std::isfinite(se)) s2 += se * se;
+        ++n;
+      }
+      const double rms = n ? std::sqrt(e2 / n) : 0, rse = n ? std::sqrt(s2 / n) : 0;
+      csv << knob << "," << values[k] << "," << wall << "," << r.frames << "," << rms << "," << rse
+          << "\n";
+      std::printf("%-10s %9.4g %9.3f %7zu %14.4g %14.4g\n", knob, values[k], wall, r.frames, rms,
+                  rse);
+    }
+  };
+  ladder("width_m", widths, true);
+  ladder("window_s", windows, false);
+  return 0;
+}
+
 }  // namespace
 
 int cmd_convergence(int argc, char** argv) {
@@ -214,8 +275,13 @@ int cmd_convergence(int argc, char** argv) {
       "vary", po::value<std::vector<std::string>>()->composing(),
       "scene: key=v1,v2,... (most accurate first)")(
       "set", po::value<std::vector<std::string>>()->composing(),
-      "scene: fixed overrides key=value")("csv", po::value<std::string>(),
-                                          "also write the table as CSV");
+      "scene: fixed overrides key=value")(
+      "widths", po::value<std::string>()->default_value("0.0005,0.001,0.002,0.004"),
+      "cg: Gaussian widths, m (first = reference)")(
+      "windows", po::value<std::string>()->default_value("0.5,0.2,0.1,0.05"),
+      "cg: averaging windows ending at the last frame, s (first = reference)")(
+      "dt", po::value<double>(), "cg: LAMMPS dump time step, s")("csv", po::value<std::string>(),
+                                                                 "also write the table as CSV");
   po::positional_options_description pos;
   pos.add("mode", 1).add("scene", 1);
   po::variables_map vm;
@@ -228,7 +294,8 @@ int cmd_convergence(int argc, char** argv) {
   }
   if (vm.count("help") || !vm.count("mode")) {
     std::cout << "usage: granflow convergence collision [options]\n"
-                 "       granflow convergence scene SCENE.ini --vary key=v1,v2,... [options]\n\n"
+                 "       granflow convergence scene SCENE.ini --vary key=v1,v2,... [options]\n"
+                 "       granflow convergence cg TRAJECTORY [--widths ...] [--windows ...]\n\n"
               << opts;
     return vm.count("help") ? 0 : 2;
   }
@@ -241,15 +308,20 @@ int cmd_convergence(int argc, char** argv) {
       rc = collision_ladder(vm, table);
     } else if (mode == "scene") {
       rc = scene_ladder(vm, table);
+    } else if (mode == "cg") {
+      rc = cg_ladder(vm, table);
     } else {
       std::cerr << "granflow convergence: unknown mode '" << mode
-                << "'; allowed: collision|scene\n";
+                << "'; allowed: collision|scene|cg\n";
       return 2;
     }
     if (vm.count("csv")) std::ofstream(vm["csv"].as<std::string>()) << table.str();
     return rc;
   } catch (const SceneError& e) {
     std::cerr << "granflow convergence: bad scene: " << e.what() << "\n";
+    return 2;
+  } catch (const cg::TrajectoryError& e) {
+    std::cerr << "granflow convergence: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "granflow convergence: " << e.what() << "\n";
