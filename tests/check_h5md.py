@@ -92,6 +92,13 @@ for k in (0, 1):
         check(abs(f.attrs["t_first_s"] - (0.2 + 0.05 * k)) < 1e-6, f"window {k} start")
 check(not os.path.exists(os.path.join(workdir, "series_0002.h5")), "no third window")
 check("Temporal" in open(os.path.join(workdir, "series_series.xdmf")).read(), "temporal xdmf")
+# The coarse-graining ladder: the reference row has zero difference, others a finite one.
+ladder = os.path.join(workdir, "cg_ladder.csv")
+subprocess.run([binary, "convergence", "cg", out, "--widths", "0.001,0.002", "--windows", "0.15,0.1",
+                "--csv", ladder], check=True, stdout=subprocess.DEVNULL)
+rows = [line.split(",") for line in open(ladder).read().splitlines()[1:]]
+check(len(rows) == 4 and float(rows[0][4]) == 0 and float(rows[1][4]) > 0, f"cg ladder rows {rows}")
+check(int(rows[2][3]) == 4 and int(rows[3][3]) == 3, "window ladder frame counts (0.15 s: 4, 0.1 s: 3)")
 bad = subprocess.run([binary, "cg", out, "--width", "-1", "-o", fields + ".bad"], capture_output=True, text=True)
 check(bad.returncode == 2 and "width" in bad.stderr, "negative width refused")
 check(not os.path.exists(fields + ".bad"), "no file for a refused run")
