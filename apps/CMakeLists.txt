@@ -11,3 +11,4 @@ target_link_libraries(granflow PRIVATE granflow_dem granflow_theory granflow_coa
 target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})
 # `granflow cg --maps` runs the map script found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY_DIR}/plot_maps.py COPYONLY)
+configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_fit.py ${CMAKE_CURRENT_BINARY_DIR}/plot_fit.py COPYONLY)

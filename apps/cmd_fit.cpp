@@ -1,7 +1,11 @@
 // granflow fit beverloo|mankoc|hou TABLE.csv ...   and   granflow predict critical ...
+#include <unistd.h>
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -65,6 +69,44 @@ void print_fit(const FitResult& r, bool json, std::ostream& out) {
   out << "\n";
 }
 
+// Runs a script that sits beside this executable (apps/CMakeLists.txt copies it there).
+int run_beside_executable(const std::string& script, const std::string& args) {
+  char self[4096];
+  const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+  std::string dir = ".";
+  if (len > 0) {
+    self[len] = 0;
+    dir = std::string(self);
+    dir = dir.substr(0, dir.find_last_of('/'));
+  }
+  const std::string python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
+  return std::system((python + " '" + dir + "/" + script + "' " + args).c_str());
+}
+
+// Data and sampled fits for plot_fit.py.
+void write_curves(const std::string& path, const std::vector<double>& x,
+                  const std::vector<double>& y, const std::vector<double>& sigma,
+                  const std::vector<std::pair<Model, FitResult>>& fits, const std::string& axes) {
+  std::ofstream o(path);
+  o.precision(12);
+  o << "kind,name,x,y,sigma\n";
+  for (std::size_t i = 0; i < x.size(); ++i)
+    o << "data," << axes << "," << x[i] << "," << y[i] << ","
+      << (sigma.empty() ? "" : std::to_string(sigma[i])) << "\n";
+  const double lo = *std::min_element(x.begin(), x.end()),
+               hi = *std::max_element(x.begin(), x.end());
+  for (const auto& [m, r] : fits) {
+    std::ostringstream name;
+    name << r.model;
+    for (std::size_t k = 0; k < r.values.size(); ++k)
+      name << " " << r.names[k] << "=" << r.values[k];
+    for (int i = 0; i <= 200; ++i) {
+      const double xi = lo + (hi - lo) * i / 200.0;
+      o << "fit," << name.str() << "," << xi << "," << m.value(xi, r.values) << ",\n";
+    }
+  }
+}
+
 std::vector<double> optional_column(const Table& t, const std::string& name) {
   return t.has(name) ? t.column(name) : std::vector<double>{};
 }
@@ -95,7 +137,9 @@ int cmd_fit(int argc, char** argv) {
       "form", po::value<std::string>(&form)->default_value("power"),
       "hou: power | power_offset | saturating | all")(
       "compare", "beverloo/mankoc: fit both and compare AIC, BIC and leave-one-out error")(
-      "json", "machine-readable output");
+      "json", "machine-readable output")(
+      "plot", po::value<std::string>(),
+      "also write a PNG of the data and the fits (needs python3-matplotlib)");
   po::positional_options_description pos;
   pos.add("model", 1).add("table", 1);
   po::variables_map vm;
@@ -160,10 +204,22 @@ int cmd_fit(int argc, char** argv) {
     const auto& x = t.column(exit_col);
     const auto& y = t.column(rate_col);
     const auto sigma = optional_column(t, sigma_col);
+    std::vector<std::pair<Model, FitResult>> fits;
     if (model == "beverloo" || vm.count("compare"))
-      print_fit(fit_beverloo(s, x, y, sigma), json, std::cout);
+      fits.emplace_back(beverloo_model(s), fit_beverloo(s, x, y, sigma));
     if (model == "mankoc" || vm.count("compare"))
-      print_fit(fit_mankoc(s, x, y, sigma), json, std::cout);
+      fits.emplace_back(mankoc_model(s), fit_mankoc(s, x, y, sigma));
+    for (const auto& [m, r] : fits) print_fit(r, json, std::cout);
+    if (vm.count("plot")) {
+      const std::string png = vm["plot"].as<std::string>(), curves = png + ".curves.csv";
+      write_curves(curves, x, y, sigma, fits, "exit size D (m)|rate Q");
+      const int rc = run_beside_executable("plot_fit.py", "'" + curves + "' '" + png + "'");
+      std::remove(curves.c_str());
+      if (rc != 0) {
+        std::cerr << "granflow fit: the plot was not written (plot_fit.py failed)\n";
+        return 1;
+      }
+    }
     return 0;
   } catch (const TableError& e) {
     std::cerr << "granflow fit: bad table: " << e.what() << "\n";
