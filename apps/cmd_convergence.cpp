@@ -74,13 +74,15 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
       wall ? "grain-wall" : "grain-grain", v, ref.restitution, ref.duration_s);
   std::printf("%-16s %9s %11s %10s %10s %12s %12s %12s\n", "knob", "value", "dt/t_c", "rel. cost",
               "e", "|e - e_ref|", "|t_c err|", "|dE| elastic");
-  auto row = [&](const char* knob, double value, const KuwabaraKonoNormal& l, double per_contact) {
+  auto row = [&](const char* knob, double value, const KuwabaraKonoNormal& l, double per_contact,
+                 double lambda = 1.0) {
     CollisionSetup c;
     c.mass_kg = m;
     c.radius_m = paper.radius_m;
     c.speed_m_s = v;
     c.wall = wall;
     c.dt_s = l.contact_time(m_eff, v) / per_contact;
+    c.velocity_prediction = lambda;
     const CollisionOutcome o = run_binary_collision(l, c);
     const CollisionReference own = reference(l);
     const CollisionOutcome el = run_binary_collision(HertzNormal{l.k_n}, c);
@@ -96,6 +98,8 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
                 1 / per_contact, dt_ref / c.dt_s, o.restitution, e_err, t_err, en_err);
   };
   for (double s : steps) row("steps_per_contact", s, law, s);
+  // The integrator variant: damping sees the half-step velocity (lambda = 0.5, as LAMMPS).
+  for (double s : steps) row("steps_lambda_0.5", s, law, s, 0.5);
   for (double f : scales) {
     const KuwabaraKonoNormal soft{paper.k_n / f, paper.kappa_n * std::pow(f, -0.6)};
     row("stiffness_scale", f, soft, 50);

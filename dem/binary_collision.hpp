@@ -19,7 +19,8 @@ struct CollisionSetup {
   double speed_m_s = 1.0;      // normal relative speed at impact
   bool wall = false;
   double dt_s = 1e-8;
-  double initial_overlap_m = 0.0;  // > 0: start already overlapped, at rest relative
+  double initial_overlap_m = 0.0;    // > 0: start already overlapped, at rest relative
+  double velocity_prediction = 1.0;  // SimulationConfig::velocity_prediction
 };
 
 struct CollisionOutcome {
@@ -42,6 +43,7 @@ CollisionOutcome run_binary_collision(const Normal& law, const CollisionSetup& c
   SimulationConfig<2> cfg;
   cfg.dt_s = c.dt_s;
   cfg.skin_m = 0.5 * r;
+  cfg.velocity_prediction = c.velocity_prediction;
   std::vector<Wall<2>> walls;
   if (c.wall)
     walls.emplace_back(Vec<2>(-1.0, 0.0), std::array<Vec<2>, 1>{Vec<2>(2.0, 0.0)}, "floor");

@@ -195,6 +195,7 @@ class Runner {
     c.gravity_m_s2 = Vec<D>::Zero();
     c.gravity_m_s2[1] = -s.g_m_s2;
     c.skin_m = s.skin_m;
+    c.velocity_prediction = s.velocity_prediction;
     return c;
   }
   static typename Inflow<D>::Config inflow_config(const Scene& s, const Channel<D>& ch) {

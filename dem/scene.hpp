@@ -41,6 +41,7 @@ struct Scene {
   std::uint64_t seed = 0;
   int threads = 0;
   double skin_m = 0, boundary_interval_s = 0, progress_interval_s = 0;
+  double velocity_prediction = 1;
   // output
   std::string output_file;
   double frame_interval_s = 0;

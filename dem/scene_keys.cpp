@@ -146,6 +146,10 @@ std::vector<KeySpec> make_table() {
       integer("run.seed", "1", "1", "own choice", 0, 9.2e18, "seed of the insertion positions"),
       integer("run.threads", "1", "0", "0 = OpenMP default (all cores)", 0, 4096,
               "threads; results do not depend on it"),
+      real("run.velocity_prediction", "1", "1",
+           "Groot & Warren, J. Chem. Phys. 107, 4423 (1997), lambda = 1", 0.5, 1, true, true,
+           "integrator variant: damping and friction see v_n + lambda dt a_n (0.5: the half-step "
+           "velocity, as LAMMPS; 1: a first-order prediction of v_(n+1))"),
       real("run.skin_m", "m", "0.0002", "own choice: 0.1 grain diameter", 0, 1, false, true,
            "neighbour-list skin"),
       real("run.boundary_interval_s", "s", "1e-5",

@@ -30,6 +30,10 @@ struct SimulationConfig {
   double dt_s = 1e-7;
   Vec<D> gravity_m_s2 = Vec<D>::Zero();
   double skin_m = 2e-4;
+  // Velocity used by velocity-dependent forces: v_{n+1/2} + (2 lambda - 1) (dt/2) a_n, i.e.
+  // v_n + lambda dt a_n (Groot & Warren 1997). 1: first-order prediction of v_{n+1} (default);
+  // 0.5: the half-step velocity, as LAMMPS's velocity Verlet uses.
+  double velocity_prediction = 1.0;
 };
 
 // Snapshot of contact quantities, computed on demand (not in the hot loop).
@@ -352,25 +356,27 @@ class Simulation {
   // outside one (prime(), after a rebuild) they run on the calling thread.
   void drift(double dt, double h, bool dirty, double& max_disp2) {
     const std::size_t n = p_.size();
+    const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
     const Vec<D>* ref = nl_.reference_positions().data();
 #pragma omp for schedule(static) reduction(max : max_disp2)
     for (std::size_t i = 0; i < n; ++i) {
       const Vec<D> dv = (h * p_.inv_mass[i]) * p_.f[i];
       p_.v[i] += dv;
       p_.x[i] += dt * p_.v[i];
-      vp_[i] = p_.v[i] + dv;
+      vp_[i] = p_.v[i] + extra * dv;
       const Spin<D> dw = (h * p_.inv_inertia[i]) * p_.tau[i];
       p_.w[i] += dw;
-      if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + dw;
+      if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + extra * dw;
       if (!dirty) max_disp2 = std::max(max_disp2, (p_.x[i] - ref[i]).squaredNorm());
     }
   }
 
   void predict_velocities(double h) {
     const std::size_t n = p_.size();
+    const double e = (2 * cfg_.velocity_prediction - 1) * h;
     for (std::size_t i = 0; i < n; ++i) {
-      vp_[i] = p_.v[i] + (h * p_.inv_mass[i]) * p_.f[i];
-      if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + (h * p_.inv_inertia[i]) * p_.tau[i];
+      vp_[i] = p_.v[i] + (e * p_.inv_mass[i]) * p_.f[i];
+      if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + (e * p_.inv_inertia[i]) * p_.tau[i];
     }
   }
 
