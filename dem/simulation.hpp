@@ -96,7 +96,7 @@ class Simulation {
 
   // One velocity-Verlet step: half kick + drift (with the predicted velocities and the largest
   // displacement in the same pass), neighbour check, pair forces, then per-particle sums with the
-  // second half kick. Two parallel regions per step.
+  // second half kick: one parallel region per step, three loops with their barriers.
   void step() {
     const double dt = cfg_.dt_s, h = 0.5 * dt;
     const std::size_t n = p_.size();
