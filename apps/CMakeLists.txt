@@ -1,5 +1,6 @@
 add_executable(granflow
   main.cpp
+  app_util.cpp
   cmd_run.cpp
   cmd_bench.cpp
   cmd_fit.cpp

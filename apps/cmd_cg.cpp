@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 
+#include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/field_writer.hpp"
 #include "coarsegrain/fields.hpp"
@@ -80,13 +81,7 @@ int cmd_cg(int argc, char** argv) {
   po::positional_options_description pos;
   pos.add("input", 1);
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "granflow cg: " << e.what() << "\n";
-    return 2;
-  }
+  if (!parse_command_line(argc, argv, opts, pos, vm, "granflow cg")) return 2;
   if (vm.count("help") || !vm.count("input")) {
     std::cout << "usage: granflow cg TRAJECTORY [options]\n\n" << opts;
     return vm.count("help") ? 0 : 2;
@@ -181,22 +176,10 @@ int cmd_cg(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     write_fields(out, r, input);
     if (vm.count("maps")) {
-      // The script sits beside this executable (apps/CMakeLists.txt copies it there).
-      char self[4096];
-      const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
-      std::string dir = ".";
-      if (len > 0) {
-        self[len] = 0;
-        dir = std::string(self);
-        dir = dir.substr(0, dir.find_last_of('/'));
-      }
-      const std::string python =
-          access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
-      const std::string cmd = python + " '" + dir + "/plot_maps.py' '" + out + "' '" +
-                              vm["maps"].as<std::string>() + "'";
-      if (std::system(cmd.c_str()) != 0) {
-        std::cerr << "granflow cg: the maps were not written (" << cmd
-                  << " failed); fields.h5 is complete\n";
+      const std::string args = "'" + out + "' '" + vm["maps"].as<std::string>() + "'";
+      if (run_script_beside_executable("plot_maps.py", args) != 0) {
+        std::cerr << "granflow cg: the maps were not written (plot_maps.py failed); fields.h5 is "
+                     "complete\n";
         return 1;
       }
     }

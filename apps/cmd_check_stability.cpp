@@ -9,6 +9,7 @@
 #include <iostream>
 #include <variant>
 
+#include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
 #include "dem/binary_collision.hpp"
 #include "dem/collision_reference.hpp"
@@ -30,13 +31,7 @@ int cmd_check_stability(int argc, char** argv) {
   po::positional_options_description pos;
   pos.add("scene", 1);
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "granflow check-stability: " << e.what() << "\n";
-    return 2;
-  }
+  if (!parse_command_line(argc, argv, opts, pos, vm, "granflow check-stability")) return 2;
   if (vm.count("help")) {
     std::cout << "usage: granflow check-stability [SCENE.ini] [--set k=v ...]\n\n" << opts;
     return 0;

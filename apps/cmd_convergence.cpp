@@ -20,6 +20,7 @@
 #include <limits>
 #include <sstream>
 
+#include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
 #include "dem/binary_collision.hpp"
@@ -289,13 +290,7 @@ int cmd_convergence(int argc, char** argv) {
   po::positional_options_description pos;
   pos.add("mode", 1).add("scene", 1);
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "granflow convergence: " << e.what() << "\n";
-    return 2;
-  }
+  if (!parse_command_line(argc, argv, opts, pos, vm, "granflow convergence")) return 2;
   if (vm.count("help") || !vm.count("mode")) {
     std::cout << "usage: granflow convergence collision [options]\n"
                  "       granflow convergence scene SCENE.ini --vary key=v1,v2,... [options]\n"

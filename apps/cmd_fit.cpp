@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
 #include "theory/beverloo.hpp"
 #include "theory/hou_scaling.hpp"
@@ -67,20 +68,6 @@ void print_fit(const FitResult& r, bool json, std::ostream& out) {
   out << line << "  residuals:";
   for (double e : r.residuals) out << " " << e;
   out << "\n";
-}
-
-// Runs a script that sits beside this executable (apps/CMakeLists.txt copies it there).
-int run_beside_executable(const std::string& script, const std::string& args) {
-  char self[4096];
-  const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
-  std::string dir = ".";
-  if (len > 0) {
-    self[len] = 0;
-    dir = std::string(self);
-    dir = dir.substr(0, dir.find_last_of('/'));
-  }
-  const std::string python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
-  return std::system((python + " '" + dir + "/" + script + "' " + args).c_str());
 }
 
 // Data and sampled fits for plot_fit.py.
@@ -143,13 +130,7 @@ int cmd_fit(int argc, char** argv) {
   po::positional_options_description pos;
   pos.add("model", 1).add("table", 1);
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "granflow fit: " << e.what() << "\n";
-    return 2;
-  }
+  if (!parse_command_line(argc, argv, opts, pos, vm, "granflow fit")) return 2;
   if (vm.count("help") || !vm.count("model") || !vm.count("table")) {
     std::cout
         << "usage: granflow fit beverloo|mankoc|hou TABLE.csv [options]\n"
@@ -213,7 +194,7 @@ int cmd_fit(int argc, char** argv) {
     if (vm.count("plot")) {
       const std::string png = vm["plot"].as<std::string>(), curves = png + ".curves.csv";
       write_curves(curves, x, y, sigma, fits, "exit size D (m)|rate Q");
-      const int rc = run_beside_executable("plot_fit.py", "'" + curves + "' '" + png + "'");
+      const int rc = run_script_beside_executable("plot_fit.py", "'" + curves + "' '" + png + "'");
       std::remove(curves.c_str());
       if (rc != 0) {
         std::cerr << "granflow fit: the plot was not written (plot_fit.py failed)\n";
@@ -256,13 +237,7 @@ int cmd_predict(int argc, char** argv) {
   po::positional_options_description pos;
   pos.add("what", 1);
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "granflow predict: " << e.what() << "\n";
-    return 2;
-  }
+  if (!parse_command_line(argc, argv, opts, pos, vm, "granflow predict")) return 2;
   if (vm.count("help") || !vm.count("what") || vm["what"].as<std::string>() != "critical" ||
       !vm.count("speed")) {
     std::cout << "usage: granflow predict critical --inflow Q --speed V [model parameters]\n\n"

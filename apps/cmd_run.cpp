@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
@@ -23,13 +24,7 @@ int cmd_run(int argc, char** argv) {
   po::positional_options_description pos;
   pos.add("scene", 1);
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "granflow run: " << e.what() << "\n";
-    return 2;
-  }
+  if (!parse_command_line(argc, argv, opts, pos, vm, "granflow run")) return 2;
   if (vm.count("help")) {
     std::cout << "usage: granflow run [SCENE.ini] [--set section.key=value ...] [-o FILE]\n\n"
               << opts << "\nScene keys (INI sections and keys; units SI):\n"

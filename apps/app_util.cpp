@@ -1,0 +1,22 @@
+#include "apps/app_util.hpp"
+
+#include <unistd.h>
+
+#include <cstdlib>
+
+namespace granflow::app {
+
+int run_script_beside_executable(const std::string& script, const std::string& args) {
+  char self[4096];
+  const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+  std::string dir = ".";
+  if (len > 0) {
+    self[len] = 0;
+    dir = std::string(self);
+    dir = dir.substr(0, dir.find_last_of('/'));
+  }
+  const std::string python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
+  return std::system((python + " '" + dir + "/" + script + "' " + args).c_str());
+}
+
+}  // namespace granflow::app

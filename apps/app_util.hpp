@@ -1,0 +1,30 @@
+// Small pieces every subcommand shares.
+#pragma once
+
+#include <boost/program_options.hpp>
+#include <iostream>
+#include <string>
+
+namespace granflow::app {
+
+// Parses the command line; on a bad option prints "<who>: <why>" and returns false (exit 2).
+inline bool parse_command_line(int argc, char** argv,
+                               const boost::program_options::options_description& opts,
+                               const boost::program_options::positional_options_description& pos,
+                               boost::program_options::variables_map& vm, const char* who) {
+  namespace po = boost::program_options;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << who << ": " << e.what() << "\n";
+    return false;
+  }
+  return true;
+}
+
+// Runs a Python script that sits beside this executable (apps/CMakeLists.txt copies the
+// plotting scripts there) with Debian's python3; returns the exit status.
+int run_script_beside_executable(const std::string& script, const std::string& args);
+
+}  // namespace granflow::app
