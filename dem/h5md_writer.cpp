@@ -115,19 +115,22 @@ std::vector<hsize_t> dims_of(hid_t d) {
   return dims;
 }
 
-// Writes `count` rows (each `row` elements) at [index, 0, ...] after extending dim 0 to index+1.
-void write_slab(hid_t d, hid_t type, hsize_t index, hsize_t count, const void* data) {
+// The one hyperslab write: rows [first, first + rows) of dimension 0, extending it as needed;
+// along dimension 1 only the first `second` entries when second > 0 (a frame's occupied slots),
+// all other dimensions whole.
+void write_block(hid_t d, hid_t type, hsize_t first, hsize_t rows, hsize_t second,
+                 const void* data) {
   std::vector<hsize_t> dims = dims_of(d);
-  if (dims[0] < index + 1) {
-    dims[0] = index + 1;
+  if (dims[0] < first + rows) {
+    dims[0] = first + rows;
     check(H5Dset_extent(d, dims.data()), "extend");
   }
-  if (count == 0) return;
+  if (rows == 0) return;
   hid_t fspace = H5Dget_space(d);
   std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
-  start[0] = index;
-  cnt[0] = 1;
-  if (dims.size() > 1) cnt[1] = count;
+  start[0] = first;
+  cnt[0] = rows;
+  if (dims.size() > 1 && second > 0) cnt[1] = second;
   check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr),
         "select");
   hid_t mspace = H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr);
@@ -136,21 +139,22 @@ void write_slab(hid_t d, hid_t type, hsize_t index, hsize_t count, const void* d
   H5Sclose(fspace);
 }
 
-// Appends one row to a 1-D or 2-D (n, k) dataset.
+// Frame `index` of a per-frame element: its first `count` slots (the rest keep the fill value).
+void write_slab(hid_t d, hid_t type, hsize_t index, hsize_t count, const void* data) {
+  if (count == 0) {  // an empty frame: extend only, every slot keeps the fill value
+    std::vector<hsize_t> dims = dims_of(d);
+    if (dims[0] < index + 1) {
+      dims[0] = index + 1;
+      check(H5Dset_extent(d, dims.data()), "extend");
+    }
+    return;
+  }
+  write_block(d, type, index, 1, count, data);
+}
+
+// Row `index` of a 1-D or (n, k) dataset.
 void append_row(hid_t d, hid_t type, hsize_t index, const void* data) {
-  std::vector<hsize_t> dims = dims_of(d);
-  dims[0] = index + 1;
-  check(H5Dset_extent(d, dims.data()), "extend");
-  hid_t fspace = H5Dget_space(d);
-  std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
-  start[0] = index;
-  cnt[0] = 1;
-  check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr),
-        "select");
-  hid_t mspace = H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr);
-  check(H5Dwrite(d, type, mspace, fspace, H5P_DEFAULT, data), "write");
-  H5Sclose(mspace);
-  H5Sclose(fspace);
+  write_block(d, type, index, 1, 0, data);
 }
 
 }  // namespace
@@ -360,27 +364,10 @@ void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
   append_row(c_count_, H5T_NATIVE_INT64, contact_frames_, &count);
   ++contact_frames_;
   if (n > 0) {
-    // Extend once and write the block of rows.
-    auto block = [&](hid_t ds, hid_t type, const void* data, hsize_t width) {
-      std::vector<hsize_t> dims = dims_of(ds);
-      dims[0] = contact_rows_ + n;
-      check(H5Dset_extent(ds, dims.data()), "extend contacts");
-      hid_t fs = H5Dget_space(ds);
-      std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
-      start[0] = contact_rows_;
-      cnt[0] = n;
-      if (dims.size() > 1) cnt[1] = width;
-      check(H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr),
-            "select");
-      hid_t ms = H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr);
-      check(H5Dwrite(ds, type, ms, fs, H5P_DEFAULT, data), "write contacts");
-      H5Sclose(ms);
-      H5Sclose(fs);
-    };
-    block(c_id_, H5T_NATIVE_INT64, id, 1);
-    block(c_other_, H5T_NATIVE_INT64, other, 1);
-    block(c_force_, H5T_NATIVE_DOUBLE, force, d);
-    block(c_branch_, H5T_NATIVE_DOUBLE, branch, d);
+    write_block(c_id_, H5T_NATIVE_INT64, contact_rows_, n, 0, id);
+    write_block(c_other_, H5T_NATIVE_INT64, contact_rows_, n, 0, other);
+    write_block(c_force_, H5T_NATIVE_DOUBLE, contact_rows_, n, 0, force);
+    write_block(c_branch_, H5T_NATIVE_DOUBLE, contact_rows_, n, 0, branch);
     contact_rows_ += n;
   }
   flush();
