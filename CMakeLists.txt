@@ -13,6 +13,9 @@ option(GRANFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(GRANFLOW_NATIVE "Tune for the build machine (-march=native)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Nothing here reads errno; without it sqrt compiles to one instruction, with no call for
+# negative arguments (which the force loops never pass).
+add_compile_options(-fno-math-errno)
 if(GRANFLOW_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -66,10 +66,14 @@ struct Timing {
 template <class Sim>
 Timing time_steps(Sim& sim, std::int64_t steps) {
   const auto t0 = std::chrono::steady_clock::now();
+  // Chunks of 100 steps, as a run between its observer passes: without insertions or removals
+  // the particle count is fixed within a chunk.
+  constexpr std::int64_t kChunk = 100;
   double ps = 0;
-  for (std::int64_t k = 0; k < steps; ++k) {
-    sim.step();
-    ps += static_cast<double>(sim.particles().size());
+  for (std::int64_t k = 0; k < steps; k += kChunk) {
+    const std::int64_t m = std::min(kChunk, steps - k);
+    sim.advance(m);
+    ps += static_cast<double>(m) * static_cast<double>(sim.particles().size());
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {ps / s, static_cast<double>(steps)};
@@ -238,13 +242,24 @@ int cmd_bench(int argc, char** argv) {
       "granflow bench: paper law (k_n = %.3g N m^-3/2, kappa_n = %.3g, kappa_t = %.3g, "
       "mu = %.2g), dt = %.4g s, %d threads available\n",
       paper.scene.k_n, paper.scene.kappa_n, paper.scene.kappa_t, paper.scene.mu, paper.dt, threads);
+  // Shared machines are noisy: the 1-thread and all-thread timings alternate in kRepeats rounds
+  // on the same two systems, and each reports its best round (noise only ever slows a round).
+  constexpr int kRepeats = 5;
   auto measure = [&](auto make, const char* name) {
     omp_set_num_threads(1);
     auto a = make();
-    const Timing one = time_steps(a, steps);
     omp_set_num_threads(threads);
     auto b = make();
-    const Timing all = time_steps(b, steps);
+    Timing one{0, 0}, all{0, 0};
+    const std::int64_t per_round = std::max<std::int64_t>(1, steps / kRepeats);
+    for (int r = 0; r < kRepeats; ++r) {
+      omp_set_num_threads(1);
+      const Timing t1 = time_steps(a, per_round);
+      omp_set_num_threads(threads);
+      const Timing tn = time_steps(b, per_round);
+      if (t1.particle_steps_per_s > one.particle_steps_per_s) one = t1;
+      if (tn.particle_steps_per_s > all.particle_steps_per_s) all = tn;
+    }
     report(name, b.particles().size(), one, all, threads);
   };
   if (which == "all" || which == "dense")

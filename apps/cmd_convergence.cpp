@@ -1,7 +1,8 @@
 // granflow convergence: error against run time for the accuracy knobs.
 //   granflow convergence collision [--speed V] [--wall] [--steps-per-contact a,b,..]
 //                                  [--stiffness-scale a,b,..] [--csv FILE]
-//     binary collisions through the engine; errors of restitution and contact duration against
+//     binary collisions through the engine, with velocity Verlet (lambda 1 and 0.5) and Gear's
+//     predictor-corrector; errors of restitution and contact duration against
 //     the independent ODE solution of the paper's (unsoftened) law, and of the energy for the
 //     elastic law; cost as engine wall time per collision.
 //   granflow convergence scene SCENE.ini --vary key=v1,v2,... [--vary ...] [--set k=v] [--csv F]
@@ -76,7 +77,7 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
   std::printf("%-16s %9s %11s %10s %10s %12s %12s %12s\n", "knob", "value", "dt/t_c", "rel. cost",
               "e", "|e - e_ref|", "|t_c err|", "|dE| elastic");
   auto row = [&](const char* knob, double value, const KuwabaraKonoNormal& l, double per_contact,
-                 double lambda = 1.0) {
+                 double lambda = 1.0, Integrator integrator = Integrator::velocity_verlet) {
     CollisionSetup c;
     c.mass_kg = m;
     c.radius_m = paper.radius_m;
@@ -84,6 +85,7 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
     c.wall = wall;
     c.dt_s = l.contact_time(m_eff, v) / per_contact;
     c.velocity_prediction = lambda;
+    c.integrator = integrator;
     const CollisionOutcome o = run_binary_collision(l, c);
     const CollisionReference own = reference(l);
     const CollisionOutcome el = run_binary_collision(HertzNormal{l.k_n}, c);
@@ -101,6 +103,9 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
   for (double s : steps) row("steps_per_contact", s, law, s);
   // The integrator variant: damping sees the half-step velocity (lambda = 0.5, as LAMMPS).
   for (double s : steps) row("steps_lambda_0.5", s, law, s, 0.5);
+  // The other integrator: Gear's 6-value predictor-corrector (one force evaluation per step,
+  // like velocity Verlet, so the same steps cost the same).
+  for (double s : steps) row("steps_gear5", s, law, s, 1.0, Integrator::gear5);
   for (double f : scales) {
     const KuwabaraKonoNormal soft{paper.k_n / f, paper.kappa_n * std::pow(f, -0.6)};
     row("stiffness_scale", f, soft, 50);

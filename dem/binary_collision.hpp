@@ -21,6 +21,7 @@ struct CollisionSetup {
   double dt_s = 1e-8;
   double initial_overlap_m = 0.0;    // > 0: start already overlapped, at rest relative
   double velocity_prediction = 1.0;  // SimulationConfig::velocity_prediction
+  Integrator integrator = Integrator::velocity_verlet;
 };
 
 struct CollisionOutcome {
@@ -44,6 +45,7 @@ CollisionOutcome run_binary_collision(const Normal& law, const CollisionSetup& c
   cfg.dt_s = c.dt_s;
   cfg.skin_m = 0.5 * r;
   cfg.velocity_prediction = c.velocity_prediction;
+  cfg.integrator = c.integrator;
   std::vector<Wall<2>> walls;
   if (c.wall)
     walls.emplace_back(Vec<2>(-1.0, 0.0), std::array<Vec<2>, 1>{Vec<2>(2.0, 0.0)}, "floor");

@@ -5,9 +5,8 @@
 // rebuild criterion.
 //
 // The build also re-orders the particles along the cell order (cells are visited row by row), so
-// neighbours sit close in memory. Per particle it records the pairs it belongs to (CSR) in a
-// fixed order: forces are summed per particle in that order, which makes results independent of
-// the thread count.
+// neighbours sit close in memory. The pairs come sorted by their first particle, which is what
+// the force blocks (force_blocks.hpp) need for thread-count-independent sums.
 #pragma once
 
 #include <algorithm>
@@ -32,9 +31,6 @@ class NeighbourList {
 
   // Pair p joins first[p] < second[p] (indices after the re-ordering done by build()).
   std::vector<std::uint32_t> first, second;
-  // Pairs of particle i: incident[incident_begin[i] .. incident_begin[i+1]); entry = 2*p + (i is
-  // second[p]).
-  std::vector<std::uint32_t> incident_begin, incident;
   // Walls near particle i: wall_entry[wall_begin[i] .. wall_begin[i+1]) are wall indices.
   std::vector<std::uint32_t> wall_begin, wall_entry;
 
@@ -53,8 +49,6 @@ class NeighbourList {
     first.clear();
     second.clear();
     if (n == 0) {
-      incident_begin.assign(1, 0);
-      incident.clear();
       wall_begin.assign(1, 0);
       wall_entry.clear();
       x_at_build_.clear();
@@ -120,7 +114,6 @@ class NeighbourList {
     }
 
     // Pairs: visit the 3^D block of cells around each particle, keep j > i.
-    std::vector<std::uint32_t> count(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
       const Vec<D>& xi = p.x[i];
       std::array<std::int64_t, D> ci;
@@ -146,8 +139,6 @@ class NeighbourList {
             if ((p.x[j] - xi).squaredNorm() < cut * cut) {
               first.push_back(static_cast<std::uint32_t>(i));
               second.push_back(j);
-              ++count[i];
-              ++count[j];
             }
           }
         }
@@ -157,17 +148,6 @@ class NeighbourList {
       }
     }
     if (!reorder) sort_pairs();
-
-    incident_begin.assign(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) incident_begin[i + 1] = incident_begin[i] + count[i];
-    incident.resize(incident_begin[n]);
-    {
-      std::vector<std::uint32_t> fill(incident_begin.begin(), incident_begin.end() - 1);
-      for (std::size_t q = 0; q < first.size(); ++q) {
-        incident[fill[first[q]]++] = static_cast<std::uint32_t>(2 * q);
-        incident[fill[second[q]]++] = static_cast<std::uint32_t>(2 * q + 1);
-      }
-    }
 
     wall_begin.assign(n + 1, 0);
     wall_entry.clear();

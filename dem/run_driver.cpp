@@ -29,6 +29,9 @@ constexpr double kMinImpactSpeed = 0.1;
 // Default dt: t_contact / 50 (physics.md 1.6).
 constexpr double kAutoStepsPerContact = 50.0;
 
+// Steps between progress-line updates (the line itself throttles to its interval in seconds).
+constexpr std::int64_t kProgressEvery = 1024;
+
 using NormalVariant = std::variant<KuwabaraKonoNormal, HertzNormal, LinearNormal>;
 using TangentialVariant =
     std::variant<NoTangential, ViscousCoulombTangential, CundallStrackTangential>;
@@ -114,9 +117,21 @@ class Runner {
     std::int64_t removed_at_half = 0;
     bool warned_queue = false;
     try {
-      for (std::int64_t k = 1; k <= total_steps; ++k) {
-        sim_.step();
-        particle_steps_ += static_cast<double>(sim_.particles().size());
+      // The engine runs uninterrupted to the next step at which anything outside it happens
+      // (boundary pass, guard, observer, frame, progress, the half-way mark).
+      const std::int64_t guard_every = s_.guard_enabled ? s_.guard_interval_steps : 0;
+      const std::int64_t event_intervals[] = {boundary_every, guard_every,    outflow_every,
+                                              count_every,    energy_every,   contacts_every,
+                                              frame_every,    kProgressEvery};
+      for (std::int64_t k = 0; k < total_steps;) {
+        std::int64_t next = total_steps;
+        for (const std::int64_t every : event_intervals)
+          if (every > 0) next = std::min(next, (k / every + 1) * every);
+        if (k < half) next = std::min(next, half);
+        sim_.advance(next - k);
+        particle_steps_ +=
+            static_cast<double>(next - k) * static_cast<double>(sim_.particles().size());
+        k = next;
         if (k % boundary_every == 0) {
           const std::int64_t r = remove_outflow();
           removed_since_pass += r;
@@ -150,7 +165,7 @@ class Runner {
         if (contacts_every && k % contacts_every == 0) observe_contacts();
         if (k % frame_every == 0 || k == total_steps) write_frame();
         if (k == half) removed_at_half = removed_;
-        if ((k & 1023) == 0) progress.update(sim_.time(), sim_.particles().size(), outflow_rate);
+        if (k % kProgressEvery == 0) progress.update(sim_.time(), sim_.particles().size(), outflow_rate);
       }
       out.status = "complete";
     } catch (const StabilityError& e) {
@@ -196,6 +211,7 @@ class Runner {
     c.gravity_m_s2[1] = -s.g_m_s2;
     c.skin_m = s.skin_m;
     c.velocity_prediction = s.velocity_prediction;
+    c.integrator = s.integrator == "gear5" ? Integrator::gear5 : Integrator::velocity_verlet;
     return c;
   }
   static typename Inflow<D>::Config inflow_config(const Scene& s, const Channel<D>& ch) {

@@ -204,6 +204,7 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   s.threads = static_cast<int>(integer("run.threads"));
   s.skin_m = real("run.skin_m");
   s.velocity_prediction = real("run.velocity_prediction");
+  s.integrator = str("run.integrator");
   s.boundary_interval_s = real("run.boundary_interval_s");
   s.progress_interval_s = real("run.progress_interval_s");
   s.output_file = str("output.file");

@@ -42,6 +42,7 @@ struct Scene {
   int threads = 0;
   double skin_m = 0, boundary_interval_s = 0, progress_interval_s = 0;
   double velocity_prediction = 1;
+  std::string integrator = "velocity_verlet";  // or "gear5"
   // output
   std::string output_file;
   double frame_interval_s = 0;

@@ -150,6 +150,10 @@ std::vector<KeySpec> make_table() {
            "Groot & Warren, J. Chem. Phys. 107, 4423 (1997), lambda = 1", 0.5, 1, true, true,
            "integrator variant: damping and friction see v_n + lambda dt a_n (0.5: the half-step "
            "velocity, as LAMMPS; 1: a first-order prediction of v_(n+1))"),
+      choice("run.integrator", "velocity_verlet",
+             "own choice: second order and symplectic; gear5 is Allen & Tildesley app. E",
+             {"velocity_verlet", "gear5"},
+             "time integrator (gear5: 6-value Gear predictor-corrector, a convergence knob)"),
       real("run.skin_m", "m", "0.0002", "own choice: 0.1 grain diameter", 0, 1, false, true,
            "neighbour-list skin"),
       real("run.boundary_interval_s", "s", "1e-5",

@@ -10,12 +10,18 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "dem/contact_laws.hpp"
+#include "dem/force_blocks.hpp"
 #include "dem/neighbour_list.hpp"
 #include "dem/particles.hpp"
 #include "dem/walls.hpp"
@@ -24,6 +30,13 @@ namespace granflow {
 
 // Below this many particles the loops run on one thread: fork/join costs more than it saves.
 inline constexpr std::size_t kParallelThreshold = 1024;
+
+// The time integrator, chosen once per run (advance() dispatches before its loops).
+enum class Integrator {
+  velocity_verlet,  // second order, symplectic for conservative forces; the default
+  gear5,            // Gear's 6-value predictor-corrector (Allen & Tildesley, Computer Simulation
+                    // of Liquids (1987), app. E), as older DEM codes used
+};
 
 template <int D>
 struct SimulationConfig {
@@ -34,6 +47,7 @@ struct SimulationConfig {
   // v_n + lambda dt a_n (Groot & Warren 1997). 1: first-order prediction of v_{n+1} (default);
   // 0.5: the half-step velocity, as LAMMPS's velocity Verlet uses.
   double velocity_prediction = 1.0;
+  Integrator integrator = Integrator::velocity_verlet;
 };
 
 // Snapshot of contact quantities, computed on demand (not in the hot loop).
@@ -78,10 +92,15 @@ class Simulation {
                     std::int64_t id) {
     p_.add(x, v, radius, mass, inertia, id);
     p_.f.back() = mass * cfg_.gravity_m_s2;
+    if (cfg_.integrator == Integrator::gear5) push_gear_state(p_.size() - 1);
     lists_dirty_ = true;
   }
   void remove_particle(std::size_t i) {
     p_.swap_remove(i);
+    if (!gear_.empty()) {
+      gear_[i] = gear_.back();
+      gear_.pop_back();
+    }
     lists_dirty_ = true;
   }
 
@@ -90,37 +109,51 @@ class Simulation {
   void prime() {
     rebuild();
     predict_velocities(0.0);
-    pair_forces();
-    sum_forces_and_kick(0.0);
+    block_forces();
+    double unused = 0.0;
+    sum_kick_drift(0.0, 0.0, false, unused);
+    if (cfg_.integrator == Integrator::gear5) {
+      // Higher derivatives start at zero, the acceleration from the forces just computed.
+      gear_.clear();
+      for (std::size_t i = 0; i < p_.size(); ++i) push_gear_state(i);
+    }
   }
 
-  // One velocity-Verlet step: half kick + drift (with the predicted velocities and the largest
-  // displacement in the same pass), neighbour check, pair forces, then per-particle sums with the
-  // second half kick: one parallel region per step, three loops with their barriers.
-  void step() {
+  void step() { advance(1); }
+
+  // `steps` velocity-Verlet steps in one parallel region. Per step: the block pair loop, then
+  // one per-particle pass that sums the forces, gives the second half kick and, unless it is the
+  // last step, the next step's half kick and drift with its displacement check; two barriers per
+  // step. Each thread leaves its largest displacement in its own slot and every thread reads all
+  // slots after the barrier, so the rebuild decision needs no extra synchronisation.
+  void advance(std::int64_t steps) {
+    if (steps <= 0) return;
+    if (cfg_.integrator == Integrator::gear5) {
+      advance_gear(steps);
+      return;
+    }
     const double dt = cfg_.dt_s, h = 0.5 * dt;
-    const std::size_t n = p_.size();
-    const bool dirty = lists_dirty_ || n != nl_.reference_positions().size();
-    if (vp_.size() != n) {
-      vp_.resize(n);
-      if constexpr (Tangential::has_force) wp_.resize(n);
-    }
-    ++step_;
-    time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;  // no drift from summing dt
-    const double limit2 = 0.25 * nl_.skin() * nl_.skin();
-    double max_disp2 = 0.0;
-    // One parallel region per step; the rare rebuild runs on one thread between the loops.
-#pragma omp parallel if (n >= kParallelThreshold)
+    const auto [dirty, parallel, limit2] = prepare_advance();
+#pragma omp parallel if (parallel)
     {
-      drift(dt, h, dirty, max_disp2);
+      double& my_slot = displacement_slot();
+      drift(dt, h, !dirty, my_slot);
+#pragma omp barrier
+      for (std::int64_t s = 0; s < steps; ++s) {
+        if ((s == 0 && dirty) || largest_displacement2() > limit2) {
 #pragma omp single
-      if (dirty || max_disp2 > limit2) {
-        rebuild();
-        predict_velocities(h);
+          {
+            rebuild();
+            predict_velocities(h);
+          }
+        }
+        block_forces();
+        sum_kick_drift(h, dt, s + 1 < steps, my_slot);
+#pragma omp barrier
       }
-      pair_forces();
-      sum_forces_and_kick(h);
     }
+    step_ += steps;
+    time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;  // no drift from summing dt
   }
 
   void set_time(double t_s, std::int64_t step) {
@@ -151,13 +184,6 @@ class Simulation {
     // next step evaluates everything afresh anyway).
     vp_ = p_.v;
     if constexpr (Tangential::has_force) wp_ = p_.w;
-    if constexpr (Tangential::has_history) {
-      const auto springs = pair_hist_;  // an extra evaluation must not stretch the springs
-      pair_forces();
-      pair_hist_ = springs;
-    } else {
-      pair_forces();
-    }
   }
 
   ContactStats contact_stats() {
@@ -205,7 +231,7 @@ class Simulation {
     std::vector<Vec<D>> out(walls_.size(), Vec<D>::Zero());
     for (std::size_t i = 0; i < p_.size(); ++i)
       for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e)
-        out[nl_.wall_entry[e]] -= wall_contact(i, e).force;
+        out[nl_.wall_entry[e]] -= wall_contact<false>(i, e).force;
     return out;
   }
 
@@ -224,14 +250,16 @@ class Simulation {
       const Vec<D> d = p_.x[i] - p_.x[j];
       const double sum = p_.radius[i] + p_.radius[j];
       if (d.squaredNorm() >= sum * sum) continue;
-      out.push_back({p_.id[i], p_.id[j], pair_[q].force, d});
+      Vec<D> spring = Vec<D>::Zero();  // a copy: reporting must not stretch the springs
+      if constexpr (Tangential::has_history) spring = pair_hist_[q];
+      out.push_back({p_.id[i], p_.id[j], evaluate_pair<false>(i, j, &spring).force, d});
     }
     for (std::size_t i = 0; i < p_.size(); ++i)
       for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e) {
         const Vec<D> c = walls_[nl_.wall_entry[e]].closest_point(p_.x[i]);
         if ((p_.x[i] - c).squaredNorm() >= p_.radius[i] * p_.radius[i]) continue;
         out.push_back({p_.id[i], -1 - static_cast<std::int64_t>(nl_.wall_entry[e]),
-                       wall_contact(i, e).force, p_.x[i] - c});
+                       wall_contact<false>(i, e).force, p_.x[i] - c});
       }
     return out;
   }
@@ -242,7 +270,9 @@ class Simulation {
 
  private:
   // Tangential force on i for contact point relative velocity vc and normal n (from the other
-  // body to i); `hist` is the contact's spring for laws with history (else unused).
+  // body to i); `hist` is the contact's spring for laws with history (else unused). kAdvance
+  // false evaluates the spring as it stands (for reports between steps) without stretching it.
+  template <bool kAdvance = true>
   Vec<D> tangential_force(const Vec<D>& vc, const Vec<D>& n, double fn, Vec<D>* hist) const {
     const Vec<D> vt = vc - vc.dot(n) * n;
     if constexpr (std::is_same_v<Tangential, ViscousCoulombTangential>) {
@@ -250,8 +280,10 @@ class Simulation {
       return -tangential_.factor(vt.norm(), fn) * vt;
     } else if constexpr (std::is_same_v<Tangential, CundallStrackTangential>) {
       Vec<D>& xi_t = *hist;
-      xi_t -= xi_t.dot(n) * n;  // keep the spring in the current tangent plane
-      xi_t += cfg_.dt_s * vt;
+      if constexpr (kAdvance) {
+        xi_t -= xi_t.dot(n) * n;  // keep the spring in the current tangent plane
+        xi_t += cfg_.dt_s * vt;
+      }
       Vec<D> ft = -tangential_.k_t * xi_t - tangential_.gamma_t * vt;
       const double cap = tangential_.mu * fn;
       const double ftn = ft.norm();
@@ -273,6 +305,7 @@ class Simulation {
 
   // Force and torque on particle i from its wall entry e, with the predicted velocities of the
   // last force evaluation. Does not modify state: the caller stores the updated spring.
+  template <bool kAdvance = true>
   WallContact wall_contact(std::size_t i, std::uint32_t e) const {
     WallContact out;
     const Wall<D>& wall = walls_[nl_.wall_entry[e]];
@@ -289,9 +322,51 @@ class Simulation {
       const Spin<D> arm = ri * wp_[i];
       const Vec<D> vc = vi - cross(arm, n);
       if constexpr (Tangential::has_history) out.spring = wall_hist_[e];
-      const Vec<D> ft = tangential_force(vc, n, fn, &out.spring);
+      const Vec<D> ft = tangential_force<kAdvance>(vc, n, fn, &out.spring);
       out.force += ft;
       out.torque = -ri * cross(n, ft);
+    }
+    return out;
+  }
+
+  // Force on i from the pair (i, j) and n x F_t (the torque of both bodies is -R n x F_t,
+  // physics.md 1.1), with the predicted velocities.
+  struct PairForce {
+    bool touching = false;
+    Vec<D> force = Vec<D>::Zero();
+    Spin<D> spin = zero_spin<D>();
+  };
+  template <bool kAdvance = true>
+  PairForce evaluate_pair(std::uint32_t i, std::uint32_t j, Vec<D>* hist) const {
+    PairForce out;
+    const Vec<D> d = p_.x[i] - p_.x[j];
+    const double sum = p_.radius[i] + p_.radius[j];
+    const double r2 = d.squaredNorm();
+    if (r2 >= sum * sum) return out;
+    out.touching = true;
+    const double r = std::sqrt(r2);
+    const Vec<D> nrm = d * (1.0 / r);
+    const Vec<D> vrel = vp_[i] - vp_[j];
+    const double fn = normal_.force(sum - r, -nrm.dot(vrel));
+    out.force = fn * nrm;
+    if constexpr (D == 2 && std::is_same_v<Tangential, ViscousCoulombTangential>) {
+      // In 2D the tangent is t = (-n_y, n_x) and v_t a scalar: no norm, no projection, and
+      // -min(kappa_t |v_t|, mu F_n) sign(v_t) is a clamp, without the division.
+      (void)hist;
+      const Vec<2> t(-nrm.y(), nrm.x());
+      const double vt = vrel.dot(t) - (p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j]);
+      const double cap = tangential_.mu * fn;
+      const double ft = -std::clamp(tangential_.kappa_t * vt, -cap, cap);
+      out.force += ft * t;
+      out.spin = ft;  // n x (ft t) = ft
+    } else if constexpr (Tangential::has_force) {
+      const Spin<D> arm = p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j];
+      const Vec<D> vc = vrel - cross(arm, nrm);
+      const Vec<D> ft = tangential_force<kAdvance>(vc, nrm, fn, hist);
+      out.force += ft;
+      out.spin = cross(nrm, ft);
+    } else {
+      (void)hist;
     }
     return out;
   }
@@ -299,9 +374,14 @@ class Simulation {
   void rebuild() {
     std::vector<std::pair<std::uint64_t, Vec<D>>> old_pairs, old_walls;
     if constexpr (Tangential::has_history) save_history(old_pairs, old_walls);
-    nl_.build(p_, walls_, true);
-    const std::size_t np = nl_.first.size();
-    pair_.resize(np);
+    const std::vector<std::uint32_t> order = nl_.build(p_, walls_, true);
+    if (!gear_.empty()) {
+      std::vector<GearState> permuted(order.size());
+      for (std::size_t k = 0; k < order.size(); ++k) permuted[k] = gear_[order[k]];
+      gear_.swap(permuted);
+    }
+    blocks_.build(p_.size(), nl_.first, nl_.second);
+    accumulator_.resize(blocks_.buffer_size());
     if constexpr (Tangential::has_history) restore_history(old_pairs, old_walls);
     vp_.resize(p_.size());
     if constexpr (Tangential::has_force) wp_.resize(p_.size());
@@ -352,14 +432,18 @@ class Simulation {
   }
 
   // Velocities at the force evaluation: v_{n+1/2} + (dt/2) a_n = v_n + dt a_n (h = dt/2).
-  // Orphaned loops: inside step()'s parallel region they are shared among the threads, called
-  // outside one (prime(), after a rebuild) they run on the calling thread.
-  void drift(double dt, double h, bool dirty, double& max_disp2) {
+  // Orphaned loops: inside advance()'s parallel region they are shared among the threads,
+  // called outside one (prime(), after a rebuild) they run on the calling thread. The largest
+  // squared displacement since the last build of this thread's particles goes to `my_max_disp2`.
+  // With valid lists (check_displacement) the loop runs over the force blocks, so each thread
+  // drifts the particles whose forces it will compute; after insertions or removals the blocks
+  // are stale and it runs over the particles.
+  void drift(double dt, double h, bool check_displacement, double& my_max_disp2) {
     const std::size_t n = p_.size();
     const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
     const Vec<D>* ref = nl_.reference_positions().data();
-#pragma omp for schedule(static) reduction(max : max_disp2)
-    for (std::size_t i = 0; i < n; ++i) {
+    double m = 0.0;
+    auto one = [&](std::size_t i) {
       const Vec<D> dv = (h * p_.inv_mass[i]) * p_.f[i];
       p_.v[i] += dv;
       p_.x[i] += dt * p_.v[i];
@@ -367,8 +451,21 @@ class Simulation {
       const Spin<D> dw = (h * p_.inv_inertia[i]) * p_.tau[i];
       p_.w[i] += dw;
       if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + extra * dw;
-      if (!dirty) max_disp2 = std::max(max_disp2, (p_.x[i] - ref[i]).squaredNorm());
+    };
+    if (check_displacement) {
+      const std::uint32_t nb = blocks_.blocks();
+#pragma omp for schedule(static) nowait
+      for (std::uint32_t b = 0; b < nb; ++b) {
+        for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b, n); ++i) {
+          one(i);
+          m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
+        }
+      }
+    } else {
+#pragma omp for schedule(static) nowait
+      for (std::size_t i = 0; i < n; ++i) one(i);
     }
+    my_max_disp2 = m;
   }
 
   void predict_velocities(double h) {
@@ -380,77 +477,245 @@ class Simulation {
     }
   }
 
-  void pair_forces() {
-    const std::size_t np = nl_.first.size();
+  // Per block (force_blocks.hpp): its pairs and its rows' walls into its buffer slice. Every
+  // loop of the step is over the same blocks with the same static schedule, so a thread reads
+  // and writes mostly the particles it integrated itself (a dynamic schedule, which would not
+  // change any sum, costs more in cache-line transfers than it gains in balance).
+  void block_forces() {
+    const std::size_t n = p_.size();
+    const std::uint32_t nb = blocks_.blocks();
 #pragma omp for schedule(static)
-    for (std::size_t q = 0; q < np; ++q) {
-      const std::uint32_t i = nl_.first[q], j = nl_.second[q];
-      const Vec<D> d = p_.x[i] - p_.x[j];
-      const double sum = p_.radius[i] + p_.radius[j];
-      const double r2 = d.squaredNorm();
-      if (r2 >= sum * sum) {
-        pair_[q] = PairResult{};
-        if constexpr (Tangential::has_history) pair_hist_[q].setZero();
-        continue;
+    for (std::uint32_t b = 0; b < nb; ++b) {
+      Accumulator* const slice = accumulator_.data() + blocks_.offset(b);
+      const std::uint32_t lo = blocks_.first_particle(b);
+      std::fill(slice, slice + blocks_.slice_size(b), Accumulator{});
+      const std::uint32_t r1 = blocks_.rows_end(b, n);
+      for (std::uint32_t i = blocks_.rows_begin(b); i < r1; ++i) {
+        Accumulator own{};
+        const double ri = p_.radius[i];
+        for (std::uint32_t q = blocks_.row_begin(i); q < blocks_.row_begin(i + 1); ++q) {
+          const std::uint32_t j = nl_.second[q];
+          Vec<D>* hist = nullptr;
+          if constexpr (Tangential::has_history) hist = &pair_hist_[q];
+          const PairForce c = evaluate_pair(i, j, hist);
+          if (!c.touching) {
+            if constexpr (Tangential::has_history) pair_hist_[q].setZero();
+            continue;
+          }
+          own.force += c.force;
+          Accumulator& other = slice[j - lo];
+          other.force -= c.force;
+          if constexpr (Tangential::has_force) {
+            own.torque -= ri * c.spin;
+            other.torque -= p_.radius[j] * c.spin;
+          }
+        }
+        for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e) {
+          const WallContact c = wall_contact(i, e);
+          own.force += c.force;
+          if constexpr (Tangential::has_force) own.torque += c.torque;
+          if constexpr (Tangential::has_history) wall_hist_[e] = c.spring;
+        }
+        Accumulator& mine = slice[i - lo];
+        mine.force += own.force;
+        if constexpr (Tangential::has_force) mine.torque += own.torque;
       }
-      const double r = std::sqrt(r2);
-      const Vec<D> nrm = d * (1.0 / r);
-      const Vec<D> vrel = vp_[i] - vp_[j];
-      const double fn = normal_.force(sum - r, -nrm.dot(vrel));
-      Vec<D> f = fn * nrm;
-      if constexpr (D == 2 && std::is_same_v<Tangential, ViscousCoulombTangential>) {
-        // In 2D the tangent is t = (-n_y, n_x) and v_t a scalar: no norm, no projection.
-        const Vec<2> t(-nrm.y(), nrm.x());
-        const double vt = vrel.dot(t) - (p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j]);
-        const double ft = -tangential_.factor(std::abs(vt), fn) * vt;
-        f += ft * t;
-        pair_[q].spin = ft;  // n x (ft t) = ft
-      } else if constexpr (Tangential::has_force) {
-        const Spin<D> arm = p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j];
-        const Vec<D> vc = vrel - cross(arm, nrm);
-        Vec<D> scratch;
-        Vec<D>* hist = &scratch;
-        if constexpr (Tangential::has_history) hist = &pair_hist_[q];
-        const Vec<D> ft = tangential_force(vc, nrm, fn, hist);
-        f += ft;
-        pair_[q].spin = cross(nrm, ft);
-      }
-      pair_[q].force = f;
     }
   }
 
-  // Per particle: its pairs in a fixed order, its walls, gravity; then the half kick with the
-  // new force (h = 0 only sets the forces).
-  void sum_forces_and_kick(double h) {
+  // What both integrators need before their parallel region: whether the lists are stale, whether
+  // to fork, the rebuild threshold (half the skin, squared), sized buffers and slots.
+  struct AdvanceSetup {
+    bool dirty, parallel;
+    double limit2;
+  };
+  AdvanceSetup prepare_advance() {
+    const std::size_t n = p_.size();
+    const bool dirty = lists_dirty_ || n != nl_.reference_positions().size();
+    vp_.resize(n);
+    if constexpr (Tangential::has_force) wp_.resize(n);
+    const bool parallel = n >= kParallelThreshold;
+    reset_displacement_slots(parallel);
+    return {dirty, parallel, 0.25 * nl_.skin() * nl_.skin()};
+  }
+
+  // One slot per thread for its largest squared displacement since the last build: written by
+  // its thread before a barrier, read by all after it.
+  void reset_displacement_slots(bool parallel) {
+#ifdef _OPENMP
+    const int max_threads = parallel ? omp_get_max_threads() : 1;
+#else
+    (void)parallel;
+    const int max_threads = 1;
+#endif
+    displacement_slot_.assign(static_cast<std::size_t>(max_threads) * kSlotStride, 0.0);
+  }
+  double& displacement_slot() {
+#ifdef _OPENMP
+    return displacement_slot_[static_cast<std::size_t>(omp_get_thread_num()) * kSlotStride];
+#else
+    return displacement_slot_[0];
+#endif
+  }
+  double largest_displacement2() const {
+#ifdef _OPENMP
+    const int threads = omp_get_num_threads();
+#else
+    const int threads = 1;
+#endif
+    double m = 0.0;
+    for (int t = 0; t < threads; ++t)
+      m = std::max(m, displacement_slot_[static_cast<std::size_t>(t) * kSlotStride]);
+    return m;
+  }
+
+  // Gravity plus the slices that cover particle i, in block order.
+  Vec<D> total_force(std::size_t i, const Vec<D>& g) const {
+    Vec<D> f = g / p_.inv_mass[i];
+    for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c)
+      f += accumulator_[blocks_.cover(c)].force;
+    return f;
+  }
+  Spin<D> total_torque(std::size_t i) const {
+    Spin<D> t = zero_spin<D>();
+    if constexpr (Tangential::has_force)
+      for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c)
+        t += accumulator_[blocks_.cover(c)].torque;
+    return t;
+  }
+
+  // Gear 6-value predictor-corrector (Allen & Tildesley 1987, app. E). The state holds scaled
+  // derivatives r_k = dt^k/k! x^(k) for k = 2..5 and w_k = dt^k/k! w^(k) for k = 1..4; x, v and
+  // w live in the particles. The forces are evaluated at the predicted x and v, so the damping
+  // and friction see the predicted velocity; the corrector coefficients are those for
+  // velocity-dependent forces (c0 = 3/16 rather than 3/20) and, for the spins (a first-order
+  // equation), the 5-value set.
+  struct GearState {
+    std::array<Vec<D>, 4> r;
+    std::array<Spin<D>, 4> w;
+  };
+  void push_gear_state(std::size_t i) {
+    const double dt = cfg_.dt_s;
+    GearState s;
+    s.r.fill(Vec<D>::Zero());
+    s.w.fill(zero_spin<D>());
+    s.r[0] = (0.5 * dt * dt * p_.inv_mass[i]) * p_.f[i];
+    s.w[0] = (dt * p_.inv_inertia[i]) * p_.tau[i];
+    gear_.push_back(s);
+  }
+
+  void advance_gear(std::int64_t steps) {
+    const double dt = cfg_.dt_s;
+    while (gear_.size() < p_.size()) push_gear_state(gear_.size());  // particles set by hand
+    const auto [dirty, parallel, limit2] = prepare_advance();
+#pragma omp parallel if (parallel)
+    {
+      double& my_slot = displacement_slot();
+      for (std::int64_t s = 0; s < steps; ++s) {
+        const bool stale = s == 0 && dirty;
+        gear_predict(dt, !stale, my_slot);
+#pragma omp barrier
+        if (stale || largest_displacement2() > limit2) {
+#pragma omp single
+          {
+            rebuild();
+            vp_ = p_.v;
+            if constexpr (Tangential::has_force) wp_ = p_.w;
+          }
+        }
+        block_forces();
+        gear_correct(dt);
+      }
+    }
+    step_ += steps;
+    time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;
+  }
+
+  void gear_predict(double dt, bool check_displacement, double& my_max_disp2) {
+    const std::size_t n = p_.size();
+    const Vec<D>* ref = nl_.reference_positions().data();
+    double m = 0.0;
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      auto& [r2, r3, r4, r5] = gear_[i].r;
+      const Vec<D> r1 = dt * p_.v[i];
+      p_.x[i] += r1 + r2 + r3 + r4 + r5;
+      p_.v[i] = (r1 + 2 * r2 + 3 * r3 + 4 * r4 + 5 * r5) / dt;
+      r2 += 3 * r3 + 6 * r4 + 10 * r5;
+      r3 += 4 * r4 + 10 * r5;
+      r4 += 5 * r5;
+      vp_[i] = p_.v[i];
+      auto& [w1, w2, w3, w4] = gear_[i].w;
+      p_.w[i] += w1 + w2 + w3 + w4;
+      w1 += 2 * w2 + 3 * w3 + 4 * w4;
+      w2 += 3 * w3 + 6 * w4;
+      w3 += 4 * w4;
+      if constexpr (Tangential::has_force) wp_[i] = p_.w[i];
+      if (check_displacement) m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
+    }
+    my_max_disp2 = m;
+  }
+
+  void gear_correct(double dt) {
+    constexpr double c0 = 3.0 / 16, c1 = 251.0 / 360, c3 = 11.0 / 18, c4 = 1.0 / 6, c5 = 1.0 / 60;
+    constexpr double s0 = 251.0 / 720, s2 = 11.0 / 12, s3 = 1.0 / 3, s4 = 1.0 / 24;
     const std::size_t n = p_.size();
     const Vec<D> g = cfg_.gravity_m_s2;
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      Vec<D> f = g / p_.inv_mass[i];
-      Spin<D> spin_sum = zero_spin<D>();
-      for (auto k = nl_.incident_begin[i]; k < nl_.incident_begin[i + 1]; ++k) {
-        const std::uint32_t e = nl_.incident[k];
-        const PairResult& r = pair_[e >> 1];
-        if (e & 1u) {
-          f -= r.force;
-        } else {
-          f += r.force;
-        }
-        if constexpr (Tangential::has_force) spin_sum += r.spin;
-      }
-      // Both bodies of a pair feel the torque -R (n x F_t) (physics.md 1.1).
-      Spin<D> t = -p_.radius[i] * spin_sum;
-      for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e) {
-        const WallContact c = wall_contact(i, e);
-        f += c.force;
-        if constexpr (Tangential::has_force) t += c.torque;
-        if constexpr (Tangential::has_history) wall_hist_[e] = c.spring;
-      }
+      const Vec<D> f = total_force(i, g);
+      const Spin<D> t = total_torque(i);
       p_.f[i] = f;
       p_.tau[i] = t;
-      p_.v[i] += (h * p_.inv_mass[i]) * f;
-      p_.w[i] += (h * p_.inv_inertia[i]) * t;
+      auto& [r2, r3, r4, r5] = gear_[i].r;
+      const Vec<D> delta = (0.5 * dt * dt * p_.inv_mass[i]) * f - r2;
+      p_.x[i] += c0 * delta;
+      p_.v[i] += (c1 / dt) * delta;
+      r2 += delta;
+      r3 += c3 * delta;
+      r4 += c4 * delta;
+      r5 += c5 * delta;
+      auto& [w1, w2, w3, w4] = gear_[i].w;
+      const Spin<D> dw = (dt * p_.inv_inertia[i]) * t - w1;
+      p_.w[i] += s0 * dw;
+      w1 += dw;
+      w2 += s2 * dw;
+      w3 += s3 * dw;
+      w4 += s4 * dw;
     }
+  }
+
+  // Per particle: gravity plus its slices in block order, the half kick with the new force
+  // (h = 0 only sets the forces), then, with `and_drift`, the next step's half kick and drift.
+  void sum_kick_drift(double h, double dt, bool and_drift, double& my_max_disp2) {
+    const std::size_t n = p_.size();
+    const Vec<D> g = cfg_.gravity_m_s2;
+    const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
+    const Vec<D>* ref = nl_.reference_positions().data();
+    double m = 0.0;
+    const std::uint32_t nb = blocks_.blocks();
+#pragma omp for schedule(static) nowait
+    for (std::uint32_t b = 0; b < nb; ++b) {
+      for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b, n); ++i) {
+        const Vec<D> f = total_force(i, g);
+        const Spin<D> t = total_torque(i);
+        p_.f[i] = f;
+        p_.tau[i] = t;
+        const Vec<D> dv = (h * p_.inv_mass[i]) * f;
+        const Spin<D> dw = (h * p_.inv_inertia[i]) * t;
+        p_.v[i] += dv;
+        p_.w[i] += dw;
+        if (and_drift) {
+          p_.v[i] += dv;
+          p_.x[i] += dt * p_.v[i];
+          vp_[i] = p_.v[i] + extra * dv;
+          p_.w[i] += dw;
+          if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + extra * dw;
+          m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
+        }
+      }
+    }
+    my_max_disp2 = m;
   }
 
   Normal normal_;
@@ -464,17 +729,21 @@ class Simulation {
   bool lists_dirty_ = true;
   std::vector<Vec<D>> vp_;
   std::vector<Spin<D>> wp_;
-  // Per pair: the force on the first particle and n x F_t (only with tangential force), in one
-  // record so the per-particle sum reads one stream.
-  struct PairWithSpin {
+  // Per particle and block: the force (and torque, only with tangential force) summed so far.
+  struct ForceAndTorque {
     Vec<D> force = Vec<D>::Zero();
-    Spin<D> spin = zero_spin<D>();
+    Spin<D> torque = zero_spin<D>();
   };
-  struct PairOnlyForce {
+  struct ForceOnly {
     Vec<D> force = Vec<D>::Zero();
   };
-  using PairResult = std::conditional_t<Tangential::has_force, PairWithSpin, PairOnlyForce>;
-  std::vector<PairResult> pair_;
+  using Accumulator = std::conditional_t<Tangential::has_force, ForceAndTorque, ForceOnly>;
+  ForceBlocks blocks_;
+  std::vector<GearState> gear_;  // only with Integrator::gear5
+  std::vector<Accumulator> accumulator_;
+  // One slot per thread for its largest displacement, a cache line apart.
+  static constexpr std::size_t kSlotStride = 8;
+  std::vector<double> displacement_slot_;
   std::vector<Vec<D>> pair_hist_, wall_hist_;  // only with history
   std::vector<std::int64_t> p_id_at_build_;    // only with history
 };

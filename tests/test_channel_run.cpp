@@ -92,11 +92,12 @@ TEST(ChannelRun, MassBalanceAndOutflowLog) {
   std::filesystem::remove(file);
 }
 
-TEST(ChannelRun, DeterministicAcrossThreadCounts) {
+void check_deterministic_across_thread_counts(const std::string& integrator) {
   // Enough grains (> 1024) for the parallel loops to engage.
   const std::vector<std::string> sets = {"run.duration_s=0.12", "inflow.rate_per_s=20000",
                                          "inflow.band_height_m=0.08", "inflow.fixed_n=0",
-                                         "output.frame_interval_s=0.03"};
+                                         "output.frame_interval_s=0.03",
+                                         "run.integrator=" + integrator};
   auto with = [&](const std::string& file, int threads) {
     auto s = sets;
     s.push_back("run.threads=" + std::to_string(threads));
@@ -125,6 +126,12 @@ TEST(ChannelRun, DeterministicAcrossThreadCounts) {
   H5Fclose(fb);
   std::filesystem::remove(a);
   std::filesystem::remove(b);
+}
+TEST(ChannelRun, DeterministicAcrossThreadCounts) {
+  check_deterministic_across_thread_counts("velocity_verlet");
+}
+TEST(ChannelRun, DeterministicAcrossThreadCountsGear) {
+  check_deterministic_across_thread_counts("gear5");
 }
 
 TEST(ChannelRun, GuardStopsUnstableRunAndKeepsFile) {

@@ -162,13 +162,15 @@ TEST(Cli, ConvergenceCollisionLadder) {
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
     rows.push_back(v);
   }
-  ASSERT_EQ(rows.size(), 6u);  // steps (100, 10), lambda = 0.5 (100, 10), softening (1, 100)
+  // steps (100, 10), lambda = 0.5 (100, 10), Gear (100, 10), softening (1, 100)
+  ASSERT_EQ(rows.size(), 8u);
   // columns after knob: value, dt, dt/tc, wall, cost, e, err_e, t_c, err_tc, err_energy
   EXPECT_LT(rows[0][6], rows[1][6]);  // 100 steps per contact beat 10
   EXPECT_LT(rows[0][9], rows[1][9]);  // and conserve energy better
   EXPECT_LT(rows[1][6], rows[3][6]);  // at 10 steps the predicted velocity beats the half step
-  EXPECT_NEAR(rows[4][5], rows[5][5], 1e-9);             // softening keeps the restitution
-  EXPECT_NEAR(rows[5][4], std::pow(100.0, -0.4), 1e-9);  // at 100^(-2/5) of the cost
+  EXPECT_LT(rows[4][9], rows[0][9] / 10);  // at 100 steps Gear conserves energy far better
+  EXPECT_NEAR(rows[6][5], rows[7][5], 1e-9);             // softening keeps the restitution
+  EXPECT_NEAR(rows[7][4], std::pow(100.0, -0.4), 1e-9);  // at 100^(-2/5) of the cost
   std::filesystem::remove(csv);
 }
 

@@ -30,8 +30,10 @@ struct Measured {
 // against a wall segment (wall = true). Contact begins when the gap closes and ends when the
 // normal force returns to zero; both instants are interpolated linearly between steps.
 template <class Normal>
-Measured collide(const Normal& law, double v, bool wall, double steps_per_contact) {
+Measured collide(const Normal& law, double v, bool wall, double steps_per_contact,
+                 Integrator integrator = Integrator::velocity_verlet) {
   CollisionSetup c;
+  c.integrator = integrator;
   c.radius_m = kRadius;
   c.mass_kg = kMass;
   c.speed_m_s = v;
@@ -100,4 +102,27 @@ TEST(Collision, LinearSpringDashpotRestitution) {
                                        m_eff, 1.0, law.contact_time(m_eff, 1.0));
   EXPECT_NEAR(m.restitution, ref.restitution, 1e-3);
   EXPECT_NEAR(m.duration_s / ref.duration_s, 1.0, 1e-2);
+}
+
+TEST(Collision, GearPredictorCorrector) {
+  // The second integrator. Elastic Hertz: the energy error at 50 and 100 steps per contact is
+  // below 1e-6 and falls by more than 8x per halving of dt (faster than Verlet's 4x; measured
+  // about 14x). Viscoelastic: restitution within 1e-3 of the GSL ODE solution at 50 steps per
+  // contact, grain-grain and grain-wall.
+  for (bool wall : {false, true}) {
+    const double e50 =
+        std::abs(collide(HertzNormal{kKn}, 1.0, wall, 50, Integrator::gear5).energy_ratio - 1);
+    const double e100 =
+        std::abs(collide(HertzNormal{kKn}, 1.0, wall, 100, Integrator::gear5).energy_ratio - 1);
+    EXPECT_LT(e50, 1e-6) << "wall=" << wall;
+    EXPECT_LT(e100, e50 / 8) << "wall=" << wall;
+    const KuwabaraKonoNormal law{kKn, kKappaN};
+    for (double v : {0.01, 1.0, 4.0}) {
+      const double m_eff = wall ? kMass : 0.5 * kMass;
+      const auto ref = reference_collision([&](double xi, double xd) { return law.force(xi, xd); },
+                                           m_eff, v, law.contact_time(m_eff, v));
+      EXPECT_NEAR(collide(law, v, wall, 50, Integrator::gear5).restitution, ref.restitution, 1e-3)
+          << "v=" << v << " wall=" << wall;
+    }
+  }
 }

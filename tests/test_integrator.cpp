@@ -39,8 +39,9 @@ Wall<D> floor_wall() {
 }  // namespace
 
 template <int D>
-void check_ballistic() {
+void check_ballistic(Integrator integrator = Integrator::velocity_verlet) {
   SimulationConfig<D> cfg;
+  cfg.integrator = integrator;
   cfg.dt_s = 1e-4;
   cfg.gravity_m_s2 = down<D>();
   Simulation<D, HertzNormal, NoTangential> sim(HertzNormal{5e9}, NoTangential{}, cfg);
@@ -53,7 +54,7 @@ void check_ballistic() {
   const double t = sim.time();
   const Vec<D> x = x0 + v0 * t + 0.5 * down<D>() * t * t;
   const Vec<D> v = v0 + down<D>() * t;
-  // Verlet is exact for constant acceleration: only rounding remains.
+  // Verlet and Gear are exact for constant acceleration: only rounding remains.
   EXPECT_LT((sim.particles().x[0] - x).norm(), 1e-12 * (1 + x.norm()));
   EXPECT_LT((sim.particles().v[0] - v).norm(), 1e-12 * (1 + v.norm()));
 }
@@ -62,6 +63,12 @@ TEST(Integrator, BallisticExact2D) {
 }
 TEST(Integrator, BallisticExact3D) {
   check_ballistic<3>();
+}
+TEST(Integrator, BallisticExactGear2D) {
+  check_ballistic<2>(Integrator::gear5);
+}
+TEST(Integrator, BallisticExactGear3D) {
+  check_ballistic<3>(Integrator::gear5);
 }
 
 template <int D>

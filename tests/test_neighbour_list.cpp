@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include "dem/force_blocks.hpp"
 #include "dem/neighbour_list.hpp"
 
 using namespace granflow;
@@ -63,16 +64,14 @@ void check_against_brute_force() {
     const auto expected = brute_force(p, skin);
     ASSERT_GT(expected.size(), 500u);
     EXPECT_EQ(listed(p, nl), expected) << "seed " << seed;
-    // Incidence lists: every pair appears once for each of its particles.
-    std::size_t total = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      for (auto k = nl.incident_begin[i]; k < nl.incident_begin[i + 1]; ++k) {
-        const auto e = nl.incident[k];
-        EXPECT_EQ((e & 1u) ? nl.second[e >> 1] : nl.first[e >> 1], i);
+    // The pair list is sorted by its first particle (the force blocks rely on it), with
+    // first < second.
+    for (std::size_t q = 0; q < nl.first.size(); ++q) {
+      EXPECT_LT(nl.first[q], nl.second[q]);
+      if (q > 0) {
+        EXPECT_LE(nl.first[q - 1], nl.first[q]);
       }
-      total += nl.incident_begin[i + 1] - nl.incident_begin[i];
     }
-    EXPECT_EQ(total, 2 * nl.first.size());
 
     // Move every particle by less than skin/2: every actual contact must still be listed.
     std::mt19937_64 rng(seed + 100);
@@ -117,5 +116,41 @@ TEST(NeighbourList, WallCandidates) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     const bool near = walls[0].distance(p.x[i]) < p.radius[i] + 2e-4;
     EXPECT_EQ(nl.wall_begin[i + 1] - nl.wall_begin[i], near ? 1u : 0u);
+  }
+}
+
+// The block accumulation of force_blocks.hpp against a direct sum: pair q adds (q + 1) to its
+// first particle and subtracts it from its second. Integers below 2^53 add exactly in doubles,
+// so the two sums must agree exactly whatever the order.
+TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    Particles<2> p = random_particles<2>(3000, 0.06, 2e-4, 2e-3, seed);
+    NeighbourList<2> nl(2e-4);
+    nl.build(p, {});
+    ForceBlocks blocks;
+    blocks.build(p.size(), nl.first, nl.second);
+    ASSERT_GT(blocks.blocks(), 10u);
+    std::vector<double> direct(p.size(), 0.0), buffer(blocks.buffer_size(), 0.0);
+    for (std::size_t q = 0; q < nl.first.size(); ++q) {
+      direct[nl.first[q]] += static_cast<double>(q + 1);
+      direct[nl.second[q]] -= static_cast<double>(q + 1);
+    }
+    for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
+      const std::uint32_t lo = blocks.first_particle(b);
+      for (std::uint32_t i = blocks.rows_begin(b); i < blocks.rows_end(b, p.size()); ++i)
+        for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
+          ASSERT_EQ(nl.first[q], i);
+          const std::uint32_t j = nl.second[q];
+          ASSERT_LT(j - lo, blocks.slice_size(b)) << "pair outside its block's slice";
+          buffer[blocks.offset(b) + (i - lo)] += static_cast<double>(q + 1);
+          buffer[blocks.offset(b) + (j - lo)] -= static_cast<double>(q + 1);
+        }
+    }
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      double sum = 0.0;
+      for (auto c = blocks.cover_begin(k); c < blocks.cover_begin(k + 1); ++c)
+        sum += buffer[blocks.cover(c)];
+      ASSERT_EQ(sum, direct[k]) << "particle " << k << ", seed " << seed;
+    }
   }
 }

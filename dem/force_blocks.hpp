@@ -1,0 +1,79 @@
+// A fixed partition of the pair list into blocks of rows, for force sums that are the same
+// whatever the thread count.
+//
+// The pair list is sorted by its first particle, so the pairs of row i are contiguous. A block
+// owns a fixed run of kRowsPerBlock rows and accumulates the forces of its pairs, Newton's third
+// law included, into a private slice of a shared buffer that covers every particle its pairs
+// touch. After the pair loop each particle sums the slices that cover it in block order. The
+// blocks, their slices and that order depend only on the list, never on the threads, so 1 and
+// 2 threads give bit-identical forces; because the list is spatially sorted a slice is the
+// block's rows plus about one cell row of neighbours, so the buffer is small and each particle
+// reads one or two slices instead of one record per pair.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+namespace granflow {
+
+class ForceBlocks {
+ public:
+  // Big enough to amortise the slice bookkeeping, small enough that a few thousand particles
+  // still give each of two threads several blocks to balance.
+  static constexpr std::uint32_t kRowsPerBlock = 128;
+
+  // Rebuilds the partition for n particles and the pair list (first sorted ascending).
+  void build(std::size_t n, const std::vector<std::uint32_t>& first,
+             const std::vector<std::uint32_t>& second) {
+    const auto nn = static_cast<std::uint32_t>(n);
+    row_begin_.assign(n + 1, 0);
+    for (const std::uint32_t i : first) ++row_begin_[i + 1];
+    for (std::size_t i = 0; i < n; ++i) row_begin_[i + 1] += row_begin_[i];
+
+    const std::uint32_t nb = (nn + kRowsPerBlock - 1) / kRowsPerBlock;
+    lo_.resize(nb);
+    offset_.assign(nb + 1, 0);
+    for (std::uint32_t b = 0; b < nb; ++b) {
+      const std::uint32_t r0 = b * kRowsPerBlock, r1 = std::min(nn, r0 + kRowsPerBlock);
+      std::uint32_t hi = r1;
+      for (std::uint32_t q = row_begin_[r0]; q < row_begin_[r1]; ++q)
+        hi = std::max(hi, second[q] + 1);
+      lo_[b] = r0;
+      offset_[b + 1] = offset_[b] + (hi - r0);
+    }
+    // Slices covering each particle, in block order.
+    cover_begin_.assign(n + 1, 0);
+    for (std::uint32_t b = 0; b < nb; ++b)
+      for (std::uint32_t k = lo_[b]; k < lo_[b] + slice_size(b); ++k) ++cover_begin_[k + 1];
+    for (std::size_t k = 0; k < n; ++k) cover_begin_[k + 1] += cover_begin_[k];
+    cover_.resize(cover_begin_[n]);
+    std::vector<std::uint32_t> fill(cover_begin_.begin(), cover_begin_.end() - 1);
+    for (std::uint32_t b = 0; b < nb; ++b)
+      for (std::uint32_t k = lo_[b]; k < lo_[b] + slice_size(b); ++k)
+        cover_[fill[k]++] = offset_[b] + (k - lo_[b]);
+  }
+
+  std::uint32_t blocks() const { return static_cast<std::uint32_t>(lo_.size()); }
+  std::uint32_t rows_begin(std::uint32_t b) const { return lo_[b]; }
+  std::uint32_t rows_end(std::uint32_t b, std::size_t n) const {
+    return std::min(static_cast<std::uint32_t>(n), lo_[b] + kRowsPerBlock);
+  }
+  // Pairs of row i: [row_begin(i), row_begin(i + 1)).
+  std::uint32_t row_begin(std::size_t i) const { return row_begin_[i]; }
+  // Slice of block b: buffer entries [offset(b), offset(b) + slice_size(b)) for particles
+  // first_particle(b) ...
+  std::uint32_t offset(std::uint32_t b) const { return offset_[b]; }
+  std::uint32_t slice_size(std::uint32_t b) const { return offset_[b + 1] - offset_[b]; }
+  std::uint32_t first_particle(std::uint32_t b) const { return lo_[b]; }
+  std::size_t buffer_size() const { return offset_.empty() ? 0 : offset_.back(); }
+  // Buffer entries that hold particle k's contributions: cover(c) for c in
+  // [cover_begin(k), cover_begin(k + 1)).
+  std::uint32_t cover_begin(std::size_t k) const { return cover_begin_[k]; }
+  std::uint32_t cover(std::uint32_t c) const { return cover_[c]; }
+
+ private:
+  std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
+};
+
+}  // namespace granflow
