@@ -4,6 +4,7 @@ add_executable(granflow
   cmd_run.cpp
   cmd_bench.cpp
   cmd_fit.cpp
+  cmd_fit_pile.cpp
   cmd_cg.cpp
   cmd_convergence.cpp
   cmd_check_stability.cpp

@@ -101,12 +101,15 @@ std::vector<double> optional_column(const Table& t, const std::string& name) {
 }  // namespace
 
 int cmd_fit(int argc, char** argv) {
+  // The pile calibration reads a trajectory, not a table: its own options (cmd_fit_pile.cpp).
+  if (argc > 1 && std::string(argv[1]) == "pile") return cmd_fit_pile(argc - 1, argv + 1);
   po::options_description opts("granflow fit options");
   std::string exit_col, rate_col, sigma_col, form;
   double grain = 0, number_density = 0, density = 0, g = 9.8;
   int dim = 2;
-  opts.add_options()("help,h", "this help")("model", po::value<std::string>(),
-                                            "beverloo | mankoc | hou")(
+  opts.add_options()("help,h", "this help")(
+      "model", po::value<std::string>(),
+      "beverloo | mankoc | hou (pile: see granflow fit pile --help)")(
       "table", po::value<std::string>(), "CSV table with a header row")(
       "dim", po::value<int>(&dim)->default_value(2), "2 (exponent 3/2) or 3 (exponent 5/2)")(
       "grain-diameter", po::value<double>(&grain)->default_value(2e-3), "grain diameter d, m")(
@@ -231,6 +234,8 @@ int cmd_predict(int argc, char** argv) {
       "s", po::value<double>(&p.s)->default_value(p.s),
       "fluctuation fraction of the arrival speed")(
       "h-s", po::value<double>(&p.h_s_m)->default_value(p.h_s_m), "fluctuation decay height, m")(
+      "sigma-floor", po::value<double>(&p.sigma_floor_m_s)->default_value(p.sigma_floor_m_s),
+      "velocity spread left in a deep pile, m/s")(
       "d-min", po::value<double>(&d_lo)->default_value(d_lo), "search bracket, m")(
       "d-max", po::value<double>(&d_hi)->default_value(d_hi), "search bracket, m")("json",
                                                                                    "JSON output");

@@ -5,6 +5,7 @@ add_library(granflow_coarsegrain
   fields.cpp
   fft_accumulator.cpp
   field_writer.cpp
+  exit_sampler.cpp
 )
 target_include_directories(granflow_coarsegrain PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_coarsegrain SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

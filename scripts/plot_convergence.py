@@ -17,9 +17,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 out, files = sys.argv[1], sys.argv[2:]
-fig, axes = plt.subplots(1, len(files), figsize=(5.5 * len(files), 4.2), dpi=110, squeeze=False)
-for ax, path in zip(axes[0], files):
+# A seed ensemble (`--vary run.seed=...`) is not a knob: its spread of the outflow is the
+# run-to-run scatter, drawn as the statistical floor in every channel panel.
+seed_q = []
+panels = []
+for path in files:
     rows = list(csv.DictReader(open(path)))
+    seeds = [r for r in rows if r["knob"] == "run.seed" and r.get("outflow_per_s")]
+    seed_q += [float(r["outflow_per_s"]) for r in seeds]
+    if len(seeds) < len(rows):
+        panels.append((path, [r for r in rows if r["knob"] != "run.seed"]))
+fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.2), dpi=110, squeeze=False)
+for ax, (path, rows) in zip(axes[0], panels):
     knobs = sorted({r["knob"] for r in rows}, key=lambda k: [r["knob"] for r in rows].index(k))
     scene = "outflow_per_s" in rows[0]
     for knob in knobs:
@@ -37,14 +46,22 @@ for ax, path in zip(axes[0], files):
             ax.annotate(r["value"], (xi, yi), fontsize=7, textcoords="offset points", xytext=(3, 3))
     if scene:
         ref = float(rows[0]["outflow_stderr_per_s"])
-        ax.axhline(ref, color="gray", ls="--", label="statistical error of the reference")
+        ax.axhline(ref, color="gray", ls="--", label="block standard error of the reference")
+        if len(seed_q) > 1:
+            m = sum(seed_q) / len(seed_q)
+            sd = (sum((q - m) ** 2 for q in seed_q) / (len(seed_q) - 1)) ** 0.5
+            ax.axhline(sd, color="black", ls=":",
+                       label="run-to-run scatter, %d seeds (sd)" % len(seed_q))
         ax.set_ylabel("|Q - Q_ref| (grains/s)")
         ax.set_xlabel("time steps per run (cost; N fixed at 800)")
         ax.set_title("channel, D = 10 mm, v0 = 0 (dense, fixed N)", fontsize=9)
     else:
-        el = [r for r in rows if r["knob"] == "steps_per_contact"]
-        ax.loglog([float(r["relative_cost"]) for r in el], [float(r["error_energy_elastic"]) for r in el], "s--",
-                  label="elastic energy error (steps_per_contact)")
+        for knob in ("steps_per_contact", "steps_gear5"):
+            el = [r for r in rows if r["knob"] == knob]
+            if el:
+                ax.loglog([float(r["relative_cost"]) for r in el],
+                          [float(r["error_energy_elastic"]) for r in el], "s--",
+                          label="elastic energy error (%s)" % knob)
         ax.set_ylabel("|e - e_ref| (restitution)")
         ax.set_xlabel("cost per simulated second (steps, relative to paper law at 50 steps/contact)")
         ax.set_title("binary collision, paper law, vs GSL ODE: " + path.split("/")[-1], fontsize=9)

@@ -134,6 +134,63 @@ TEST(Cli, PredictCritical) {
   EXPECT_EQ(run("predict critical --inflow -1 --speed 2").code, 2);
 }
 
+TEST(Cli, FitPileRecoversLawsFromADump) {
+  // A LAMMPS dump of 30 frames built from known exit laws: in frame k the column holds M_k big
+  // grains (pile height h_k = pi M_k R^2 / (0.82 D)), the exit band N_k = round(n(h_k) A) small
+  // ones with mean downward speed u(h_k) and spread sigma(h_k) set exactly (v_x, v_y = +-c
+  // about the means, c chosen for the unbiased variance). Only n is quantised (<= 0.6%), so
+  // the fit must return the laws within 3% and the decay heights within 10%.
+  const double D = 0.04, band = 0.01, R = 1e-3, area = D * band, v = 2.42, g = 9.8;
+  const double n_sat = 2e5, h_n = 5e-3, a = 0.8, h_u = 8e-3, c = 0.6, s_ = 0.25, h_s = 7e-3,
+               floor_s = 0.05;
+  const std::string dump = tmp("pile.dump");
+  {
+    std::ofstream out(dump);
+    for (int k = 0; k < 30; ++k) {
+      const int m = 10 + 10 * k;
+      const double h = m * M_PI * R * R / (0.82 * D);
+      const int nb =
+          2 * static_cast<int>(std::lround(0.5 * n_sat * (1 - std::exp(-h / h_n)) * area));
+      const double u = a * v * std::exp(-h / h_u) + std::sqrt(c * g * D);
+      const double sig = s_ * v * std::exp(-h / h_s) + floor_s;
+      const double dev = sig * std::sqrt((nb - 1.0) / nb);
+      out << "ITEM: TIMESTEP\n"
+          << k << "\nITEM: NUMBER OF ATOMS\n"
+          << m + nb << "\nITEM: BOX BOUNDS pp pp pp\n0 0.06\n0 0.3\n-0.001 0.001\n"
+          << "ITEM: ATOMS id x y z vx vy vz radius mass\n";
+      int id = 1;
+      for (int q = 0; q < m; ++q)  // big grains above the band, inside the column
+        out << id++ << " " << 0.012 + 0.036 * q / m << " " << 0.011 + 0.035 * q / m << " 0 0 -1 0 "
+            << R << " 1e-5\n";
+      for (int q = 0; q < nb; ++q)  // small grains in the band
+        out << id++ << " " << 0.011 + 0.038 * q / nb << " " << 1e-4 + 0.0098 * q / nb << " 0 "
+            << (q % 2 ? dev : -dev) << " " << -u + (q % 2 ? -dev : dev) << " 0 1e-6 1e-9\n";
+    }
+  }
+  const Result r = run("fit pile " + dump +
+                       " --dt 1e-3 --exit-width 0.04 --band 0.01 --speed 2.42 "
+                       "--inflow 3000 --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto value = [&](const std::string& key) {
+    const auto k = r.output.find("\"" + key + "\": [");
+    EXPECT_NE(k, std::string::npos) << key << " in " << r.output;
+    return std::stod(r.output.substr(k + key.size() + 5));
+  };
+  EXPECT_NEAR(value("n_sat_per_m2") / n_sat, 1, 0.03);
+  EXPECT_NEAR(value("h_n_m") / h_n, 1, 0.1);
+  EXPECT_NEAR(value("a") / a, 1, 0.03);
+  EXPECT_NEAR(value("h_u_m") / h_u, 1, 0.1);
+  EXPECT_NEAR(value("u_floor_m_s") / std::sqrt(c * g * D), 1, 0.03);
+  EXPECT_NEAR(value("s") / s_, 1, 0.03);
+  EXPECT_NEAR(value("h_s_m") / h_s, 1, 0.1);
+  EXPECT_NEAR(value("sigma_floor_m_s") / floor_s, 1, 0.03);
+  EXPECT_NE(r.output.find("\"critical_exit_sigma_m\""), std::string::npos) << r.output;
+  // Missing required options and a bad speed are refused with a non-zero exit.
+  EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --speed 2").code, 2);
+  EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --exit-width 0.04 --speed -1").code, 2);
+  if (!HasFailure()) std::filesystem::remove(dump);
+}
+
 TEST(Cli, InflowShortfallIsReported) {
   const std::string out = tmp("crowded.h5");
   const Result r = run("run -q -o " + out +
@@ -165,9 +222,9 @@ TEST(Cli, ConvergenceCollisionLadder) {
   // steps (100, 10), lambda = 0.5 (100, 10), Gear (100, 10), softening (1, 100)
   ASSERT_EQ(rows.size(), 8u);
   // columns after knob: value, dt, dt/tc, wall, cost, e, err_e, t_c, err_tc, err_energy
-  EXPECT_LT(rows[0][6], rows[1][6]);  // 100 steps per contact beat 10
-  EXPECT_LT(rows[0][9], rows[1][9]);  // and conserve energy better
-  EXPECT_LT(rows[1][6], rows[3][6]);  // at 10 steps the predicted velocity beats the half step
+  EXPECT_LT(rows[0][6], rows[1][6]);       // 100 steps per contact beat 10
+  EXPECT_LT(rows[0][9], rows[1][9]);       // and conserve energy better
+  EXPECT_LT(rows[1][6], rows[3][6]);       // at 10 steps the predicted velocity beats the half step
   EXPECT_LT(rows[4][9], rows[0][9] / 10);  // at 100 steps Gear conserves energy far better
   EXPECT_NEAR(rows[6][5], rows[7][5], 1e-9);             // softening keeps the restitution
   EXPECT_NEAR(rows[7][4], std::pow(100.0, -0.4), 1e-9);  // at 100^(-2/5) of the cost

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <random>
 
+#include "coarsegrain/exit_sampler.hpp"
 #include "coarsegrain/field_writer.hpp"
 #include "coarsegrain/fields.hpp"
 #include "coarsegrain/h5md_reader.hpp"
@@ -435,4 +436,44 @@ TEST(CoarseGrain, KernelLineIntegralAgainstQuadrature) {
         EXPECT_NEAR(k.line_integral(p, c, b), sum / n, 1e-5 * peak) << kname << " " << dim << "D";
       }
     }
+}
+
+TEST(CoarseGrain, ExitSamplerAgainstHandCounts) {
+  // 20 grains in the exit band with v_x = +-a, v_y = -u +- b: mean downward speed u, unbiased
+  // variances a^2 N/(N-1) and b^2 N/(N-1); 10 more in the column above; 5 outside the exit.
+  const double D = 0.02, band = 4e-3, R = 1e-3, u = 1.5, a = 0.3, b = 0.2;
+  Frame f;
+  f.dim = 2;
+  auto add = [&](double x, double y, double vx, double vy) {
+    f.x.insert(f.x.end(), {x, y});
+    f.v.insert(f.v.end(), {vx, vy});
+    f.radius.push_back(R);
+    f.mass.push_back(1e-5);
+    f.id.push_back(static_cast<std::int64_t>(f.id.size()));
+  };
+  for (int k = 0; k < 20; ++k)
+    add(0.03 - 0.009 + 0.0009 * k, 0.5e-3 + 0.15e-3 * k, k % 2 ? a : -a, -u + (k % 2 ? b : -b));
+  for (int k = 0; k < 10; ++k) add(0.03, 0.01 + 0.003 * k, 0.0, -3.0);
+  for (int k = 0; k < 5; ++k) add(0.005, 1e-3, 0.0, -3.0);  // beside the exit, on the plate
+  ExitRegion r;
+  r.exit_width_m = D;
+  r.band_height_m = band;
+  const auto s = sample_exit(f, r);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_EQ(s->band_grains, 20u);
+  EXPECT_EQ(s->column_grains, 30u);
+  EXPECT_NEAR(s->n_per_m2, 20 / (D * band), 1e-6);
+  EXPECT_NEAR(s->u_m_s, u, 1e-12);
+  EXPECT_NEAR(s->sigma_m_s, std::sqrt(20.0 / 19.0 * 0.5 * (a * a + b * b)), 1e-12);
+  EXPECT_NEAR(s->direct_flux_per_s, 20 * u / band, 1e-9);
+  EXPECT_NEAR(s->pile_height_m, 30 * M_PI * R * R / (0.82 * D), 1e-15);
+  // Too few grains in the band: no sample; 3D or a bad region: an error naming it.
+  r.band_height_m = 0.4e-3;
+  EXPECT_FALSE(sample_exit(f, r).has_value());
+  r.band_height_m = band;
+  r.exit_width_m = 0;
+  EXPECT_THROW(sample_exit(f, r), TrajectoryError);
+  f.dim = 3;
+  r.exit_width_m = D;
+  EXPECT_THROW(sample_exit(f, r), TrajectoryError);
 }

@@ -1,6 +1,8 @@
 // Theory module: fits recover known parameters (exactly from exact data, within their reported
 // errors at the nominal 68% rate from noisy data), refuse what they cannot determine, and the
 // pile-height model matches its closed form; d_c from the root finder agrees with a direct scan.
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_matrix.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <gtest/gtest.h>
@@ -9,6 +11,7 @@
 
 #include "theory/beverloo.hpp"
 #include "theory/hou_scaling.hpp"
+#include "theory/pile_calibration.hpp"
 #include "theory/pile_model.hpp"
 #include "theory/table.hpp"
 
@@ -172,6 +175,123 @@ TEST(PileModel, CriticalSizeRootMatchesScanAndFallsWithSpeed) {
     previous = dc;
   }
   EXPECT_THROW(critical_exit_size(p, 1e9, 3.0, 2.5e-3, 0.05), std::domain_error);
+}
+
+namespace {
+// Calibration samples from known laws at 40 pile heights in [0, 30 mm], with relative Gaussian
+// noise `noise` on n, u and sigma (0: exact).
+std::vector<PileSample> pile_samples(const PileParameters& p, double exit, double v, double noise,
+                                     unsigned long seed) {
+  gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(r, seed);
+  std::vector<PileSample> out;
+  for (int k = 0; k < 40; ++k) {
+    const double h = 30e-3 * k / 39.0;
+    const PileState st = pile_state(p, h, exit, v);
+    auto noisy = [&](double x) { return x * (1 + noise * gsl_ran_ugaussian(r)); };
+    out.push_back({h, noisy(st.n_per_m2), noisy(st.u_m_s), noisy(st.sigma_m_s)});
+  }
+  gsl_rng_free(r);
+  return out;
+}
+PileParameters known_pile() {
+  PileParameters p;
+  p.n_sat_per_m2 = 2.0e5;
+  p.h_n_m = 5e-3;
+  p.a = 0.8;
+  p.h_u_m = 8e-3;
+  p.c = 0.6;
+  p.s = 0.25;
+  p.h_s_m = 7e-3;
+  p.sigma_floor_m_s = 0.05;
+  return p;
+}
+}  // namespace
+
+TEST(PileCalibration, ExactSamplesGiveTheLawsBack) {
+  const PileParameters p = known_pile();
+  const double exit = 0.018, v = 2.42;
+  PileParameters start;  // the defaults, away from the truth
+  const PileCalibration c = calibrate_pile(pile_samples(p, exit, v, 0.0, 1), exit, v, start);
+  const PileParameters& q = c.parameters;
+  for (auto [got, want] : {std::pair{q.n_sat_per_m2, p.n_sat_per_m2},
+                           {q.h_n_m, p.h_n_m},
+                           {q.a, p.a},
+                           {q.h_u_m, p.h_u_m},
+                           {q.c, p.c},
+                           {q.s, p.s},
+                           {q.h_s_m, p.h_s_m},
+                           {q.sigma_floor_m_s, p.sigma_floor_m_s}})
+    EXPECT_NEAR(got / want, 1.0, 1e-7);
+  // At v = 0 only the floors are determined; the decay parameters keep the given values.
+  const PileCalibration z = calibrate_pile(pile_samples(p, exit, 0.0, 0.0, 1), exit, 0.0, start);
+  EXPECT_NEAR(z.parameters.c / p.c, 1.0, 1e-9);
+  EXPECT_NEAR(z.parameters.sigma_floor_m_s / p.sigma_floor_m_s, 1.0, 1e-9);
+  EXPECT_EQ(z.parameters.h_u_m, start.h_u_m);
+  EXPECT_EQ(z.speed.values.size(), 1u);
+}
+
+TEST(PileCalibration, PropagatedCriticalSizeErrorMatchesMonteCarlo) {
+  // Noisy samples (5%): the linear propagation sigma(d_c) = sqrt(J C J^T) against the spread of
+  // d_c over 300 parameter draws from the fits' own Gaussian (Cholesky of each covariance).
+  // Agreement within 25% (the Monte Carlo estimate alone has ~4% sampling error; the rest is
+  // the non-linearity of d_c in the parameters).
+  const PileParameters p = known_pile();
+  const double exit = 0.018, v = 2.42;
+  const PileCalibration c = calibrate_pile(pile_samples(p, exit, v, 0.05, 7), exit, v);
+  const double inflow = 0.7 * max_dilute_flux(c.parameters, exit, v).q_max_per_s;
+  const CriticalSize dc = critical_exit_size_with_error(c, inflow, v, 2.5e-3, 0.059);
+  ASSERT_GT(dc.sigma_m, 0.0);
+  gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(r, 11);
+  const FitResult* fits[] = {&c.density, &c.speed, &c.spread};
+  double sum = 0, sum2 = 0;
+  const int draws = 300;
+  for (int k = 0; k < draws; ++k) {
+    PileParameters q = c.parameters;
+    for (const FitResult* f : fits) {
+      const std::size_t n = f->values.size();
+      std::vector<double> cov(n * n);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = 0; j < n; ++j)
+          cov[i * n + j] = f->correlation[i][j] * f->errors[i] * f->errors[j];
+      gsl_matrix_view L = gsl_matrix_view_array(cov.data(), n, n);
+      ASSERT_EQ(gsl_linalg_cholesky_decomp1(&L.matrix), 0);
+      std::vector<double> z(n), x = f->values;
+      for (auto& zi : z) zi = gsl_ran_ugaussian(r);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = 0; j <= i; ++j) x[i] += gsl_matrix_get(&L.matrix, i, j) * z[j];
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::string& name = f->names[i];
+        if (name == "n_sat_per_m2") q.n_sat_per_m2 = x[i];
+        if (name == "h_n_m") q.h_n_m = x[i];
+        if (name == "a") q.a = x[i];
+        if (name == "h_u_m") q.h_u_m = x[i];
+        if (name == "u_floor_m_s") q.c = x[i] * x[i] / (q.g_m_s2 * exit);
+        if (name == "s") q.s = x[i];
+        if (name == "h_s_m") q.h_s_m = x[i];
+        if (name == "sigma_floor_m_s") q.sigma_floor_m_s = x[i];
+      }
+    }
+    const double d = critical_exit_size(q, inflow, v, 2.5e-3, 0.059);
+    sum += d;
+    sum2 += d * d;
+  }
+  gsl_rng_free(r);
+  const double mean = sum / draws, sd = std::sqrt(sum2 / draws - mean * mean);
+  EXPECT_NEAR(dc.sigma_m / sd, 1.0, 0.25) << "linear " << dc.sigma_m << " m, MC " << sd << " m";
+  EXPECT_NEAR(mean, dc.d_c_m, 3 * sd / std::sqrt(draws) + 0.2 * sd);
+}
+
+TEST(PileCalibration, RefusesWhatItCannotDetermine) {
+  const PileParameters p = known_pile();
+  auto few = pile_samples(p, 0.018, 2.42, 0.0, 1);
+  few.resize(4);
+  EXPECT_THROW(calibrate_pile(few, 0.018, 2.42), FitRefused);
+  auto flat = pile_samples(p, 0.018, 2.42, 0.0, 1);
+  for (auto& s : flat) s.h_m = 0.01;
+  EXPECT_THROW(calibrate_pile(flat, 0.018, 2.42), FitRefused);
+  EXPECT_THROW(calibrate_pile(pile_samples(p, 0.018, 2.42, 0.0, 1), 0.0, 2.42), FitRefused);
 }
 
 TEST(Table, ErrorsNameRowAndColumn) {

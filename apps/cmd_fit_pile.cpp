@@ -1,0 +1,179 @@
+// granflow fit pile TRAJECTORY... --exit-width D --speed V [--inflow Q] ...
+//   samples the state just above the exit in every frame (coarsegrain/exit_sampler.hpp),
+//   fits the pile-height model's exit laws n(h), u(h), sigma(h) (theory/pile_calibration.hpp),
+//   checks the effusion closure against the directly measured flux, and with --inflow gives
+//   the critical exit size with its propagated uncertainty.
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "apps/app_util.hpp"
+#include "apps/subcommands.hpp"
+#include "coarsegrain/exit_sampler.hpp"
+#include "theory/pile_calibration.hpp"
+
+namespace po = boost::program_options;
+using namespace granflow::theory;
+
+namespace granflow::app {
+
+namespace {
+
+void print_fit(const FitResult& f, bool json, bool last) {
+  if (json) {
+    std::printf("    \"%s\": {", f.model.c_str());
+    for (std::size_t i = 0; i < f.values.size(); ++i)
+      std::printf("%s\"%s\": [%.10g, %.10g]", i ? ", " : "", f.names[i].c_str(), f.values[i],
+                  f.errors[i]);
+    std::printf(", \"chi2_per_dof\": %.6g}%s\n", f.chi2_per_dof, last ? "" : ",");
+    return;
+  }
+  std::printf("  %s\n   ", f.model.c_str());
+  for (std::size_t i = 0; i < f.values.size(); ++i)
+    std::printf(" %s = %.5g +- %.2g", f.names[i].c_str(), f.values[i], f.errors[i]);
+  std::printf("   (rms residual %.3g)\n", std::sqrt(f.chi2_per_dof));
+}
+
+}  // namespace
+
+int cmd_fit_pile(int argc, char** argv) {
+  po::options_description opts("granflow fit pile options");
+  cg::ExitRegion region;
+  cg::ReaderOptions ro;
+  double speed = -1, from = 0, inflow = 0, d_lo = 2.5e-3, d_hi = 0.059;
+  std::string samples_csv;
+  opts.add_options()("help,h", "this help")("trajectory", po::value<std::vector<std::string>>(),
+                                            "granflow H5MD files or LAMMPS dumps (runs at "
+                                            "different inflows give different pile heights)")(
+      "exit-width", po::value<double>(&region.exit_width_m), "exit width D, m (required)")(
+      "speed", po::value<double>(&speed),
+      "arrival speed at the exit, m/s (required; paper: sqrt(v0^2 + 2 g L))")(
+      "x-centre", po::value<double>(&region.x_centre_m)->default_value(region.x_centre_m),
+      "exit centre, m (paper's channel: W/2)")(
+      "plate-y", po::value<double>(&region.plate_y_m)->default_value(region.plate_y_m),
+      "height of the bottom plate, m")(
+      "band", po::value<double>(&region.band_height_m)->default_value(region.band_height_m),
+      "height of the exit band where n, u, sigma are measured, m")(
+      "column", po::value<double>(&region.column_height_m)->default_value(region.column_height_m),
+      "height of the column whose grains make the pile height, m")(
+      "dense-fraction",
+      po::value<double>(&region.dense_area_fraction)->default_value(region.dense_area_fraction),
+      "area fraction that converts the column count to a height (discs' rcp, Berryman 1983)")(
+      "from", po::value<double>(&from)->default_value(0), "skip frames before this time, s")(
+      "inflow", po::value<double>(&inflow), "Q_in, grains/s: also give d_c with its error")(
+      "d-min", po::value<double>(&d_lo)->default_value(d_lo), "d_c search bracket, m")(
+      "d-max", po::value<double>(&d_hi)->default_value(d_hi), "d_c search bracket, m")(
+      "samples-csv", po::value<std::string>(&samples_csv), "write the per-frame samples")(
+      "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s")(
+      "json", "machine-readable output");
+  po::positional_options_description pos;
+  pos.add("trajectory", -1);
+  po::variables_map vm;
+  if (!parse_command_line(argc, argv, opts, pos, vm, "granflow fit pile")) return 2;
+  if (vm.count("help") || !vm.count("trajectory") || !vm.count("exit-width") ||
+      !vm.count("speed")) {
+    std::cout << "usage: granflow fit pile TRAJECTORY... --exit-width D --speed V [--inflow Q]\n\n"
+              << opts;
+    return vm.count("help") ? 0 : 2;
+  }
+  if (!(speed >= 0)) {
+    std::cerr << "granflow fit pile: --speed must be >= 0 m/s, got " << speed << "\n";
+    return 2;
+  }
+  const bool json = vm.count("json");
+  ro.dimension = 2;  // the exit sampling is 2D; a 2D LAMMPS dump still carries z columns
+  try {
+    std::vector<PileSample> samples;
+    std::vector<cg::ExitSample> kept;
+    std::size_t frames = 0, skipped = 0;
+    cg::Frame f;
+    for (const std::string& path : vm["trajectory"].as<std::vector<std::string>>()) {
+      auto reader = cg::open_trajectory(path, ro);
+      while (reader->next(f)) {
+        if (f.time_s < from) continue;
+        ++frames;
+        const auto s = cg::sample_exit(f, region);
+        if (!s) {
+          ++skipped;
+          continue;
+        }
+        kept.push_back(*s);
+        samples.push_back({s->pile_height_m, s->n_per_m2, s->u_m_s, s->sigma_m_s});
+      }
+    }
+    if (!samples_csv.empty()) {
+      std::ofstream out(samples_csv);
+      out << "time_s,pile_height_m,column_grains,band_grains,n_per_m2,u_m_s,sigma_m_s,"
+             "direct_flux_per_s,effusion_flux_per_s\n";
+      for (const auto& s : kept)
+        out << s.time_s << "," << s.pile_height_m << "," << s.column_grains << "," << s.band_grains
+            << "," << s.n_per_m2 << "," << s.u_m_s << "," << s.sigma_m_s << ","
+            << s.direct_flux_per_s << ","
+            << effusion_flux(s.n_per_m2, region.exit_width_m, s.u_m_s, s.sigma_m_s) << "\n";
+      if (!out) throw std::runtime_error("cannot write " + samples_csv);
+    }
+    const PileCalibration cal = calibrate_pile(samples, region.exit_width_m, speed);
+    // The effusion closure, frame by frame: flux predicted from the frame's (n, u, sigma) over
+    // the measured downward flux, summed over frames (a ratio of totals, robust to empty frames).
+    double predicted = 0, measured = 0, h_lo = INFINITY, h_hi = 0;
+    for (const auto& s : kept) {
+      predicted += effusion_flux(s.n_per_m2, region.exit_width_m, s.u_m_s, s.sigma_m_s);
+      measured += s.direct_flux_per_s;
+      h_lo = std::min(h_lo, s.pile_height_m);
+      h_hi = std::max(h_hi, s.pile_height_m);
+    }
+    const double closure = predicted / measured;
+    const PileParameters& p = cal.parameters;
+    CriticalSize dc;
+    if (vm.count("inflow")) dc = critical_exit_size_with_error(cal, inflow, speed, d_lo, d_hi);
+    if (json) {
+      std::printf("{\n  \"frames\": %zu, \"skipped\": %zu, \"h_range_m\": [%.6g, %.6g],\n", frames,
+                  skipped, h_lo, h_hi);
+      std::printf("  \"effusion_over_direct_flux\": %.6g,\n  \"fits\": {\n", closure);
+      print_fit(cal.density, true, false);
+      print_fit(cal.speed, true, false);
+      print_fit(cal.spread, true, true);
+      std::printf("  },\n  \"c\": %.10g", p.c);
+      if (vm.count("inflow"))
+        std::printf(",\n  \"critical_exit_m\": %.10g, \"critical_exit_sigma_m\": %.10g", dc.d_c_m,
+                    dc.sigma_m);
+      std::printf("\n}\n");
+      return 0;
+    }
+    std::printf(
+        "pile calibration: %zu frames from t = %g s, %zu skipped (fewer than %zu grains in the "
+        "exit band); pile height %.2f - %.2f mm\n",
+        frames, from, skipped, region.min_band_grains, h_lo * 1e3, h_hi * 1e3);
+    print_fit(cal.density, false, false);
+    print_fit(cal.speed, false, false);
+    print_fit(cal.spread, false, true);
+    std::printf(
+        "effusion closure: flux from (n, u, sigma) / measured downward flux = %.3f over the "
+        "frames\n",
+        closure);
+    std::printf(
+        "as model parameters: granflow predict critical --speed %g --n-sat %.6g --h-n %.6g --a "
+        "%.6g --h-u %.6g --c %.6g --s %.6g --h-s %.6g --sigma-floor %.6g\n",
+        speed, p.n_sat_per_m2, p.h_n_m, p.a, p.h_u_m, p.c, p.s, p.h_s_m, p.sigma_floor_m_s);
+    if (vm.count("inflow"))
+      std::printf(
+          "critical exit size d_c = %.3f +- %.3f mm for Q_in = %g grains/s (the laws as measured "
+          "at D = %g mm, carried to other D by the model: n and the decays independent of D, the "
+          "floor as sqrt(c g D))\n",
+          dc.d_c_m * 1e3, dc.sigma_m * 1e3, inflow, region.exit_width_m * 1e3);
+    return 0;
+  } catch (const cg::TrajectoryError& e) {
+    std::cerr << "granflow fit pile: " << e.what() << "\n";
+    return 2;
+  } catch (const FitRefused& e) {
+    std::cerr << "granflow fit pile: refused: " << e.what() << "\n";
+    return 4;
+  } catch (const std::domain_error& e) {
+    std::cerr << "granflow fit pile: " << e.what() << "\n";
+    return 4;
+  }
+}
+
+}  // namespace granflow::app

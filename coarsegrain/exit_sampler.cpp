@@ -1,0 +1,51 @@
+#include "coarsegrain/exit_sampler.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace granflow::cg {
+
+std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r) {
+  if (f.dim != 2)
+    throw TrajectoryError("exit sampling is 2D; the trajectory is " + std::to_string(f.dim) + "D");
+  if (!(r.exit_width_m > 0))
+    throw TrajectoryError("exit width must be > 0 m, got " + std::to_string(r.exit_width_m));
+  if (!(r.band_height_m > 0) || !(r.column_height_m >= r.band_height_m))
+    throw TrajectoryError("need 0 < band height <= column height (m), got " +
+                          std::to_string(r.band_height_m) + " and " +
+                          std::to_string(r.column_height_m));
+  const double half = 0.5 * r.exit_width_m;
+  ExitSample s;
+  s.time_s = f.time_s;
+  double r2_sum = 0, sum_u = 0, sum_vx = 0, sum_vx2 = 0, sum_vy2 = 0, down = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const double x = f.x[2 * i], y = f.x[2 * i + 1] - r.plate_y_m;
+    if (std::abs(x - r.x_centre_m) >= half || y < 0 || y >= r.column_height_m) continue;
+    ++s.column_grains;
+    r2_sum += f.radius[i] * f.radius[i];
+    if (y >= r.band_height_m) continue;
+    ++s.band_grains;
+    const double vx = f.v[2 * i], vy = f.v[2 * i + 1];
+    sum_u -= vy;
+    sum_vx += vx;
+    sum_vx2 += vx * vx;
+    sum_vy2 += vy * vy;
+    down += std::max(0.0, -vy);
+  }
+  if (s.column_grains > 0)
+    s.pile_height_m = std::numbers::pi * r2_sum / (r.dense_area_fraction * r.exit_width_m);
+  if (s.band_grains < r.min_band_grains) return std::nullopt;
+  const auto nb = static_cast<double>(s.band_grains);
+  s.n_per_m2 = nb / (r.exit_width_m * r.band_height_m);
+  s.u_m_s = sum_u / nb;
+  const double mean_vx = sum_vx / nb;
+  // Unbiased variances of each component about its own mean.
+  const double var_x = (sum_vx2 - nb * mean_vx * mean_vx) / (nb - 1);
+  const double var_y = (sum_vy2 - nb * s.u_m_s * s.u_m_s) / (nb - 1);
+  s.sigma_m_s = std::sqrt(std::max(0.0, 0.5 * (var_x + var_y)));
+  s.direct_flux_per_s = down / r.band_height_m;
+  return s;
+}
+
+}  // namespace granflow::cg

@@ -1,0 +1,44 @@
+// The state just above a channel's exit, frame by frame, for calibrating the pile-height model
+// (theory/pile_calibration.hpp). 2D.
+//
+// Regions (x measured across the channel, y up, the plate at plate_y):
+//   band:   |x - x_centre| < D/2, plate_y <= y < plate_y + band_height  (the exit's mouth)
+//   column: |x - x_centre| < D/2, plate_y <= y < plate_y + column_height (what sits above it)
+// From the band: number density n = N_band / (D band_height), the downward mean speed
+// u = <-v_y>, the per-component spread sigma = sqrt((var v_x + var v_y) / 2), and the direct
+// downward flux q = sum max(0, -v_y) / band_height (grains/s through the exit line, the number
+// flux the effusion formula models). From the column: the pile height as an accumulated count,
+// h = N_column pi <R^2> / (phi_dense D), the height the column's grains would fill at the dense
+// packing phi_dense.
+#pragma once
+
+#include <optional>
+
+#include "coarsegrain/frame.hpp"
+
+namespace granflow::cg {
+
+struct ExitRegion {
+  double x_centre_m = 0.03;  // paper's channel: W = 60 mm, exit centred
+  double exit_width_m = 0.0;
+  double plate_y_m = 0.0;
+  double band_height_m = 4e-3;    // own choice: two grain diameters of the paper
+  double column_height_m = 0.05;  // own choice: well above the piles the paper shows
+  // Random close packing of monodisperse discs (Berryman, PRA 27, 1053 (1983): 0.82).
+  double dense_area_fraction = 0.82;
+  std::size_t min_band_grains = 3;  // fewer: no spread to measure, the frame is skipped
+};
+
+struct ExitSample {
+  double time_s = 0;
+  std::size_t band_grains = 0, column_grains = 0;
+  double pile_height_m = 0;
+  double n_per_m2 = 0, u_m_s = 0, sigma_m_s = 0;
+  double direct_flux_per_s = 0;
+};
+
+// nullopt when the band holds fewer than min_band_grains. Throws TrajectoryError for a 3D frame
+// or a region that does not make sense (the message names the value).
+std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r);
+
+}  // namespace granflow::cg

@@ -1,0 +1,51 @@
+// Calibration of the pile-height model's exit laws (pile_model.hpp) on measured exit states, and
+// the critical exit size with its uncertainty propagated from the fitted parameters.
+//
+// Each sample is one frame's state just above the exit (coarsegrain/exit_sampler.hpp): pile
+// height h, number density n, downward mean speed u and velocity spread sigma. The three laws
+//     n(h) = n_sat (1 - exp(-h/h_n)),  u(h) = a v exp(-h/h_u) + sqrt(c g D),
+//     sigma(h) = s v exp(-h/h_s) + sigma_floor
+// are fitted separately (GSL nonlinear least squares, theory/fit.hpp). For u and sigma the
+// decaying form is kept only when the samples determine it (each parameter larger than its
+// standard error, and a lower AIC than the floor alone); otherwise, and always at v = 0, only
+// the floor is fitted and the amplitude a (or s) is set to 0: the pile heights sampled show no
+// memory of the arrival speed. h_u and h_s then keep their given values.
+#pragma once
+
+#include <vector>
+
+#include "theory/fit.hpp"
+#include "theory/pile_model.hpp"
+
+namespace granflow::theory {
+
+struct PileSample {
+  double h_m;        // pile height above the exit
+  double n_per_m2;   // number density just above the exit
+  double u_m_s;      // mean downward speed there
+  double sigma_m_s;  // per-component velocity spread there
+};
+
+struct PileCalibration {
+  PileParameters parameters;
+  double exit_m = 0, arrival_m_s = 0;  // where the samples were taken
+  // Whether the decaying forms of u(h) and sigma(h) were chosen over the floors alone.
+  bool speed_decays = false, spread_decays = false;
+  FitResult density, speed, spread;  // n(h), u(h), sigma(h)
+};
+
+// Throws FitRefused (with the reason) when the samples cannot determine a law: fewer samples
+// than parameters, or no spread in h.
+PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double exit_m,
+                               double arrival_m_s, const PileParameters& start = {});
+
+struct CriticalSize {
+  double d_c_m = 0;
+  double sigma_m = 0;  // one standard error, linear propagation of the fit covariances
+};
+// d_c from the calibrated laws, with sigma^2 = J C J^T: J the central-difference gradient of d_c
+// in the fitted parameters, C block-diagonal over the three independent fits.
+CriticalSize critical_exit_size_with_error(const PileCalibration& cal, double inflow_per_s,
+                                           double arrival_m_s, double d_lo_m, double d_hi_m);
+
+}  // namespace granflow::theory
