@@ -109,7 +109,7 @@ int cmd_fit(int argc, char** argv) {
   int dim = 2;
   opts.add_options()("help,h", "this help")(
       "model", po::value<std::string>(),
-      "beverloo | mankoc | hou (pile: see granflow fit pile --help)")(
+      "beverloo | mankoc | janda | hou (pile: see granflow fit pile --help)")(
       "table", po::value<std::string>(), "CSV table with a header row")(
       "dim", po::value<int>(&dim)->default_value(2), "2 (exponent 3/2) or 3 (exponent 5/2)")(
       "grain-diameter", po::value<double>(&grain)->default_value(2e-3), "grain diameter d, m")(
@@ -126,7 +126,8 @@ int cmd_fit(int argc, char** argv) {
       "standard errors of the rate (optional column)")(
       "form", po::value<std::string>(&form)->default_value("power"),
       "hou: power | power_offset | saturating | all")(
-      "compare", "beverloo/mankoc: fit both and compare AIC, BIC and leave-one-out error")(
+      "compare",
+      "beverloo/mankoc/janda: fit all three and compare AIC, BIC and leave-one-out error")(
       "json", "machine-readable output")(
       "plot", po::value<std::string>(),
       "also write a PNG of the data and the fits (needs python3-matplotlib)");
@@ -163,8 +164,9 @@ int cmd_fit(int argc, char** argv) {
       }
       return 0;
     }
-    if (model != "beverloo" && model != "mankoc") {
-      std::cerr << "granflow fit: unknown model '" << model << "'; allowed: beverloo|mankoc|hou\n";
+    if (model != "beverloo" && model != "mankoc" && model != "janda") {
+      std::cerr << "granflow fit: unknown model '" << model
+                << "'; allowed: beverloo|mankoc|janda|hou|pile\n";
       return 2;
     }
     if ((number_density > 0) == (density > 0)) {
@@ -189,10 +191,23 @@ int cmd_fit(int argc, char** argv) {
     const auto& y = t.column(rate_col);
     const auto sigma = optional_column(t, sigma_col);
     std::vector<std::pair<Model, FitResult>> fits;
-    if (model == "beverloo" || vm.count("compare"))
-      fits.emplace_back(beverloo_model(s), fit_beverloo(s, x, y, sigma));
-    if (model == "mankoc" || vm.count("compare"))
-      fits.emplace_back(mankoc_model(s), fit_mankoc(s, x, y, sigma));
+    const bool compare = vm.count("compare");
+    // With --compare a model the data cannot determine is reported and left out; alone, its
+    // refusal is the answer (exit 4).
+    auto add = [&](const std::string& name, Model m, auto fitter) {
+      if (model != name && !compare) return;
+      try {
+        fits.emplace_back(std::move(m), fitter(s, x, y, sigma));
+      } catch (const FitRefused& e) {
+        if (!compare) throw;
+        std::cout << (json ? "{\"model\": \"" + name + "\", \"refused\": \"" + e.what() + "\"}"
+                           : "model: " + name + ": refused: " + e.what())
+                  << "\n";
+      }
+    };
+    add("beverloo", beverloo_model(s), fit_beverloo);
+    add("mankoc", mankoc_model(s), fit_mankoc);
+    add("janda", janda_model(s), fit_janda);
     for (const auto& [m, r] : fits) print_fit(r, json, std::cout);
     if (vm.count("plot")) {
       const std::string png = vm["plot"].as<std::string>(), curves = png + ".curves.csv";
@@ -231,6 +246,8 @@ int cmd_predict(int argc, char** argv) {
       "fraction of the arrival speed at the exit")(
       "h-u", po::value<double>(&p.h_u_m)->default_value(p.h_u_m), "speed decay height, m")(
       "c", po::value<double>(&p.c)->default_value(p.c), "exit speed floor sqrt(c g D)")(
+      "h-d", po::value<double>(&p.h_d_m)->default_value(p.h_d_m),
+      "pile height over which collisions slow the floor, m (inf: no slowing)")(
       "s", po::value<double>(&p.s)->default_value(p.s),
       "fluctuation fraction of the arrival speed")(
       "h-s", po::value<double>(&p.h_s_m)->default_value(p.h_s_m), "fluctuation decay height, m")(

@@ -125,7 +125,27 @@ int cmd_fit_pile(int argc, char** argv) {
       h_hi = std::max(h_hi, s.pile_height_m);
     }
     const double closure = predicted / measured;
+    // The measured flux against h in bins of 2.5 mm (bins with at least 10 frames): its peak,
+    // next to the model's maximum at the calibration's exit.
+    constexpr double kBin = 2.5e-3;
+    std::vector<double> bin_sum, bin_count;
+    for (const auto& s : kept) {
+      const auto b = static_cast<std::size_t>(s.pile_height_m / kBin);
+      if (b >= bin_sum.size()) {
+        bin_sum.resize(b + 1, 0.0);
+        bin_count.resize(b + 1, 0.0);
+      }
+      bin_sum[b] += s.direct_flux_per_s;
+      bin_count[b] += 1;
+    }
+    double peak = 0, peak_h = 0;
+    for (std::size_t b = 0; b < bin_sum.size(); ++b)
+      if (bin_count[b] >= 10 && bin_sum[b] / bin_count[b] > peak) {
+        peak = bin_sum[b] / bin_count[b];
+        peak_h = (static_cast<double>(b) + 0.5) * kBin;
+      }
     const PileParameters& p = cal.parameters;
+    const FluxMaximum model_max = max_dilute_flux(cal.parameters, region.exit_width_m, speed);
     CriticalSize dc;
     if (vm.count("inflow")) dc = critical_exit_size_with_error(cal, inflow, speed, d_lo, d_hi);
     if (json) {
@@ -135,7 +155,10 @@ int cmd_fit_pile(int argc, char** argv) {
       print_fit(cal.density, true, false);
       print_fit(cal.speed, true, false);
       print_fit(cal.spread, true, true);
-      std::printf("  },\n  \"c\": %.10g", p.c);
+      std::printf(
+          "  },\n  \"c\": %.10g, \"q_max_per_s\": %.10g, \"h_at_max_m\": %.10g, "
+          "\"measured_peak_flux_per_s\": %.10g, \"measured_peak_h_m\": %.10g",
+          p.c, model_max.q_max_per_s, model_max.h_at_max_m, peak, peak_h);
       if (vm.count("inflow"))
         std::printf(",\n  \"critical_exit_m\": %.10g, \"critical_exit_sigma_m\": %.10g", dc.d_c_m,
                     dc.sigma_m);
@@ -154,9 +177,15 @@ int cmd_fit_pile(int argc, char** argv) {
         "frames\n",
         closure);
     std::printf(
+        "maximum dilute flux at D = %g mm: model %.0f grains/s at h = %.1f mm; measured (2.5 mm "
+        "bins of h) %.0f grains/s at h = %.1f mm\n",
+        region.exit_width_m * 1e3, model_max.q_max_per_s, model_max.h_at_max_m * 1e3, peak,
+        peak_h * 1e3);
+    std::printf(
         "as model parameters: granflow predict critical --speed %g --n-sat %.6g --h-n %.6g --a "
-        "%.6g --h-u %.6g --c %.6g --s %.6g --h-s %.6g --sigma-floor %.6g\n",
-        speed, p.n_sat_per_m2, p.h_n_m, p.a, p.h_u_m, p.c, p.s, p.h_s_m, p.sigma_floor_m_s);
+        "%.6g --h-u %.6g --c %.6g --h-d %.6g --s %.6g --h-s %.6g --sigma-floor %.6g\n",
+        speed, p.n_sat_per_m2, p.h_n_m, p.a, p.h_u_m, p.c, p.h_d_m, p.s, p.h_s_m,
+        p.sigma_floor_m_s);
     if (vm.count("inflow"))
       std::printf(
           "critical exit size d_c = %.3f +- %.3f mm for Q_in = %g grains/s (the laws as measured "

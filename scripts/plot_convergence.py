@@ -35,8 +35,11 @@ for ax, (path, rows) in zip(axes[0], panels):
         rs = [r for r in rows if r["knob"] == knob]
         if scene:
             rs = [r for r in rs if r["outflow_per_s"]]  # runs the guard stopped have no value
+            # Knobs that keep the step count (skin, integrator) differ in cost per step: their
+            # cost axis is the wall time (noisy on shared machines; the steps are exact).
+            by_wall = len({r["steps"] for r in rs}) == 1
             rs = rs[1:]  # the first is the reference (zero error by definition)
-            x = [float(r["steps"]) for r in rs]
+            x = [float(r["wall_s" if by_wall else "steps"]) for r in rs]
             y = [max(float(r["error_outflow"]), 1e-3) for r in rs]
         else:
             x = [float(r["relative_cost"]) for r in rs]
@@ -53,8 +56,9 @@ for ax, (path, rows) in zip(axes[0], panels):
             ax.axhline(sd, color="black", ls=":",
                        label="run-to-run scatter, %d seeds (sd)" % len(seed_q))
         ax.set_ylabel("|Q - Q_ref| (grains/s)")
-        ax.set_xlabel("time steps per run (cost; N fixed at 800)")
-        ax.set_title("channel, D = 10 mm, v0 = 0 (dense, fixed N)", fontsize=9)
+        ax.set_xlabel("wall time per run, s (same steps)" if by_wall
+                      else "time steps per run (cost; N fixed at 800)")
+        ax.set_title("channel, D = 10 mm, v0 = 0, fixed N: " + path.split("/")[-1], fontsize=8)
     else:
         for knob in ("steps_per_contact", "steps_gear5"):
             el = [r for r in rows if r["knob"] == knob]

@@ -105,6 +105,30 @@ TEST(Beverloo, RefusesWhatItCannotDetermine) {
   EXPECT_THROW(fit_beverloo(setup2d(), xs, qs), FitRefused);
 }
 
+TEST(Janda, ExactDataAndRefusal) {
+  // Exact data from the Janda form (C = 0.9, alpha1 = 0.6, alpha2 = 3 d): parameters to 1e-7;
+  // Janda beats Beverloo on its own data; three points are refused.
+  std::vector<double> q;
+  for (double d : exits())
+    q.push_back(0.9 * kA * std::pow(d, 1.5) * (1 - 0.6 * std::exp(-d / (2 * 3 * kD))));
+  const FitResult r = fit_janda(setup2d(), exits(), q);
+  EXPECT_NEAR(r.values[0], 0.9, 1e-7);
+  EXPECT_NEAR(r.values[1], 0.6, 1e-7);
+  EXPECT_NEAR(r.values[2] / (3 * kD), 1.0, 1e-7);
+  EXPECT_LT(r.aic, fit_beverloo(setup2d(), exits(), q).aic);
+  const std::vector<double> x = exits(), three(x.begin(), x.begin() + 3);
+  EXPECT_THROW(fit_janda(setup2d(), three, std::vector<double>(q.begin(), q.begin() + 3)),
+               FitRefused);
+  // A pure power law with 1% errors: alpha1 comes out as 0 within its error and alpha2 with
+  // it is undetermined, so the fit is refused, not reported.
+  std::vector<double> qp, sp;
+  for (double d : x) {
+    qp.push_back(0.9 * kA * std::pow(d, 1.5));
+    sp.push_back(0.01 * qp.back());
+  }
+  EXPECT_THROW(fit_janda(setup2d(), x, qp, sp), FitRefused);
+}
+
 TEST(Mankoc, ExactData) {
   std::vector<double> q;
   for (double d : exits()) {
@@ -223,6 +247,15 @@ TEST(PileCalibration, ExactSamplesGiveTheLawsBack) {
                            {q.h_s_m, p.h_s_m},
                            {q.sigma_floor_m_s, p.sigma_floor_m_s}})
     EXPECT_NEAR(got / want, 1.0, 1e-7);
+  // With the collisional slowing of the floor (h_d = 30 mm) the four-parameter speed law is
+  // the form chosen, and its parameters come back too.
+  PileParameters slowed = p;
+  slowed.h_d_m = 0.03;
+  const PileCalibration cs = calibrate_pile(pile_samples(slowed, exit, v, 0.0, 1), exit, v, start);
+  EXPECT_EQ(cs.speed.values.size(), 4u);
+  EXPECT_NEAR(cs.parameters.h_d_m / slowed.h_d_m, 1.0, 1e-6);
+  EXPECT_NEAR(cs.parameters.a / slowed.a, 1.0, 1e-6);
+  EXPECT_NEAR(cs.parameters.c / slowed.c, 1.0, 1e-6);
   // At v = 0 only the floors are determined; the decay parameters keep the given values.
   const PileCalibration z = calibrate_pile(pile_samples(p, exit, 0.0, 0.0, 1), exit, 0.0, start);
   EXPECT_NEAR(z.parameters.c / p.c, 1.0, 1e-9);

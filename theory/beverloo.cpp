@@ -50,6 +50,17 @@ Model mankoc_model(const DischargeSetup& s) {
   return m;
 }
 
+Model janda_model(const DischargeSetup& s) {
+  const double a = s.prefactor, e = beverloo_exponent(s.dimension);
+  Model m;
+  m.name = "janda";
+  m.parameter_names = {"C", "alpha1", "alpha2_m"};
+  m.value = [=](double x, const std::vector<double>& p) {
+    return p[0] * a * std::pow(x, e) * (1 - p[1] * std::exp(-x / (2 * p[2])));
+  };
+  return m;
+}
+
 namespace {
 
 void check_table(const std::vector<double>& x, const std::vector<double>& y) {
@@ -121,6 +132,34 @@ FitResult fit_mankoc(const DischargeSetup& s, const std::vector<double>& x,
   const double gap = x[imax] - s.grain_diameter_m;
   const double c0 = y[imax] / (s.prefactor * std::pow(gap, beverloo_exponent(s.dimension)));
   return fit(mankoc_model(s), x, y, sigma, {c0, 0.05});
+}
+
+FitResult fit_janda(const DischargeSetup& s, const std::vector<double>& x,
+                    const std::vector<double>& y, const std::vector<double>& sigma) {
+  check_table(x, y);
+  if (x.size() < 4)
+    throw FitRefused("the Janda form has 3 parameters; " + std::to_string(x.size()) +
+                     " points cannot determine them and test the fit (need >= 4)");
+  // Start: C from the largest exit as if the deficit had vanished there, alpha1 = 0.5 and
+  // alpha2 = 2 d (a few grain diameters, physics.md 3).
+  const auto imax = static_cast<std::size_t>(std::max_element(x.begin(), x.end()) - x.begin());
+  const double c0 = y[imax] / (s.prefactor * std::pow(x[imax], beverloo_exponent(s.dimension)));
+  FitResult r = fit(janda_model(s), x, y, sigma, {c0, 0.5, 2 * s.grain_diameter_m});
+  // Over a narrow range of D the deficit term trades off against C, and at alpha1 = 0 alpha2
+  // drops out (a singular Jacobian: GSL reports a zero error for it, unlike exact data, where
+  // every error is zero): refuse rather than report parameters the data do not fix.
+  const bool all_exact =
+      !r.weighted && std::all_of(r.errors.begin(), r.errors.end(), [](double e) { return e == 0; });
+  for (std::size_t k = 0; k < r.values.size() && !all_exact; ++k)
+    if (!(std::abs(r.values[k]) > r.errors[k]) || r.errors[k] == 0) {
+      std::ostringstream o;
+      o << "the data do not determine the Janda parameters: " << r.names[k] << " = " << r.values[k]
+        << " +- " << r.errors[k]
+        << " (the exits span too narrow a range of D/d for the deficit term; fit Beverloo or "
+           "Mankoc, or add exits)";
+      throw FitRefused(o.str());
+    }
+  return r;
 }
 
 }  // namespace granflow::theory

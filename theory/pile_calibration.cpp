@@ -9,20 +9,23 @@ namespace granflow::theory {
 
 namespace {
 
-// One exit law: its model in h, how its fitted values enter PileParameters, and the sample
-// column it fits.
-struct Law {
+// One candidate form of an exit law: its model in h, how its fitted values enter
+// PileParameters (a form without a term sets that term to "absent"), the sample column it fits
+// and its start values.
+struct Form {
   Model model;
   std::function<void(PileParameters&, const std::vector<double>&)> apply;
   double PileSample::*column;
   std::vector<double> start;
 };
 
-// decay_speed / decay_spread false: the floor-only forms (no memory of the arrival speed).
-std::vector<Law> exit_laws(double exit_m, double v, const PileParameters& st,
-                           const std::vector<PileSample>& samples, bool decay_speed,
-                           bool decay_spread) {
-  // Start values from the samples where they help (none given: the parameters' own).
+using Params = const std::vector<double>&;
+
+// The candidate forms of the three laws: [0] n(h), [1] u(h), [2] sigma(h). At v = 0 the
+// arrival-speed terms vanish and only the forms without them are offered.
+std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const PileParameters& st,
+                                              const std::vector<PileSample>& samples) {
+  // Start values from the samples where there are any, else from the parameters themselves.
   double n_max = st.n_sat_per_m2 / 1.1, u_min = std::sqrt(std::max(st.c, 0.0) * st.g_m_s2 * exit_m),
          s_min = st.sigma_floor_m_s;
   if (!samples.empty()) {
@@ -34,75 +37,94 @@ std::vector<Law> exit_laws(double exit_m, double v, const PileParameters& st,
     u_min = std::min(u_min, s.u_m_s);
     s_min = std::min(s_min, s.sigma_m_s);
   }
+  u_min = std::max(u_min, 1e-3);
+  s_min = std::max(s_min, 1e-4);
   const double g = st.g_m_s2;
-  std::vector<Law> laws;
-  laws.push_back(
-      {{"n(h) = n_sat (1 - exp(-h/h_n))",
-        {"n_sat_per_m2", "h_n_m"},
-        [](double h, const std::vector<double>& p) { return p[0] * (1 - std::exp(-h / p[1])); },
-        {}},
-       [](PileParameters& q, const std::vector<double>& p) {
-         q.n_sat_per_m2 = p[0];
-         q.h_n_m = p[1];
-       },
-       &PileSample::n_per_m2,
-       {1.1 * n_max, st.h_n_m}});
+  const double h_d0 = std::isfinite(st.h_d_m) ? st.h_d_m : 0.05;
   // The exit-speed floor is fitted as u_floor = sqrt(c g D) (it cannot go negative there).
   auto set_floor = [g, exit_m](PileParameters& q, double u_floor) {
     q.c = u_floor * std::abs(u_floor) / (g * exit_m);
   };
-  if (decay_speed) {
-    laws.push_back({{"u(h) = a v exp(-h/h_u) + sqrt(c g D)",
-                     {"a", "h_u_m", "u_floor_m_s"},
-                     [v](double h, const std::vector<double>& p) {
-                       return p[0] * v * std::exp(-h / p[1]) + p[2];
+  std::vector<std::vector<Form>> laws(3);
+  laws[0].push_back({{"n(h) = n_sat (1 - exp(-h/h_n))",
+                      {"n_sat_per_m2", "h_n_m"},
+                      [](double h, Params p) { return p[0] * (1 - std::exp(-h / p[1])); },
+                      {}},
+                     [](PileParameters& q, Params p) {
+                       q.n_sat_per_m2 = p[0];
+                       q.h_n_m = p[1];
                      },
-                     {}},
-                    [set_floor](PileParameters& q, const std::vector<double>& p) {
-                      q.a = p[0];
-                      q.h_u_m = p[1];
-                      set_floor(q, p[2]);
-                    },
-                    &PileSample::u_m_s,
-                    {st.a, st.h_u_m, std::max(u_min, 1e-3)}});
-  } else {
-    laws.push_back({{"u(h) = sqrt(c g D)",
-                     {"u_floor_m_s"},
-                     [](double, const std::vector<double>& p) { return p[0]; },
-                     {}},
-                    [set_floor](PileParameters& q, const std::vector<double>& p) {
-                      q.a = 0;
-                      set_floor(q, p[0]);
-                    },
-                    &PileSample::u_m_s,
-                    {std::max(u_min, 1e-3)}});
+                     &PileSample::n_per_m2,
+                     {1.1 * n_max, st.h_n_m}});
+  auto& u = laws[1];
+  u.push_back({{"u(h) = sqrt(c g D)", {"u_floor_m_s"}, [](double, Params p) { return p[0]; }, {}},
+               [set_floor](PileParameters& q, Params p) {
+                 q.a = 0;
+                 q.h_d_m = INFINITY;
+                 set_floor(q, p[0]);
+               },
+               &PileSample::u_m_s,
+               {u_min}});
+  u.push_back({{"u(h) = sqrt(c g D) exp(-h/h_d)",
+                {"u_floor_m_s", "h_d_m"},
+                [](double h, Params p) { return p[0] * std::exp(-h / p[1]); },
+                {}},
+               [set_floor](PileParameters& q, Params p) {
+                 q.a = 0;
+                 set_floor(q, p[0]);
+                 q.h_d_m = p[1];
+               },
+               &PileSample::u_m_s,
+               {u_min, h_d0}});
+  if (v > 0) {
+    u.push_back({{"u(h) = a v exp(-h/h_u) + sqrt(c g D)",
+                  {"a", "h_u_m", "u_floor_m_s"},
+                  [v](double h, Params p) { return p[0] * v * std::exp(-h / p[1]) + p[2]; },
+                  {}},
+                 [set_floor](PileParameters& q, Params p) {
+                   q.a = p[0];
+                   q.h_u_m = p[1];
+                   q.h_d_m = INFINITY;
+                   set_floor(q, p[2]);
+                 },
+                 &PileSample::u_m_s,
+                 {st.a, st.h_u_m, u_min}});
+    u.push_back({{"u(h) = a v exp(-h/h_u) + sqrt(c g D) exp(-h/h_d)",
+                  {"a", "h_u_m", "u_floor_m_s", "h_d_m"},
+                  [v](double h, Params p) {
+                    return p[0] * v * std::exp(-h / p[1]) + p[2] * std::exp(-h / p[3]);
+                  },
+                  {}},
+                 [set_floor](PileParameters& q, Params p) {
+                   q.a = p[0];
+                   q.h_u_m = p[1];
+                   set_floor(q, p[2]);
+                   q.h_d_m = p[3];
+                 },
+                 &PileSample::u_m_s,
+                 {st.a, st.h_u_m, u_min, h_d0}});
   }
-  if (decay_spread) {
-    laws.push_back({{"sigma(h) = s v exp(-h/h_s) + sigma_floor",
-                     {"s", "h_s_m", "sigma_floor_m_s"},
-                     [v](double h, const std::vector<double>& p) {
-                       return p[0] * v * std::exp(-h / p[1]) + p[2];
-                     },
-                     {}},
-                    [](PileParameters& q, const std::vector<double>& p) {
-                      q.s = p[0];
-                      q.h_s_m = p[1];
-                      q.sigma_floor_m_s = p[2];
-                    },
-                    &PileSample::sigma_m_s,
-                    {st.s, st.h_s_m, std::max(s_min, 1e-4)}});
-  } else {
-    laws.push_back({{"sigma(h) = sigma_floor",
-                     {"sigma_floor_m_s"},
-                     [](double, const std::vector<double>& p) { return p[0]; },
-                     {}},
-                    [](PileParameters& q, const std::vector<double>& p) {
-                      q.s = 0;
-                      q.sigma_floor_m_s = p[0];
-                    },
-                    &PileSample::sigma_m_s,
-                    {std::max(s_min, 1e-4)}});
-  }
+  auto& sig = laws[2];
+  sig.push_back(
+      {{"sigma(h) = sigma_floor", {"sigma_floor_m_s"}, [](double, Params p) { return p[0]; }, {}},
+       [](PileParameters& q, Params p) {
+         q.s = 0;
+         q.sigma_floor_m_s = p[0];
+       },
+       &PileSample::sigma_m_s,
+       {s_min}});
+  if (v > 0)
+    sig.push_back({{"sigma(h) = s v exp(-h/h_s) + sigma_floor",
+                    {"s", "h_s_m", "sigma_floor_m_s"},
+                    [v](double h, Params p) { return p[0] * v * std::exp(-h / p[1]) + p[2]; },
+                    {}},
+                   [](PileParameters& q, Params p) {
+                     q.s = p[0];
+                     q.h_s_m = p[1];
+                     q.sigma_floor_m_s = p[2];
+                   },
+                   &PileSample::sigma_m_s,
+                   {st.s, st.h_s_m, s_min}});
   return laws;
 }
 
@@ -134,36 +156,34 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
   FitOptions opt;
   opt.leave_one_out = false;
   FitResult* slots[] = {&out.density, &out.speed, &out.spread};
-  const std::vector<Law> full = exit_laws(exit_m, arrival_m_s, start, samples, true, true);
-  const std::vector<Law> floor = exit_laws(exit_m, arrival_m_s, start, samples, false, false);
-  bool* decays[] = {nullptr, &out.speed_decays, &out.spread_decays};
-  for (std::size_t k = 0; k < full.size(); ++k) {
+  const auto laws = exit_law_forms(exit_m, arrival_m_s, start, samples);
+  for (std::size_t k = 0; k < laws.size(); ++k) {
     std::vector<double> y;
-    for (const PileSample& s : samples) y.push_back(s.*full[k].column);
-    if (k == 0) {
-      *slots[k] = fit(full[k].model, h, y, {}, full[k].start, opt);
-      full[k].apply(out.parameters, slots[k]->values);
-      continue;
-    }
-    // The decaying form only where the samples determine it: every parameter larger than its
-    // standard error and a lower AIC than the floor alone. Otherwise the pile heights sampled
-    // show no memory of the arrival speed, and the floor is what they measure.
-    const FitResult flat = fit(floor[k].model, h, y, {}, floor[k].start, opt);
-    bool use_full = arrival_m_s > 0;
-    FitResult decaying;
-    if (use_full) {
+    for (const PileSample& s : samples) y.push_back(s.*laws[k][0].column);
+    // The form with the lowest AIC among those the samples determine (every parameter larger
+    // than its standard error); the first form is always a candidate.
+    int best = -1;
+    FitResult chosen;
+    for (std::size_t c = 0; c < laws[k].size(); ++c) {
+      FitResult r;
       try {
-        decaying = fit(full[k].model, h, y, {}, full[k].start, opt);
-        for (std::size_t i = 0; i < decaying.values.size(); ++i)
-          use_full = use_full && std::abs(decaying.values[i]) > decaying.errors[i];
-        use_full = use_full && decaying.aic < flat.aic;
+        r = fit(laws[k][c].model, h, y, {}, laws[k][c].start, opt);
       } catch (const FitRefused&) {
-        use_full = false;
+        if (c == 0) throw;
+        continue;
+      }
+      bool determined = true;
+      for (std::size_t i = 0; i < r.values.size(); ++i)
+        determined = determined && std::abs(r.values[i]) > r.errors[i];
+      if (c > 0 && !determined) continue;
+      if (best < 0 || r.aic < chosen.aic) {
+        best = static_cast<int>(c);
+        chosen = r;
       }
     }
-    *decays[k] = use_full;
-    *slots[k] = use_full ? decaying : flat;
-    (use_full ? full : floor)[k].apply(out.parameters, slots[k]->values);
+    out.form[k] = best;
+    *slots[k] = chosen;
+    laws[k][static_cast<std::size_t>(best)].apply(out.parameters, chosen.values);
   }
   return out;
 }
@@ -172,12 +192,12 @@ CriticalSize critical_exit_size_with_error(const PileCalibration& cal, double in
                                            double arrival_m_s, double d_lo_m, double d_hi_m) {
   CriticalSize out;
   out.d_c_m = critical_exit_size(cal.parameters, inflow_per_s, arrival_m_s, d_lo_m, d_hi_m);
-  // The laws as calibrated (at the calibration's exit and speed), to re-apply perturbed values.
-  const std::vector<Law> laws = exit_laws(cal.exit_m, cal.arrival_m_s, cal.parameters, {},
-                                          cal.speed_decays, cal.spread_decays);
+  // The forms as calibrated (at the calibration's exit and speed), to re-apply perturbed values.
+  const auto laws = exit_law_forms(cal.exit_m, cal.arrival_m_s, cal.parameters, {});
   const FitResult* fits[] = {&cal.density, &cal.speed, &cal.spread};
   double var = 0;
   for (std::size_t k = 0; k < laws.size(); ++k) {
+    const Form& form = laws[k][static_cast<std::size_t>(cal.form[k])];
     const FitResult& f = *fits[k];
     const std::size_t np = f.values.size();
     std::vector<double> grad(np, 0.0);
@@ -188,7 +208,7 @@ CriticalSize critical_exit_size_with_error(const PileCalibration& cal, double in
         PileParameters p = cal.parameters;
         std::vector<double> v = f.values;
         v[i] += delta;
-        laws[k].apply(p, v);
+        form.apply(p, v);
         return critical_exit_size(p, inflow_per_s, arrival_m_s, d_lo_m, d_hi_m);
       };
       grad[i] = (d_c_with(step) - d_c_with(-step)) / (2 * step);

@@ -3,13 +3,15 @@
 //
 // Each sample is one frame's state just above the exit (coarsegrain/exit_sampler.hpp): pile
 // height h, number density n, downward mean speed u and velocity spread sigma. The three laws
-//     n(h) = n_sat (1 - exp(-h/h_n)),  u(h) = a v exp(-h/h_u) + sqrt(c g D),
+//     n(h) = n_sat (1 - exp(-h/h_n)),
+//     u(h) = a v exp(-h/h_u) + sqrt(c g D) exp(-h/h_d),
 //     sigma(h) = s v exp(-h/h_s) + sigma_floor
-// are fitted separately (GSL nonlinear least squares, theory/fit.hpp). For u and sigma the
-// decaying form is kept only when the samples determine it (each parameter larger than its
-// standard error, and a lower AIC than the floor alone); otherwise, and always at v = 0, only
-// the floor is fitted and the amplitude a (or s) is set to 0: the pile heights sampled show no
-// memory of the arrival speed. h_u and h_s then keep their given values.
+// are fitted separately (GSL nonlinear least squares, theory/fit.hpp), each in the form its
+// samples support: u and sigma with or without the arrival-speed memory (a, h_u; s, h_s), u with
+// or without the collisional slowing of the floor (h_d). The form with the lowest AIC among those
+// whose every parameter exceeds its standard error is kept; a term left out is set absent
+// (a = 0, s = 0, h_d = infinity) and its other parameter keeps its given value. At v = 0 the
+// arrival-speed terms vanish and are never offered.
 #pragma once
 
 #include <vector>
@@ -29,8 +31,8 @@ struct PileSample {
 struct PileCalibration {
   PileParameters parameters;
   double exit_m = 0, arrival_m_s = 0;  // where the samples were taken
-  // Whether the decaying forms of u(h) and sigma(h) were chosen over the floors alone.
-  bool speed_decays = false, spread_decays = false;
+  // The form chosen for each law (index into the candidates, pile_calibration.cpp).
+  int form[3] = {0, 0, 0};
   FitResult density, speed, spread;  // n(h), u(h), sigma(h)
 };
 

@@ -9,22 +9,25 @@
 //     Q = n D [u Phi(u/sigma) + sigma phi(u/sigma)]
 // with laws for n, u, sigma against h (own proposal, to be calibrated on coarse-grained fields):
 //     n(h)     = n_sat (1 - exp(-h/h_n))
-//     u(h)     = a v_arr exp(-h/h_u) + sqrt(c g D)          (arrival speed decays in the pile;
-//                                                            a floor from the Beverloo exit speed)
+//     u(h)     = a v_arr exp(-h/h_u) + sqrt(c g D) exp(-h/h_d)
+//                (arrival speed decays in the pile; a floor from the Beverloo exit speed, slowed
+//                 by collisions in a deep pile over h_d; h_d = infinity: no slowing)
 //     sigma(h) = s v_arr exp(-h/h_s) + sigma_floor
 #pragma once
 
+#include <cmath>
 #include <string>
 
 namespace granflow::theory {
 
 struct PileParameters {
   double n_sat_per_m2 = 4 * 0.65 / (3.14159265358979 * 4e-6);  // Hou's exit packing 0.65, d = 2 mm
-  double h_n_m = 4e-3;  // pile height over which the exit density builds up
-  double a = 1.0;       // fraction of the arrival speed kept at the exit
-  double h_u_m = 6e-3;  // pile height over which the arrival speed is lost
-  double c = 1.0;       // exit-speed floor u_floor = sqrt(c g D)
-  double s = 0.3;       // fluctuation fraction of the arrival speed
+  double h_n_m = 4e-3;      // pile height over which the exit density builds up
+  double a = 1.0;           // fraction of the arrival speed kept at the exit
+  double h_u_m = 6e-3;      // pile height over which the arrival speed is lost
+  double c = 1.0;           // exit-speed floor u_floor = sqrt(c g D)
+  double h_d_m = INFINITY;  // pile height over which collisions slow the floor (inf: never)
+  double s = 0.3;           // fluctuation fraction of the arrival speed
   double h_s_m = 6e-3;
   double sigma_floor_m_s = 0.0;
   double g_m_s2 = 9.8;
