@@ -23,6 +23,7 @@
 
 #include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
+#include "coarsegrain/exit_sampler.hpp"
 #include "coarsegrain/fields.hpp"
 #include "dem/binary_collision.hpp"
 #include "dem/collision_reference.hpp"
@@ -116,6 +117,7 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
 struct SceneRow {
   std::string knob, value, status = "complete";
   double wall_s = 0, q = 0, q_se = 0, nu_exit = 0, max_overlap = 0;
+  double pile_m = 0;  // mean pile height over the exit, second half (coarsegrain/exit_sampler)
   long steps = 0;
 };
 
@@ -135,7 +137,7 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
     std::filesystem::remove(out);
     SceneRow row{knob, value, "stopped by the guard: " + r.status};
     row.wall_s = r.wall_time_s;
-    row.q = row.q_se = row.nu_exit = std::numeric_limits<double>::quiet_NaN();
+    row.q = row.q_se = row.nu_exit = row.pile_m = std::numeric_limits<double>::quiet_NaN();
     row.max_overlap = r.max_overlap_over_radius;
     row.steps = static_cast<long>(r.steps);
     return row;
@@ -155,12 +157,34 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   double nu = 0;
   for (double x : c.mean.volume_fraction) nu += x;
   nu /= static_cast<double>(c.mean.volume_fraction.size());
+  // Pile height over the exit: the exit column's grains as a height at the dense packing, the
+  // column reaching the top of the channel (2D scenes).
+  double pile = std::numeric_limits<double>::quiet_NaN();
+  if (s.dimension == 2) {
+    cg::ExitRegion er;
+    er.x_centre_m = 0.5 * s.width_m;
+    er.exit_width_m = s.exit_width_m;
+    er.column_height_m = s.height_m;
+    reader->rewind();
+    cg::Frame f;
+    double sum = 0;
+    int frames = 0;
+    while (reader->next(f)) {
+      if (f.time_s < o.t_from) continue;
+      const auto smp = cg::sample_exit(f, er);
+      if (!smp) continue;
+      sum += smp->pile_height_m;
+      ++frames;
+    }
+    if (frames > 0) pile = sum / frames;
+  }
   std::filesystem::remove(out);
   SceneRow row{knob, value, "complete"};
   row.wall_s = r.wall_time_s;
   row.q = r.outflow_rate_per_s;
   row.q_se = r.outflow_rate_stderr_per_s;
   row.nu_exit = nu;
+  row.pile_m = pile;
   row.max_overlap = r.max_overlap_over_radius;
   row.steps = static_cast<long>(r.steps);
   return row;
@@ -175,9 +199,9 @@ int scene_ladder(const po::variables_map& vm, std::ostream& csv) {
     throw std::invalid_argument("convergence scene: give at least one --vary key=v1,v2,...");
   csv << "knob,value,wall_s,steps,outflow_per_s,outflow_stderr_per_s,error_outflow,area_fraction_"
          "exit,"
-         "error_area_fraction,max_overlap_over_R\n";
-  std::printf("%-26s %10s %9s %10s %9s %10s %8s %9s %8s\n", "knob", "value", "wall [s]", "Q [1/s]",
-              "SE", "|Q-Q_ref|", "nu_exit", "|dnu|", "ov/R");
+         "error_area_fraction,max_overlap_over_R,pile_height_m,error_pile_height_m\n";
+  std::printf("%-26s %10s %9s %10s %9s %10s %8s %9s %8s %8s %8s\n", "knob", "value", "wall [s]",
+              "Q [1/s]", "SE", "|Q-Q_ref|", "nu_exit", "|dnu|", "ov/R", "h [mm]", "|dh|");
   for (const auto& v : vm["vary"].as<std::vector<std::string>>()) {
     const auto eq = v.find('=');
     if (eq == std::string::npos)
@@ -193,15 +217,18 @@ int scene_ladder(const po::variables_map& vm, std::ostream& csv) {
       if (r.status != "complete") {
         std::printf("%-26s %10s %s\n", key.c_str(), values[k].c_str(), r.status.c_str());
         csv << key << "," << values[k] << "," << r.wall_s << "," << r.steps << ",,,,,,"
-            << r.max_overlap << "\n";
+            << r.max_overlap << ",,\n";
         continue;
       }
       if (k == 0) ref = r;
-      const double eq_ = std::abs(r.q - ref.q), enu = std::abs(r.nu_exit - ref.nu_exit);
+      const double eq_ = std::abs(r.q - ref.q), enu = std::abs(r.nu_exit - ref.nu_exit),
+                   eh = std::abs(r.pile_m - ref.pile_m);
       csv << key << "," << values[k] << "," << r.wall_s << "," << r.steps << "," << r.q << ","
-          << r.q_se << "," << eq_ << "," << r.nu_exit << "," << enu << "," << r.max_overlap << "\n";
-      std::printf("%-26s %10s %9.1f %10.1f %9.1f %10.1f %8.3f %9.3f %8.4f\n", key.c_str(),
-                  values[k].c_str(), r.wall_s, r.q, r.q_se, eq_, r.nu_exit, enu, r.max_overlap);
+          << r.q_se << "," << eq_ << "," << r.nu_exit << "," << enu << "," << r.max_overlap << ","
+          << r.pile_m << "," << eh << "\n";
+      std::printf("%-26s %10s %9.1f %10.1f %9.1f %10.1f %8.3f %9.3f %8.4f %8.2f %8.2f\n",
+                  key.c_str(), values[k].c_str(), r.wall_s, r.q, r.q_se, eq_, r.nu_exit, enu,
+                  r.max_overlap, r.pile_m * 1e3, eh * 1e3);
       std::fflush(stdout);
     }
   }
@@ -325,6 +352,9 @@ int cmd_convergence(int argc, char** argv) {
     std::cerr << "granflow convergence: bad scene: " << e.what() << "\n";
     return 2;
   } catch (const cg::TrajectoryError& e) {
+    std::cerr << "granflow convergence: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {  // a malformed option value
     std::cerr << "granflow convergence: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "apps/app_util.hpp"
@@ -98,6 +99,21 @@ std::vector<double> optional_column(const Table& t, const std::string& name) {
   return t.has(name) ? t.column(name) : std::vector<double>{};
 }
 
+// Data and fits through plot_fit.py into `png`; 0 when written.
+int plot_fits(const std::string& png, const std::vector<double>& x, const std::vector<double>& y,
+              const std::vector<double>& sigma,
+              const std::vector<std::pair<Model, FitResult>>& fits, const std::string& axes) {
+  const std::string curves = png + ".curves.csv";
+  write_curves(curves, x, y, sigma, fits, axes);
+  const int rc = run_script_beside_executable("plot_fit.py", "'" + curves + "' '" + png + "'");
+  std::remove(curves.c_str());
+  if (rc != 0) {
+    std::cerr << "granflow fit: the plot was not written (plot_fit.py failed)\n";
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int cmd_fit(int argc, char** argv) {
@@ -125,9 +141,12 @@ int cmd_fit(int argc, char** argv) {
       "sigma-column", po::value<std::string>(&sigma_col)->default_value("sigma_Q"),
       "standard errors of the rate (optional column)")(
       "form", po::value<std::string>(&form)->default_value("power"),
-      "hou: power | power_offset | saturating | all")(
-      "compare",
-      "beverloo/mankoc/janda: fit all three and compare AIC, BIC and leave-one-out error")(
+      "hou: power | power_offset | saturating | all, or your own expression in lambda, e.g. "
+      "'a*lambda^b/(1+lambda/l0)' (+ - * / ^, exp log sqrt abs tanh pow)")(
+      "start", po::value<std::string>(),
+      "hou: start values by parameter name, e.g. a=100,b=1,l0=5 (a user form's others start at "
+      "1)")("compare",
+            "beverloo/mankoc/janda: fit all three and compare AIC, BIC and leave-one-out error")(
       "json", "machine-readable output")(
       "plot", po::value<std::string>(),
       "also write a PNG of the data and the fits (needs python3-matplotlib)");
@@ -153,14 +172,41 @@ int cmd_fit(int argc, char** argv) {
       for (std::size_t i = 0; i < t.rows(); ++i) pts.push_back({e[i], d[i], w[i], q[i]});
       const std::vector<std::string> forms =
           form == "all" ? hou_forms() : std::vector<std::string>{form};
+      std::map<std::string, double> start;
+      if (vm.count("start")) {
+        std::stringstream ss(vm["start"].as<std::string>());
+        std::string item;
+        while (std::getline(ss, item, ',')) {
+          const auto eq = item.find('=');
+          char* end = nullptr;
+          const double v = eq == std::string::npos ? NAN : std::strtod(item.c_str() + eq + 1, &end);
+          if (eq == std::string::npos || eq == 0 || !end || *end || !std::isfinite(v)) {
+            std::cerr << "granflow fit: --start item '" << item
+                      << "' is not name=number (e.g. a=100,b=1)\n";
+            return 2;
+          }
+          start[item.substr(0, eq)] = v;
+        }
+      }
+      std::vector<std::pair<Model, FitResult>> fits;
       for (const auto& f : forms) {
-        const CollapseResult r = fit_hou(f, pts);
+        const CollapseResult r = fit_hou(f, pts, start);
+        fits.emplace_back(hou_model(f), r.fit);
         print_fit(r.fit, json, std::cout);
         if (!json) {
           std::cout << "  collapse: rms relative residual " << r.rms_relative << " overall;";
           for (const auto& [k, v] : r.group_rms_relative) std::cout << " " << k << ": " << v << ";";
           std::cout << "\n";
         }
+      }
+      if (vm.count("plot")) {
+        std::vector<double> lam, qc;
+        for (const auto& p : pts) {
+          lam.push_back(hou_lambda(p.exit_m, p.grain_m, p.width_m));
+          qc.push_back(p.critical_rate);
+        }
+        return plot_fits(vm["plot"].as<std::string>(), lam, qc, {}, fits,
+                         "lambda = (D/d) D/(W - D)|critical rate Q_c");
       }
       return 0;
     }
@@ -210,14 +256,9 @@ int cmd_fit(int argc, char** argv) {
     add("janda", janda_model(s), fit_janda);
     for (const auto& [m, r] : fits) print_fit(r, json, std::cout);
     if (vm.count("plot")) {
-      const std::string png = vm["plot"].as<std::string>(), curves = png + ".curves.csv";
-      write_curves(curves, x, y, sigma, fits, "exit size D (m)|rate Q");
-      const int rc = run_script_beside_executable("plot_fit.py", "'" + curves + "' '" + png + "'");
-      std::remove(curves.c_str());
-      if (rc != 0) {
-        std::cerr << "granflow fit: the plot was not written (plot_fit.py failed)\n";
-        return 1;
-      }
+      const int rc =
+          plot_fits(vm["plot"].as<std::string>(), x, y, sigma, fits, "exit size D (m)|rate Q");
+      if (rc != 0) return rc;
     }
     return 0;
   } catch (const TableError& e) {

@@ -633,6 +633,7 @@ class Simulation {
 
   void gear_predict(double dt, bool check_displacement, double& my_max_disp2) {
     const std::size_t n = p_.size();
+    const double inv_dt = 1 / dt;
     const Vec<D>* ref = nl_.reference_positions().data();
     double m = 0.0;
 #pragma omp for schedule(static) nowait
@@ -640,7 +641,7 @@ class Simulation {
       auto& [r2, r3, r4, r5] = gear_[i].r;
       const Vec<D> r1 = dt * p_.v[i];
       p_.x[i] += r1 + r2 + r3 + r4 + r5;
-      p_.v[i] = (r1 + 2 * r2 + 3 * r3 + 4 * r4 + 5 * r5) / dt;
+      p_.v[i] = (r1 + 2 * r2 + 3 * r3 + 4 * r4 + 5 * r5) * inv_dt;
       r2 += 3 * r3 + 6 * r4 + 10 * r5;
       r3 += 4 * r4 + 10 * r5;
       r4 += 5 * r5;
@@ -654,6 +655,15 @@ class Simulation {
       if (check_displacement) m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
     }
     my_max_disp2 = m;
+  }
+
+  // Under constant forces (free flight) the corrector drives the higher derivatives geometrically
+  // towards zero, through the subnormal range, where every operation on them costs ~100 cycles:
+  // measured, free-flying grains made the Gear step 2.7x slower. Far below any physical scale
+  // they are set to zero.
+  static double flush_subnormal(double x) { return std::abs(x) < 1e-250 ? 0.0 : x; }
+  static Vec<D> flush_subnormal(const Vec<D>& x) {
+    return x.unaryExpr([](double c) { return std::abs(c) < 1e-250 ? 0.0 : c; });
   }
 
   void gear_correct(double dt) {
@@ -672,16 +682,16 @@ class Simulation {
       p_.x[i] += c0 * delta;
       p_.v[i] += (c1 / dt) * delta;
       r2 += delta;
-      r3 += c3 * delta;
-      r4 += c4 * delta;
-      r5 += c5 * delta;
+      r3 = flush_subnormal(r3 + c3 * delta);
+      r4 = flush_subnormal(r4 + c4 * delta);
+      r5 = flush_subnormal(r5 + c5 * delta);
       auto& [w1, w2, w3, w4] = gear_[i].w;
       const Spin<D> dw = (dt * p_.inv_inertia[i]) * t - w1;
       p_.w[i] += s0 * dw;
       w1 += dw;
-      w2 += s2 * dw;
-      w3 += s3 * dw;
-      w4 += s4 * dw;
+      w2 = flush_subnormal(w2 + s2 * dw);
+      w3 = flush_subnormal(w3 + s3 * dw);
+      w4 = flush_subnormal(w4 + s4 * dw);
     }
   }
 

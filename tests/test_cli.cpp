@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -121,6 +122,39 @@ TEST(Cli, FitBeverlooFromTable) {
   std::filesystem::remove(csv);
 }
 
+TEST(Cli, FitHouUserForm) {
+  // A table made from Q_c = 900 lambda^1.2 / (1 + lambda/4): the user's form with start values
+  // gives the parameters back; a malformed --start is a usage error (2), a malformed form a
+  // refusal (4) that names the position.
+  const std::string table = tmp("hou.csv");
+  {
+    std::ofstream out(table);
+    out << "D_m,d_m,W_m,Qc\n";
+    for (double w : {0.04, 0.06, 0.1})
+      for (double e : {0.15, 0.25, 0.35, 0.45, 0.55}) {
+        const double d = e * w, l = (d / 2e-3) * (d / (w - d));
+        out << d << ",0.002," << w << "," << std::setprecision(15)
+            << 900 * std::pow(l, 1.2) / (1 + l / 4) << "\n";
+      }
+  }
+  const Result r =
+      run("fit hou " + table + " --form 'a*lambda^b/(1+lambda/l0)' --start a=500,b=1,l0=2 --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto value = [&](const std::string& name) {
+    const auto k = r.output.find("\"" + name + "\": {\"value\": ");
+    EXPECT_NE(k, std::string::npos) << name << " in " << r.output;
+    return k == std::string::npos ? NAN : std::stod(r.output.substr(k + name.size() + 13));
+  };
+  EXPECT_NEAR(value("a"), 900, 1e-4);
+  EXPECT_NEAR(value("b"), 1.2, 1e-8);
+  EXPECT_NEAR(value("l0"), 4, 1e-7);
+  EXPECT_EQ(run("fit hou " + table + " --form power --start a").code, 2);
+  const Result bad = run("fit hou " + table + " --form 'a*lambda^'");
+  EXPECT_EQ(bad.code, 4) << bad.output;
+  EXPECT_NE(bad.output.find("position"), std::string::npos) << bad.output;
+  std::filesystem::remove(table);
+}
+
 TEST(Cli, PredictCritical) {
   const Result slow = run("predict critical --inflow 3000 --speed 2.42 --json");
   const Result fast = run("predict critical --inflow 3000 --speed 4.68 --json");
@@ -228,6 +262,45 @@ TEST(Cli, ConvergenceCollisionLadder) {
   EXPECT_LT(rows[4][9], rows[0][9] / 10);  // at 100 steps Gear conserves energy far better
   EXPECT_NEAR(rows[6][5], rows[7][5], 1e-9);             // softening keeps the restitution
   EXPECT_NEAR(rows[7][4], std::pow(100.0, -0.4), 1e-9);  // at 100^(-2/5) of the cost
+  std::filesystem::remove(csv);
+}
+
+TEST(Cli, ConvergenceSceneLadder) {
+  // A short channel (60 mm high, so grains reach the exit within the run): two skins. Each row
+  // has every observable; the reference row has zero errors and the other's errors are the
+  // differences from it. A --vary without '=' is a usage error.
+  const std::string scene = std::string(GRANFLOW_SOURCE_DIR) + "/data/scenes/huang2006.ini";
+  const std::string csv = tmp("ladder.csv");
+  const std::string common =
+      " --set contact.stiffness_scale=100 --set channel.height_m=0.06 --set inflow.rate_per_s=6000"
+      " --set run.duration_s=0.15 --set observers.energy_interval_s=0"
+      " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.005"
+      " --set channel.exit_width_m=0.008";
+  const Result r =
+      run("convergence scene " + scene + common + " --vary run.skin_m=2e-4,4e-4 --csv " + csv);
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_NE(header.find("pile_height_m,error_pile_height_m"), std::string::npos) << header;
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line.substr(line.find(',') + 1));
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+    rows.push_back(v);
+  }
+  ASSERT_EQ(rows.size(), 2u);
+  // columns after knob: value, wall, steps, Q, SE, err_Q, nu, err_nu, overlap, h, err_h
+  ASSERT_EQ(rows[0].size(), 11u);
+  EXPECT_EQ(rows[0][5], 0.0);
+  EXPECT_EQ(rows[0][10], 0.0);
+  EXPECT_GT(rows[0][9], 0.005);  // grains have piled over the exit
+  EXPECT_GT(rows[0][6], 0.1);    // and the area fraction above it is that of a pile
+  EXPECT_NEAR(rows[1][5], std::abs(rows[1][3] - rows[0][3]), 1e-9);
+  EXPECT_NEAR(rows[1][10], std::abs(rows[1][9] - rows[0][9]), 1e-12);
+  EXPECT_EQ(run("convergence scene " + scene + common + " --vary run.skin_m").code, 2);
   std::filesystem::remove(csv);
 }
 

@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "theory/beverloo.hpp"
+#include "theory/expression.hpp"
 #include "theory/hou_scaling.hpp"
 #include "theory/pile_calibration.hpp"
 #include "theory/pile_model.hpp"
@@ -161,6 +162,44 @@ TEST(Hou, PowerLawCollapse) {
   for (auto& p : pts) p.critical_rate = 100 * p.exit_m / p.grain_m;
   EXPECT_GT(fit_hou("power", pts).rms_relative, 0.05);
   EXPECT_THROW(hou_model("cubic"), FitRefused);
+}
+
+TEST(Hou, UserFormRecoversItsParameters) {
+  // Exact data from Q_c = a lambda^b / (1 + lambda / l0), the user's form as text.
+  const double a = 900, b = 1.2, l0 = 4;
+  std::vector<HouPoint> pts;
+  for (double w : {0.04, 0.06, 0.1})
+    for (double e : {0.15, 0.25, 0.35, 0.45, 0.55}) {
+      const double exit = e * w, l = hou_lambda(exit, 2e-3, w);
+      pts.push_back({exit, 2e-3, w, a * std::pow(l, b) / (1 + l / l0)});
+    }
+  const std::string form = "a * lambda^b / (1 + lambda / l0)";
+  const CollapseResult r = fit_hou(form, pts, {{"a", 500}, {"b", 1}, {"l0", 2}});
+  ASSERT_EQ(r.fit.names, (std::vector<std::string>{"a", "b", "l0"}));
+  EXPECT_NEAR(r.fit.values[0] / a, 1, 1e-7);
+  EXPECT_NEAR(r.fit.values[1] / b, 1, 1e-7);
+  EXPECT_NEAR(r.fit.values[2] / l0, 1, 1e-7);
+  EXPECT_LT(r.rms_relative, 1e-8);
+  // A start value for a name the form does not have, and a malformed form, are refused.
+  EXPECT_THROW(fit_hou(form, pts, {{"c", 1}}), FitRefused);
+  EXPECT_THROW(hou_model("a * lambda^"), FitRefused);
+}
+
+TEST(Expression, ArithmeticPrecedenceAndErrors) {
+  const Expression e("-x^2 + 2^3^2 / y - pow(x, 0.5) * exp(log(3)) + sqrt(abs(-16)) + k",
+                     {"x", "y"});
+  ASSERT_EQ(e.parameters(), std::vector<std::string>{"k"});
+  const double x = 4, y = 8, k = 0.25;
+  EXPECT_NEAR(e({x, y, k}), -16 + 512 / 8.0 - 2 * 3 + 4 + 0.25, 1e-12);
+  EXPECT_TRUE(e.uses(0));
+  EXPECT_EQ(Expression("tanh(0.5) * (1 - 2) - -3", {})({}), std::tanh(0.5) * (1 - 2) + 3);
+  for (const char* bad : {"1 +", "(1 + 2", "2 * * 3", "exp 3", "pow(1)", "3 $ 4"})
+    EXPECT_THROW(Expression(bad, {}), ExpressionError) << bad;
+  try {
+    Expression("1 + (2 * ", {});
+  } catch (const ExpressionError& err) {
+    EXPECT_NE(std::string(err.what()).find("position"), std::string::npos) << err.what();
+  }
 }
 
 TEST(PileModel, MaximumMatchesClosedForm) {

@@ -1,5 +1,7 @@
 #include "theory/hou_scaling.hpp"
 
+#include "theory/expression.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -32,12 +34,32 @@ Model hou_model(const std::string& form) {
       return p[0] * (1 - std::exp(-l / p[1]));
     };
   } else {
-    throw FitRefused("unknown Hou form '" + form + "'; allowed: power|power_offset|saturating");
+    try {
+      const Expression e(form, {"lambda"});
+      m.name = "hou user form " + form;
+      m.parameter_names = e.parameters();
+      if (!e.uses(0))
+        throw FitRefused("the form '" + form +
+                         "' does not use lambda (built-in forms: power|power_offset|saturating)");
+      if (m.parameter_names.empty())
+        throw FitRefused("the form '" + form + "' has no parameters to fit");
+      m.value = [e](double l, const std::vector<double>& p) {
+        std::vector<double> v{l};
+        v.insert(v.end(), p.begin(), p.end());
+        return e(v);
+      };
+    } catch (const ExpressionError& err) {
+      throw FitRefused(
+          "Hou form: neither power|power_offset|saturating nor a valid expression "
+          "in lambda: " +
+          std::string(err.what()));
+    }
   }
   return m;
 }
 
-CollapseResult fit_hou(const std::string& form, const std::vector<HouPoint>& pts) {
+CollapseResult fit_hou(const std::string& form, const std::vector<HouPoint>& pts,
+                       const std::map<std::string, double>& start_values) {
   std::vector<double> lam, q;
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const auto& p = pts[i];
@@ -74,6 +96,15 @@ CollapseResult fit_hou(const std::string& form, const std::vector<HouPoint>& pts
     const double lmed = sorted[sorted.size() / 2];
     start = {1.5 * qmax, lmed};
   }
+  if (start.empty()) start.assign(m.parameter_names.size(), 1.0);  // the user's form
+  for (std::size_t k = 0; k < m.parameter_names.size(); ++k) {
+    const auto it = start_values.find(m.parameter_names[k]);
+    if (it != start_values.end()) start[k] = it->second;
+  }
+  for (const auto& [name, value] : start_values)
+    if (std::find(m.parameter_names.begin(), m.parameter_names.end(), name) ==
+        m.parameter_names.end())
+      throw FitRefused("start value for '" + name + "', which is not a parameter of " + m.name);
   CollapseResult r;
   r.fit = fit(m, lam, q, {}, start);
   std::map<std::string, std::pair<double, int>> groups;

@@ -4,9 +4,12 @@
 //   power:        Q_c = a lambda^b
 //   power_offset: Q_c = a lambda^b + c
 //   saturating:   Q_c = a (1 - exp(-lambda / l0))
+//   any other text is the user's form, an expression in lambda (theory/expression.hpp), e.g.
+//                 "a * lambda^b / (1 + lambda / l0)": its other names are the parameters
 // and the collapse is measured: how well points from different (W, d) fall on one curve.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -16,7 +19,8 @@ namespace granflow::theory {
 
 double hou_lambda(double exit_m, double grain_m, double width_m);
 
-Model hou_model(const std::string& form);  // throws FitRefused for an unknown form
+// A built-in form by name, or the user's expression; throws FitRefused for a malformed one.
+Model hou_model(const std::string& form);
 std::vector<std::string> hou_forms();
 
 struct HouPoint {
@@ -30,6 +34,9 @@ struct CollapseResult {
   double rms_relative = 0;
 };
 
-CollapseResult fit_hou(const std::string& form, const std::vector<HouPoint>& points);
+// `start` overrides start values by parameter name (a user's form starts every parameter it
+// does not name at 1).
+CollapseResult fit_hou(const std::string& form, const std::vector<HouPoint>& points,
+                       const std::map<std::string, double>& start = {});
 
 }  // namespace granflow::theory
