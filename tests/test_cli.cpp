@@ -35,6 +35,22 @@ std::string tmp(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("granflow_cli_" + name)).string();
 }
 
+// A convergence CSV: the header, and per row the numbers after the knob name.
+std::vector<std::vector<double>> read_ladder(const std::string& csv, std::string& header) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, header);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line.substr(line.find(',') + 1));
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+    rows.push_back(v);
+  }
+  return rows;
+}
+
 }  // namespace
 
 TEST(Cli, HelpListsEveryKey) {
@@ -241,18 +257,9 @@ TEST(Cli, ConvergenceCollisionLadder) {
   const Result r =
       run("convergence collision --steps-per-contact 100,10 --stiffness-scale 1,100 --csv " + csv);
   ASSERT_EQ(r.code, 0) << r.output;
-  std::ifstream in(csv);
-  std::string header, line;
-  std::getline(in, header);
+  std::string header;
+  const auto rows = read_ladder(csv, header);
   EXPECT_NE(header.find("error_restitution"), std::string::npos);
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream ss(line.substr(line.find(',') + 1));
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    rows.push_back(v);
-  }
   // steps (100, 10), lambda = 0.5 (100, 10), Gear (100, 10), softening (1, 100)
   ASSERT_EQ(rows.size(), 8u);
   // columns after knob: value, dt, dt/tc, wall, cost, e, err_e, t_c, err_tc, err_energy
@@ -279,18 +286,9 @@ TEST(Cli, ConvergenceSceneLadder) {
   const Result r =
       run("convergence scene " + scene + common + " --vary run.skin_m=2e-4,4e-4 --csv " + csv);
   ASSERT_EQ(r.code, 0) << r.output;
-  std::ifstream in(csv);
-  std::string header, line;
-  std::getline(in, header);
+  std::string header;
+  const auto rows = read_ladder(csv, header);
   EXPECT_NE(header.find("pile_height_m,error_pile_height_m"), std::string::npos) << header;
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream ss(line.substr(line.find(',') + 1));
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    rows.push_back(v);
-  }
   ASSERT_EQ(rows.size(), 2u);
   // columns after knob: value, wall, steps, Q, SE, err_Q, nu, err_nu, overlap, h, err_h
   ASSERT_EQ(rows[0].size(), 11u);
