@@ -289,8 +289,12 @@ int cmd_predict(int argc, char** argv) {
       "c", po::value<double>(&p.c)->default_value(p.c), "exit speed floor sqrt(c g D)")(
       "h-d", po::value<double>(&p.h_d_m)->default_value(p.h_d_m),
       "pile height over which collisions slow the floor, m (inf: no slowing)")(
-      "s", po::value<double>(&p.s)->default_value(p.s),
-      "fluctuation fraction of the arrival speed")(
+      "b", po::value<double>(&p.b)->default_value(p.b),
+      "deficit of the floor in a shallow pile (0: none)")(
+      "h-r", po::value<double>(&p.h_r_m)->default_value(p.h_r_m),
+      "pile height over which the floor builds up, m")("s",
+                                                       po::value<double>(&p.s)->default_value(p.s),
+                                                       "fluctuation fraction of the arrival speed")(
       "h-s", po::value<double>(&p.h_s_m)->default_value(p.h_s_m), "fluctuation decay height, m")(
       "sigma-floor", po::value<double>(&p.sigma_floor_m_s)->default_value(p.sigma_floor_m_s),
       "velocity spread left in a deep pile, m/s")(

@@ -128,22 +128,33 @@ int cmd_fit_pile(int argc, char** argv) {
     // The measured flux against h in bins of 2.5 mm (bins with at least 10 frames): its peak,
     // next to the model's maximum at the calibration's exit.
     constexpr double kBin = 2.5e-3;
-    std::vector<double> bin_sum, bin_count;
+    std::vector<double> bin_sum, bin_sum2, bin_count;
     for (const auto& s : kept) {
       const auto b = static_cast<std::size_t>(s.pile_height_m / kBin);
       if (b >= bin_sum.size()) {
         bin_sum.resize(b + 1, 0.0);
+        bin_sum2.resize(b + 1, 0.0);
         bin_count.resize(b + 1, 0.0);
       }
       bin_sum[b] += s.direct_flux_per_s;
+      bin_sum2[b] += s.direct_flux_per_s * s.direct_flux_per_s;
       bin_count[b] += 1;
     }
-    double peak = 0, peak_h = 0;
+    double peak = 0, peak_h = 0, peak_se = 0;
     for (std::size_t b = 0; b < bin_sum.size(); ++b)
       if (bin_count[b] >= 10 && bin_sum[b] / bin_count[b] > peak) {
         peak = bin_sum[b] / bin_count[b];
         peak_h = (static_cast<double>(b) + 0.5) * kBin;
+        const double var = (bin_sum2[b] - bin_count[b] * peak * peak) / (bin_count[b] - 1);
+        peak_se = std::sqrt(std::max(var, 0.0) / bin_count[b]);
       }
+    // A model-light estimate of d_c: the measured peak carried to other exits as D^(3/2) (a
+    // flux n D u with u ~ sqrt(g D) at a fixed exit state, as the floor law and 2D Beverloo
+    // scale); the peak's standard error carries over with the exponent 2/3. The largest of the
+    // bin means is biased upwards by their noise, by about one standard error.
+    const bool have_peak = peak > 0;  // some bin has at least 10 frames
+    const double d_peak = have_peak ? region.exit_width_m * std::pow(inflow / peak, 2.0 / 3.0) : 0;
+    const double d_peak_se = d_peak * (2.0 / 3.0) * peak_se / peak;
     const PileParameters& p = cal.parameters;
     const FluxMaximum model_max = max_dilute_flux(cal.parameters, region.exit_width_m, speed);
     CriticalSize dc;
@@ -157,11 +168,16 @@ int cmd_fit_pile(int argc, char** argv) {
       print_fit(cal.spread, true, true);
       std::printf(
           "  },\n  \"c\": %.10g, \"q_max_per_s\": %.10g, \"h_at_max_m\": %.10g, "
-          "\"measured_peak_flux_per_s\": %.10g, \"measured_peak_h_m\": %.10g",
-          p.c, model_max.q_max_per_s, model_max.h_at_max_m, peak, peak_h);
+          "\"measured_peak_flux_per_s\": %.10g, \"measured_peak_se_per_s\": %.10g, "
+          "\"measured_peak_h_m\": %.10g",
+          p.c, model_max.q_max_per_s, model_max.h_at_max_m, peak, peak_se, peak_h);
       if (vm.count("inflow"))
-        std::printf(",\n  \"critical_exit_m\": %.10g, \"critical_exit_sigma_m\": %.10g", dc.d_c_m,
-                    dc.sigma_m);
+        std::printf(
+            ",\n  \"critical_exit_m\": %.10g, \"critical_exit_sigma_m\": %.10g,\n"
+            "  \"critical_exit_from_peak_m\": %.10g, "
+            "\"critical_exit_from_peak_sigma_m\": %.10g",
+            dc.d_c_m, dc.sigma_m, have_peak ? d_peak : -1.0,
+            have_peak ? d_peak_se : -1.0);  // -1: no estimate
       std::printf("\n}\n");
       return 0;
     }
@@ -178,13 +194,14 @@ int cmd_fit_pile(int argc, char** argv) {
         closure);
     std::printf(
         "maximum dilute flux at D = %g mm: model %.0f grains/s at h = %.1f mm; measured (2.5 mm "
-        "bins of h) %.0f grains/s at h = %.1f mm\n",
-        region.exit_width_m * 1e3, model_max.q_max_per_s, model_max.h_at_max_m * 1e3, peak,
+        "bins of h) %.0f +- %.0f grains/s at h = %.1f mm\n",
+        region.exit_width_m * 1e3, model_max.q_max_per_s, model_max.h_at_max_m * 1e3, peak, peak_se,
         peak_h * 1e3);
     std::printf(
         "as model parameters: granflow predict critical --speed %g --n-sat %.6g --h-n %.6g --a "
-        "%.6g --h-u %.6g --c %.6g --h-d %.6g --s %.6g --h-s %.6g --sigma-floor %.6g\n",
-        speed, p.n_sat_per_m2, p.h_n_m, p.a, p.h_u_m, p.c, p.h_d_m, p.s, p.h_s_m,
+        "%.6g --h-u %.6g --c %.6g --b %.6g --h-r %.6g --h-d %.6g --s %.6g --h-s %.6g "
+        "--sigma-floor %.6g\n",
+        speed, p.n_sat_per_m2, p.h_n_m, p.a, p.h_u_m, p.c, p.b, p.h_r_m, p.h_d_m, p.s, p.h_s_m,
         p.sigma_floor_m_s);
     if (vm.count("inflow"))
       std::printf(
@@ -192,6 +209,13 @@ int cmd_fit_pile(int argc, char** argv) {
           "at D = %g mm, carried to other D by the model: n and the decays independent of D, the "
           "floor as sqrt(c g D))\n",
           dc.d_c_m * 1e3, dc.sigma_m * 1e3, inflow, region.exit_width_m * 1e3);
+    if (!have_peak)
+      std::printf("measured peak: no 2.5 mm bin of h holds 10 frames; no estimate from it\n");
+    if (vm.count("inflow") && have_peak)
+      std::printf(
+          "from the measured peak alone, carried as D^(3/2): d_c = %.2f +- %.2f mm (biased low by "
+          "about the peak's standard error)\n",
+          d_peak * 1e3, d_peak_se * 1e3);
     return 0;
   } catch (const cg::TrajectoryError& e) {
     std::cerr << "granflow fit pile: " << e.what() << "\n";

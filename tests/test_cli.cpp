@@ -196,7 +196,8 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
   const std::string dump = tmp("pile.dump");
   {
     std::ofstream out(dump);
-    for (int k = 0; k < 30; ++k) {
+    for (int frame = 0; frame < 150; ++frame) {  // each state 5 times: 10+ frames per h bin
+      const int k = frame / 5;
       const int m = 10 + 10 * k;
       const double h = m * M_PI * R * R / (0.82 * D);
       const int nb =
@@ -205,7 +206,7 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
       const double sig = s_ * v * std::exp(-h / h_s) + floor_s;
       const double dev = sig * std::sqrt((nb - 1.0) / nb);
       out << "ITEM: TIMESTEP\n"
-          << k << "\nITEM: NUMBER OF ATOMS\n"
+          << frame << "\nITEM: NUMBER OF ATOMS\n"
           << m + nb << "\nITEM: BOX BOUNDS pp pp pp\n0 0.06\n0 0.3\n-0.001 0.001\n"
           << "ITEM: ATOMS id x y z vx vy vz radius mass\n";
       int id = 1;
@@ -235,6 +236,15 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
   EXPECT_NEAR(value("h_s_m") / h_s, 1, 0.1);
   EXPECT_NEAR(value("sigma_floor_m_s") / floor_s, 1, 0.03);
   EXPECT_NE(r.output.find("\"critical_exit_sigma_m\""), std::string::npos) << r.output;
+  // The model-light estimate: the measured peak carried to other exits as D^(3/2).
+  auto scalar = [&](const std::string& key) {
+    const auto k = r.output.find("\"" + key + "\": ");
+    EXPECT_NE(k, std::string::npos) << key << " in " << r.output;
+    return k == std::string::npos ? NAN : std::stod(r.output.substr(k + key.size() + 4));
+  };
+  EXPECT_NEAR(scalar("critical_exit_from_peak_m"),
+              D * std::pow(3000 / scalar("measured_peak_flux_per_s"), 2.0 / 3.0), 1e-9);
+  EXPECT_GT(scalar("measured_peak_se_per_s"), 0.0);
   // Missing required options and a bad speed are refused with a non-zero exit.
   EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --speed 2").code, 2);
   EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --exit-width 0.04 --speed -1").code, 2);

@@ -295,6 +295,19 @@ TEST(PileCalibration, ExactSamplesGiveTheLawsBack) {
   EXPECT_NEAR(cs.parameters.h_d_m / slowed.h_d_m, 1.0, 1e-6);
   EXPECT_NEAR(cs.parameters.a / slowed.a, 1.0, 1e-6);
   EXPECT_NEAR(cs.parameters.c / slowed.c, 1.0, 1e-6);
+  // A floor that builds up in a shallow pile and slows in a deep one, with no arrival-speed
+  // memory: the rise form is chosen (from several start points) and returns its parameters.
+  PileParameters risen = p;
+  risen.a = 0;
+  risen.b = 0.6;
+  risen.h_r_m = 8e-3;
+  risen.h_d_m = 0.03;
+  const PileCalibration cr = calibrate_pile(pile_samples(risen, exit, v, 0.0, 1), exit, v, start);
+  EXPECT_EQ(cr.speed.names, (std::vector<std::string>{"u_floor_m_s", "b", "h_r_m", "h_d_m"}));
+  EXPECT_NEAR(cr.parameters.b / risen.b, 1.0, 1e-6);
+  EXPECT_NEAR(cr.parameters.h_r_m / risen.h_r_m, 1.0, 1e-6);
+  EXPECT_NEAR(cr.parameters.h_d_m / risen.h_d_m, 1.0, 1e-6);
+  EXPECT_NEAR(cr.parameters.c / risen.c, 1.0, 1e-6);
   // At v = 0 only the floors are determined; the decay parameters keep the given values.
   const PileCalibration z = calibrate_pile(pile_samples(p, exit, 0.0, 0.0, 1), exit, 0.0, start);
   EXPECT_NEAR(z.parameters.c / p.c, 1.0, 1e-9);

@@ -17,6 +17,9 @@ struct Form {
   std::function<void(PileParameters&, const std::vector<double>&)> apply;
   double PileSample::*column;
   std::vector<double> start;
+  // Further start points: the fit from each is kept if it reaches a lower chi^2 (forms whose
+  // least-squares surface has more than one valley).
+  std::vector<std::vector<double>> more_starts = {};
 };
 
 using Params = const std::vector<double>&;
@@ -60,17 +63,38 @@ std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const Pil
   u.push_back({{"u(h) = sqrt(c g D)", {"u_floor_m_s"}, [](double, Params p) { return p[0]; }, {}},
                [set_floor](PileParameters& q, Params p) {
                  q.a = 0;
+                 q.b = 0;
                  q.h_d_m = INFINITY;
                  set_floor(q, p[0]);
                },
                &PileSample::u_m_s,
                {u_min}});
+  u.push_back({{"u(h) = sqrt(c g D) (1 - b exp(-h/h_r)) exp(-h/h_d)",
+                {"u_floor_m_s", "b", "h_r_m", "h_d_m"},
+                [](double h, Params p) {
+                  return p[0] * (1 - p[1] * std::exp(-h / p[2])) * std::exp(-h / p[3]);
+                },
+                {}},
+               [set_floor](PileParameters& q, Params p) {
+                 q.a = 0;
+                 set_floor(q, p[0]);
+                 q.b = p[1];
+                 q.h_r_m = p[2];
+                 q.h_d_m = p[3];
+               },
+               &PileSample::u_m_s,
+               {u_min, 0.5, st.h_r_m, h_d0},
+               {{u_min, 0.5, 10e-3, h_d0},
+                {u_min, 0.8, 10e-3, h_d0},
+                {u_min, 0.8, 20e-3, 0.5 * h_d0},
+                {u_min, 0.5, 20e-3, 0.5 * h_d0}}});
   u.push_back({{"u(h) = sqrt(c g D) exp(-h/h_d)",
                 {"u_floor_m_s", "h_d_m"},
                 [](double h, Params p) { return p[0] * std::exp(-h / p[1]); },
                 {}},
                [set_floor](PileParameters& q, Params p) {
                  q.a = 0;
+                 q.b = 0;
                  set_floor(q, p[0]);
                  q.h_d_m = p[1];
                },
@@ -84,6 +108,7 @@ std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const Pil
                  [set_floor](PileParameters& q, Params p) {
                    q.a = p[0];
                    q.h_u_m = p[1];
+                   q.b = 0;
                    q.h_d_m = INFINITY;
                    set_floor(q, p[2]);
                  },
@@ -98,6 +123,7 @@ std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const Pil
                  [set_floor](PileParameters& q, Params p) {
                    q.a = p[0];
                    q.h_u_m = p[1];
+                   q.b = 0;
                    set_floor(q, p[2]);
                    q.h_d_m = p[3];
                  },
@@ -166,12 +192,19 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
     FitResult chosen;
     for (std::size_t c = 0; c < laws[k].size(); ++c) {
       FitResult r;
-      try {
-        r = fit(laws[k][c].model, h, y, {}, laws[k][c].start, opt);
-      } catch (const FitRefused&) {
-        if (c == 0) throw;
-        continue;
+      bool fitted = false;
+      std::vector<std::vector<double>> starts{laws[k][c].start};
+      starts.insert(starts.end(), laws[k][c].more_starts.begin(), laws[k][c].more_starts.end());
+      for (const auto& s0 : starts) {
+        try {
+          FitResult t = fit(laws[k][c].model, h, y, {}, s0, opt);
+          if (!fitted || t.chi2 < r.chi2) r = t;
+          fitted = true;
+        } catch (const FitRefused&) {
+          if (c == 0) throw;
+        }
       }
+      if (!fitted) continue;
       bool determined = true;
       for (std::size_t i = 0; i < r.values.size(); ++i)
         determined = determined && std::abs(r.values[i]) > r.errors[i];

@@ -4,13 +4,14 @@
 // Each sample is one frame's state just above the exit (coarsegrain/exit_sampler.hpp): pile
 // height h, number density n, downward mean speed u and velocity spread sigma. The three laws
 //     n(h) = n_sat (1 - exp(-h/h_n)),
-//     u(h) = a v exp(-h/h_u) + sqrt(c g D) exp(-h/h_d),
+//     u(h) = a v exp(-h/h_u) + sqrt(c g D) (1 - b exp(-h/h_r)) exp(-h/h_d),
 //     sigma(h) = s v exp(-h/h_s) + sigma_floor
 // are fitted separately (GSL nonlinear least squares, theory/fit.hpp), each in the form its
 // samples support: u and sigma with or without the arrival-speed memory (a, h_u; s, h_s), u with
-// or without the collisional slowing of the floor (h_d). The form with the lowest AIC among those
-// whose every parameter exceeds its standard error is kept; a term left out is set absent
-// (a = 0, s = 0, h_d = infinity) and its other parameter keeps its given value. At v = 0 the
+// or without the collisional slowing of the floor (h_d) and its build-up in a shallow pile
+// (b, h_r; offered with the slowing and without the memory). The form with the lowest AIC among
+// those whose every parameter exceeds its standard error is kept; a term left out is set absent (a
+// = 0, s = 0, b = 0, h_d = infinity) and its other parameter keeps its given value. At v = 0 the
 // arrival-speed terms vanish and are never offered.
 #pragma once
 

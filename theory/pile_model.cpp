@@ -15,8 +15,9 @@ namespace granflow::theory {
 PileState pile_state(const PileParameters& p, double h, double exit_m, double v) {
   PileState s;
   s.n_per_m2 = p.n_sat_per_m2 * (1 - std::exp(-h / p.h_n_m));
-  s.u_m_s = p.a * v * std::exp(-h / p.h_u_m) +
-            std::sqrt(p.c * p.g_m_s2 * exit_m) * std::exp(-h / p.h_d_m);
+  s.u_m_s = p.a * v * std::exp(-h / p.h_u_m) + std::sqrt(p.c * p.g_m_s2 * exit_m) *
+                                                   (1 - p.b * std::exp(-h / p.h_r_m)) *
+                                                   std::exp(-h / p.h_d_m);
   s.sigma_m_s = p.s * v * std::exp(-h / p.h_s_m) + p.sigma_floor_m_s;
   return s;
 }

@@ -9,9 +9,10 @@
 //     Q = n D [u Phi(u/sigma) + sigma phi(u/sigma)]
 // with laws for n, u, sigma against h (own proposal, to be calibrated on coarse-grained fields):
 //     n(h)     = n_sat (1 - exp(-h/h_n))
-//     u(h)     = a v_arr exp(-h/h_u) + sqrt(c g D) exp(-h/h_d)
-//                (arrival speed decays in the pile; a floor from the Beverloo exit speed, slowed
-//                 by collisions in a deep pile over h_d; h_d = infinity: no slowing)
+//     u(h)     = a v_arr exp(-h/h_u) + sqrt(c g D) (1 - b exp(-h/h_r)) exp(-h/h_d)
+//                (arrival speed decays in the pile; a floor from the Beverloo exit speed, which
+//                 a shallow pile has not yet built up (b, h_r; b = 0: no rise) and collisions in
+//                 a deep pile slow over h_d (h_d = infinity: no slowing))
 //     sigma(h) = s v_arr exp(-h/h_s) + sigma_floor
 #pragma once
 
@@ -27,6 +28,8 @@ struct PileParameters {
   double h_u_m = 6e-3;      // pile height over which the arrival speed is lost
   double c = 1.0;           // exit-speed floor u_floor = sqrt(c g D)
   double h_d_m = INFINITY;  // pile height over which collisions slow the floor (inf: never)
+  double b = 0.0;           // deficit of the floor in a shallow pile (0: none)
+  double h_r_m = 5e-3;      // pile height over which the floor builds up
   double s = 0.3;           // fluctuation fraction of the arrival speed
   double h_s_m = 6e-3;
   double sigma_floor_m_s = 0.0;
