@@ -24,6 +24,20 @@ struct Form {
 
 using Params = const std::vector<double>&;
 
+// Physical ranges: every pile height scale positive, the amplitudes a, s non-negative and the
+// floor deficit b in [0, 1]. Outside them a form can alias another (the build-up form with
+// h_r < 0 and b < 0 is the arrival-speed memory form), so such fits are not candidates.
+bool physical(const FitResult& r) {
+  for (std::size_t i = 0; i < r.values.size(); ++i) {
+    const std::string& n = r.names[i];
+    const double v = r.values[i];
+    if (n.rfind("h_", 0) == 0 && !(v > 0)) return false;
+    if ((n == "a" || n == "s") && !(v >= 0)) return false;
+    if (n == "b" && !(v >= 0 && v <= 1)) return false;
+  }
+  return true;
+}
+
 // The candidate forms of the three laws: [0] n(h), [1] u(h), [2] sigma(h). At v = 0 the
 // arrival-speed terms vanish and only the forms without them are offered.
 std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const PileParameters& st,
@@ -187,7 +201,7 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
     std::vector<double> y;
     for (const PileSample& s : samples) y.push_back(s.*laws[k][0].column);
     // The form with the lowest AIC among those the samples determine (every parameter larger
-    // than its standard error); the first form is always a candidate.
+    // than its standard error) within physical ranges; the first form is always a candidate.
     int best = -1;
     FitResult chosen;
     for (std::size_t c = 0; c < laws[k].size(); ++c) {
@@ -208,7 +222,7 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
       bool determined = true;
       for (std::size_t i = 0; i < r.values.size(); ++i)
         determined = determined && std::abs(r.values[i]) > r.errors[i];
-      if (c > 0 && !determined) continue;
+      if (c > 0 && (!determined || !physical(r))) continue;
       if (best < 0 || r.aic < chosen.aic) {
         best = static_cast<int>(c);
         chosen = r;
