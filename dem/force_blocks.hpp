@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace granflow {
@@ -52,6 +53,54 @@ class ForceBlocks {
     for (std::uint32_t b = 0; b < nb; ++b)
       for (std::uint32_t k = lo_[b]; k < lo_[b] + slice_size(b); ++k)
         cover_[fill[k]++] = offset_[b] + (k - lo_[b]);
+    // Until a force pass has counted the contacts, every listed pair counts as one.
+    touching_.assign(nb, 0);
+    for (std::uint32_t b = 0; b < nb; ++b)
+      touching_[b] = row_begin_[rows_end(b, n)] - row_begin_[lo_[b]];
+    n_ = n;
+  }
+
+  // The force pass records how many of a block's pairs touch (block b is written by one thread).
+  void set_touching(std::uint32_t b, std::uint32_t count) { touching_[b] = count; }
+
+  // Splits the blocks into `threads` contiguous runs of about equal work for the coming steps:
+  // each touching pair and each particle count 1 (the weights that balanced the dense packing
+  // best among 0, 1, 2 and 4 per particle: 2 threads at 3000 grains went from 1.33x to 1.7x).
+  // Contiguous runs keep every loop of a step on the same particles per thread; the balance
+  // matters because a pile's compressed bottom has far more contacts per block than its loose
+  // top (the bottom half of the dense packing took 2.1 times the force time of the top half).
+  // The sums do not depend on the split.
+  void plan(int threads) {
+    const auto nb = blocks();
+    threads = std::max(threads, 1);
+    split_.assign(static_cast<std::size_t>(threads) + 1, nb);
+    split_[0] = 0;
+    double total = 0;
+    std::vector<double> prefix(nb + 1, 0.0);
+    for (std::uint32_t b = 0; b < nb; ++b) {
+      const double rows = rows_end(b, n_) - lo_[b];
+      prefix[b + 1] = prefix[b] + touching_[b] + rows;
+    }
+    total = prefix[nb];
+    for (int t = 1; t < threads; ++t) {
+      const double target = total * t / threads;
+      const auto it = std::lower_bound(prefix.begin(), prefix.end(), target);
+      split_[static_cast<std::size_t>(t)] = static_cast<std::uint32_t>(
+          std::min<std::ptrdiff_t>(it - prefix.begin(), static_cast<std::ptrdiff_t>(nb)));
+    }
+  }
+  // Blocks [first, second) of `thread` in a team of `threads`: the planned run, or an even split
+  // when the team is not the planned one.
+  std::pair<std::uint32_t, std::uint32_t> range(int thread, int threads) const {
+    const auto nb = blocks();
+    if (threads <= 1) return {0, nb};
+    if (split_.size() == static_cast<std::size_t>(threads) + 1 && split_.back() == nb)
+      return {split_[static_cast<std::size_t>(thread)],
+              split_[static_cast<std::size_t>(thread) + 1]};
+    const auto even = [&](int t) {
+      return static_cast<std::uint32_t>(static_cast<std::uint64_t>(nb) * t / threads);
+    };
+    return {even(thread), even(thread + 1)};
   }
 
   std::uint32_t blocks() const { return static_cast<std::uint32_t>(lo_.size()); }
@@ -74,6 +123,8 @@ class ForceBlocks {
 
  private:
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
+  std::vector<std::uint32_t> touching_, split_;
+  std::size_t n_ = 0;
 };
 
 }  // namespace granflow

@@ -381,6 +381,7 @@ class Simulation {
       gear_.swap(permuted);
     }
     blocks_.build(p_.size(), nl_.first, nl_.second);
+    blocks_.plan(planned_threads_);
     accumulator_.resize(blocks_.buffer_size());
     if constexpr (Tangential::has_history) restore_history(old_pairs, old_walls);
     vp_.resize(p_.size());
@@ -453,9 +454,8 @@ class Simulation {
       if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + extra * dw;
     };
     if (check_displacement) {
-      const std::uint32_t nb = blocks_.blocks();
-#pragma omp for schedule(static) nowait
-      for (std::uint32_t b = 0; b < nb; ++b) {
+      const auto [b0, b1] = my_blocks();
+      for (std::uint32_t b = b0; b < b1; ++b) {
         for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b, n); ++i) {
           one(i);
           m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
@@ -477,15 +477,16 @@ class Simulation {
     }
   }
 
-  // Per block (force_blocks.hpp): its pairs and its rows' walls into its buffer slice. Every
-  // loop of the step is over the same blocks with the same static schedule, so a thread reads
-  // and writes mostly the particles it integrated itself (a dynamic schedule, which would not
-  // change any sum, costs more in cache-line transfers than it gains in balance).
+  // Per block (force_blocks.hpp): its pairs and its rows' walls into its buffer slice, counting
+  // the contacts for the next split. Every loop of the step gives a thread the same run of
+  // blocks, balanced by work (ForceBlocks::plan), so a thread reads and writes mostly the
+  // particles it integrated itself (a dynamic schedule, which would not change any sum either,
+  // cost more in cache-line transfers than it gained in balance).
   void block_forces() {
     const std::size_t n = p_.size();
-    const std::uint32_t nb = blocks_.blocks();
-#pragma omp for schedule(static)
-    for (std::uint32_t b = 0; b < nb; ++b) {
+    const auto [b0, b1] = my_blocks();
+    for (std::uint32_t b = b0; b < b1; ++b) {
+      std::uint32_t touching = 0;
       Accumulator* const slice = accumulator_.data() + blocks_.offset(b);
       const std::uint32_t lo = blocks_.first_particle(b);
       std::fill(slice, slice + blocks_.slice_size(b), Accumulator{});
@@ -502,6 +503,7 @@ class Simulation {
             if constexpr (Tangential::has_history) pair_hist_[q].setZero();
             continue;
           }
+          ++touching;
           own.force += c.force;
           Accumulator& other = slice[j - lo];
           other.force -= c.force;
@@ -520,7 +522,10 @@ class Simulation {
         mine.force += own.force;
         if constexpr (Tangential::has_force) mine.torque += own.torque;
       }
+      blocks_.set_touching(b, touching);
     }
+    // The per-particle sums read other threads' slices.
+#pragma omp barrier
   }
 
   // What both integrators need before their parallel region: whether the lists are stale, whether
@@ -536,7 +541,18 @@ class Simulation {
     if constexpr (Tangential::has_force) wp_.resize(n);
     const bool parallel = n >= kParallelThreshold;
     reset_displacement_slots(parallel);
+    planned_threads_ = static_cast<int>(displacement_slot_.size() / kSlotStride);
+    if (!dirty) blocks_.plan(planned_threads_);
     return {dirty, parallel, 0.25 * nl_.skin() * nl_.skin()};
+  }
+
+  // This thread's run of blocks (ForceBlocks::plan); all of them outside a parallel region.
+  std::pair<std::uint32_t, std::uint32_t> my_blocks() const {
+#ifdef _OPENMP
+    return blocks_.range(omp_get_thread_num(), omp_get_num_threads());
+#else
+    return blocks_.range(0, 1);
+#endif
   }
 
   // One slot per thread for its largest squared displacement since the last build: written by
@@ -661,7 +677,9 @@ class Simulation {
   // towards zero, through the subnormal range, where every operation on them costs ~100 cycles:
   // measured, free-flying grains made the Gear step 2.7x slower. Far below any physical scale
   // they are set to zero.
-  static double flush_subnormal(double x) { return std::abs(x) < 1e-250 ? 0.0 : x; }
+  static double flush_subnormal(double x) {
+    return std::abs(x) < 1e-250 ? 0.0 : x;
+  }
   static Vec<D> flush_subnormal(const Vec<D>& x) {
     return x.unaryExpr([](double c) { return std::abs(c) < 1e-250 ? 0.0 : c; });
   }
@@ -703,9 +721,8 @@ class Simulation {
     const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
     const Vec<D>* ref = nl_.reference_positions().data();
     double m = 0.0;
-    const std::uint32_t nb = blocks_.blocks();
-#pragma omp for schedule(static) nowait
-    for (std::uint32_t b = 0; b < nb; ++b) {
+    const auto [b0, b1] = my_blocks();
+    for (std::uint32_t b = b0; b < b1; ++b) {
       for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b, n); ++i) {
         const Vec<D> f = total_force(i, g);
         const Spin<D> t = total_torque(i);
@@ -753,6 +770,7 @@ class Simulation {
   std::vector<Accumulator> accumulator_;
   // One slot per thread for its largest displacement, a cache line apart.
   static constexpr std::size_t kSlotStride = 8;
+  int planned_threads_ = 1;  // team size the block split was planned for
   std::vector<double> displacement_slot_;
   std::vector<Vec<D>> pair_hist_, wall_hist_;  // only with history
   std::vector<std::int64_t> p_id_at_build_;    // only with history

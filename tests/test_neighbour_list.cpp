@@ -154,3 +154,47 @@ TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
     }
   }
 }
+
+TEST(ForceBlocks, ThreadRunsTileTheBlocksAndBalanceTheContacts) {
+  // Half the grains packed tight (many contacts), half loose: the runs planned for 1-4 threads
+  // are contiguous, cover every block once, and hold equal shares of the work (touching pairs
+  // plus particles) to within the largest block's. Before any force pass the listed pairs
+  // stand in for the touching ones.
+  Particles<2> p = random_particles<2>(3000, 0.06, 1e-3, 1e-3, 4);
+  for (std::size_t i = 0; i < 1500; ++i) p.x[i] *= 0.35;
+  NeighbourList<2> nl(2e-4);
+  nl.build(p, {});
+  ForceBlocks blocks;
+  blocks.build(p.size(), nl.first, nl.second);
+  std::vector<double> work(blocks.blocks());
+  double total = 0, largest = 0;
+  for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
+    const auto r0 = blocks.rows_begin(b), r1 = blocks.rows_end(b, p.size());
+    std::uint32_t touching = 0;
+    for (auto q = blocks.row_begin(r0); q < blocks.row_begin(r1); ++q) {
+      const double cut = p.radius[nl.first[q]] + p.radius[nl.second[q]];
+      touching += (p.x[nl.first[q]] - p.x[nl.second[q]]).squaredNorm() < cut * cut;
+    }
+    blocks.set_touching(b, touching);
+    work[b] = touching + (r1 - r0);
+    total += work[b];
+    largest = std::max(largest, work[b]);
+  }
+  for (int threads = 1; threads <= 4; ++threads) {
+    blocks.plan(threads);
+    std::uint32_t next = 0;
+    for (int t = 0; t < threads; ++t) {
+      const auto [b0, b1] = blocks.range(t, threads);
+      EXPECT_EQ(b0, next) << threads << " threads, thread " << t;
+      double w = 0;
+      for (auto b = b0; b < b1; ++b) w += work[b];
+      EXPECT_NEAR(w, total / threads, largest) << threads << " threads, thread " << t;
+      next = b1;
+    }
+    EXPECT_EQ(next, blocks.blocks());
+    // A team other than the planned one gets an even split that still tiles the blocks.
+    const auto [c0, c1] = blocks.range(threads, threads + 1);
+    EXPECT_EQ(c1, blocks.blocks());
+    EXPECT_LE(c0, c1);
+  }
+}
