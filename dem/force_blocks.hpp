@@ -2,13 +2,14 @@
 // whatever the thread count.
 //
 // The pair list is sorted by its first particle, so the pairs of row i are contiguous. A block
-// owns a fixed run of kRowsPerBlock rows and accumulates the forces of its pairs, Newton's third
+// owns a fixed run of rows and accumulates the forces of its pairs, Newton's third
 // law included, into a private slice of a shared buffer that covers every particle its pairs
 // touch. After the pair loop each particle sums the slices that cover it in block order. The
 // blocks, their slices and that order depend only on the list, never on the threads, so 1 and
-// 2 threads give bit-identical forces; because the list is spatially sorted a slice is the
-// block's rows plus about one cell row of neighbours, so the buffer is small and each particle
-// reads one or two slices instead of one record per pair.
+// 2 threads give bit-identical forces. Because the list is spatially sorted, a slice is the
+// block's rows plus about one cell row of neighbours; a block is made at least that long, so
+// the buffer stays within about twice the particles and each particle reads one or two slices
+// instead of one record per pair.
 #pragma once
 
 #include <algorithm>
@@ -20,9 +21,9 @@ namespace granflow {
 
 class ForceBlocks {
  public:
-  // Big enough to amortise the slice bookkeeping, small enough that a few thousand particles
-  // still give each of two threads several blocks to balance.
-  static constexpr std::uint32_t kRowsPerBlock = 128;
+  // At least this many rows per block: enough to amortise the slice bookkeeping, few enough
+  // that a few thousand particles still give each of two threads several blocks to balance.
+  static constexpr std::uint32_t kMinRowsPerBlock = 128;
 
   // Rebuilds the partition for n particles and the pair list (first sorted ascending).
   void build(std::size_t n, const std::vector<std::uint32_t>& first,
@@ -32,11 +33,23 @@ class ForceBlocks {
     for (const std::uint32_t i : first) ++row_begin_[i + 1];
     for (std::size_t i = 0; i < n; ++i) row_begin_[i + 1] += row_begin_[i];
 
-    const std::uint32_t nb = (nn + kRowsPerBlock - 1) / kRowsPerBlock;
+    // Rows per block: at least the index span of nearly every pair (its 99th percentile; a
+    // cell row in the sort order), else each slice would be mostly neighbours and a particle
+    // would sum many slices (measured: 1e6 grains in a wide box, 1000 per cell row, ran at
+    // 44 ns per particle-step with 128-row blocks).
+    rows_ = kMinRowsPerBlock;
+    if (!first.empty()) {
+      std::vector<std::uint32_t> span(first.size());
+      for (std::size_t q = 0; q < first.size(); ++q) span[q] = second[q] - first[q];
+      const auto k = span.begin() + static_cast<std::ptrdiff_t>(span.size() * 99 / 100);
+      std::nth_element(span.begin(), k, span.end());
+      rows_ = std::max(rows_, *k);
+    }
+    const std::uint32_t nb = (nn + rows_ - 1) / rows_;
     lo_.resize(nb);
     offset_.assign(nb + 1, 0);
     for (std::uint32_t b = 0; b < nb; ++b) {
-      const std::uint32_t r0 = b * kRowsPerBlock, r1 = std::min(nn, r0 + kRowsPerBlock);
+      const std::uint32_t r0 = b * rows_, r1 = std::min(nn, r0 + rows_);
       std::uint32_t hi = r1;
       for (std::uint32_t q = row_begin_[r0]; q < row_begin_[r1]; ++q)
         hi = std::max(hi, second[q] + 1);
@@ -106,7 +119,7 @@ class ForceBlocks {
   std::uint32_t blocks() const { return static_cast<std::uint32_t>(lo_.size()); }
   std::uint32_t rows_begin(std::uint32_t b) const { return lo_[b]; }
   std::uint32_t rows_end(std::uint32_t b, std::size_t n) const {
-    return std::min(static_cast<std::uint32_t>(n), lo_[b] + kRowsPerBlock);
+    return std::min(static_cast<std::uint32_t>(n), lo_[b] + rows_);
   }
   // Pairs of row i: [row_begin(i), row_begin(i + 1)).
   std::uint32_t row_begin(std::size_t i) const { return row_begin_[i]; }
@@ -125,6 +138,7 @@ class ForceBlocks {
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
   std::vector<std::uint32_t> touching_, split_;
   std::size_t n_ = 0;
+  std::uint32_t rows_ = kMinRowsPerBlock;
 };
 
 }  // namespace granflow
