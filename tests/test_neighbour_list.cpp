@@ -123,13 +123,21 @@ TEST(NeighbourList, WallCandidates) {
 // first particle and subtracts it from its second. Integers below 2^53 add exactly in doubles,
 // so the two sums must agree exactly whatever the order.
 TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
-  for (unsigned seed = 1; seed <= 3; ++seed) {
+  // Seeds 1-3 in a square box; seed 4 in a strip 8 times wider than high, whose long cell rows
+  // make the blocks longer than the minimum (the buffer must still stay near the particle count).
+  for (unsigned seed = 1; seed <= 4; ++seed) {
     Particles<2> p = random_particles<2>(3000, 0.06, 2e-4, 2e-3, seed);
+    if (seed == 4)
+      for (auto& x : p.x) x = Vec<2>(8 * x.x(), 0.25 * x.y());
     NeighbourList<2> nl(2e-4);
     nl.build(p, {});
     ForceBlocks blocks;
     blocks.build(p.size(), nl.first, nl.second);
-    ASSERT_GT(blocks.blocks(), 10u);
+    ASSERT_GT(blocks.blocks(), seed == 4 ? 2u : 10u);
+    EXPECT_LT(blocks.buffer_size(), 3 * p.size()) << "seed " << seed;
+    if (seed == 4) {
+      EXPECT_GT(blocks.rows_end(0, p.size()), ForceBlocks::kMinRowsPerBlock);
+    }
     std::vector<double> direct(p.size(), 0.0), buffer(blocks.buffer_size(), 0.0);
     for (std::size_t q = 0; q < nl.first.size(); ++q) {
       direct[nl.first[q]] += static_cast<double>(q + 1);
