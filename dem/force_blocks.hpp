@@ -69,8 +69,7 @@ class ForceBlocks {
     // Until a force pass has counted the contacts, every listed pair counts as one.
     touching_.assign(nb, 0);
     for (std::uint32_t b = 0; b < nb; ++b)
-      touching_[b] = row_begin_[rows_end(b, n)] - row_begin_[lo_[b]];
-    n_ = n;
+      touching_[b] = row_begin_[rows_end(b)] - row_begin_[lo_[b]];
   }
 
   // The force pass records how many of a block's pairs touch (block b is written by one thread).
@@ -91,7 +90,7 @@ class ForceBlocks {
     double total = 0;
     std::vector<double> prefix(nb + 1, 0.0);
     for (std::uint32_t b = 0; b < nb; ++b) {
-      const double rows = rows_end(b, n_) - lo_[b];
+      const double rows = rows_end(b) - lo_[b];
       prefix[b + 1] = prefix[b] + touching_[b] + rows;
     }
     total = prefix[nb];
@@ -118,8 +117,10 @@ class ForceBlocks {
 
   std::uint32_t blocks() const { return static_cast<std::uint32_t>(lo_.size()); }
   std::uint32_t rows_begin(std::uint32_t b) const { return lo_[b]; }
-  std::uint32_t rows_end(std::uint32_t b, std::size_t n) const {
-    return std::min(static_cast<std::uint32_t>(n), lo_[b] + rows_);
+  std::uint32_t rows_end(std::uint32_t b) const { return std::min(particles(), lo_[b] + rows_); }
+  // Particles the partition was built for.
+  std::uint32_t particles() const {
+    return row_begin_.empty() ? 0 : static_cast<std::uint32_t>(row_begin_.size() - 1);
   }
   // Pairs of row i: [row_begin(i), row_begin(i + 1)).
   std::uint32_t row_begin(std::size_t i) const { return row_begin_[i]; }
@@ -137,7 +138,6 @@ class ForceBlocks {
  private:
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
   std::vector<std::uint32_t> touching_, split_;
-  std::size_t n_ = 0;
   std::uint32_t rows_ = kMinRowsPerBlock;
 };
 

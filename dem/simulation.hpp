@@ -456,7 +456,7 @@ class Simulation {
     if (check_displacement) {
       const auto [b0, b1] = my_blocks();
       for (std::uint32_t b = b0; b < b1; ++b) {
-        for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b, n); ++i) {
+        for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b); ++i) {
           one(i);
           m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
         }
@@ -483,14 +483,13 @@ class Simulation {
   // particles it integrated itself (a dynamic schedule, which would not change any sum either,
   // cost more in cache-line transfers than it gained in balance).
   void block_forces() {
-    const std::size_t n = p_.size();
     const auto [b0, b1] = my_blocks();
     for (std::uint32_t b = b0; b < b1; ++b) {
       std::uint32_t touching = 0;
       Accumulator* const slice = accumulator_.data() + blocks_.offset(b);
       const std::uint32_t lo = blocks_.first_particle(b);
       std::fill(slice, slice + blocks_.slice_size(b), Accumulator{});
-      const std::uint32_t r1 = blocks_.rows_end(b, n);
+      const std::uint32_t r1 = blocks_.rows_end(b);
       for (std::uint32_t i = blocks_.rows_begin(b); i < r1; ++i) {
         Accumulator own{};
         const double ri = p_.radius[i];
@@ -716,14 +715,13 @@ class Simulation {
   // Per particle: gravity plus its slices in block order, the half kick with the new force
   // (h = 0 only sets the forces), then, with `and_drift`, the next step's half kick and drift.
   void sum_kick_drift(double h, double dt, bool and_drift, double& my_max_disp2) {
-    const std::size_t n = p_.size();
     const Vec<D> g = cfg_.gravity_m_s2;
     const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
     const Vec<D>* ref = nl_.reference_positions().data();
     double m = 0.0;
     const auto [b0, b1] = my_blocks();
     for (std::uint32_t b = b0; b < b1; ++b) {
-      for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b, n); ++i) {
+      for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b); ++i) {
         const Vec<D> f = total_force(i, g);
         const Spin<D> t = total_torque(i);
         p_.f[i] = f;

@@ -136,7 +136,7 @@ TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
     ASSERT_GT(blocks.blocks(), seed == 4 ? 2u : 10u);
     EXPECT_LT(blocks.buffer_size(), 3 * p.size()) << "seed " << seed;
     if (seed == 4) {
-      EXPECT_GT(blocks.rows_end(0, p.size()), ForceBlocks::kMinRowsPerBlock);
+      EXPECT_GT(blocks.rows_end(0), ForceBlocks::kMinRowsPerBlock);
     }
     std::vector<double> direct(p.size(), 0.0), buffer(blocks.buffer_size(), 0.0);
     for (std::size_t q = 0; q < nl.first.size(); ++q) {
@@ -145,7 +145,7 @@ TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
     }
     for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
       const std::uint32_t lo = blocks.first_particle(b);
-      for (std::uint32_t i = blocks.rows_begin(b); i < blocks.rows_end(b, p.size()); ++i)
+      for (std::uint32_t i = blocks.rows_begin(b); i < blocks.rows_end(b); ++i)
         for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
           ASSERT_EQ(nl.first[q], i);
           const std::uint32_t j = nl.second[q];
@@ -177,7 +177,7 @@ TEST(ForceBlocks, ThreadRunsTileTheBlocksAndBalanceTheContacts) {
   std::vector<double> work(blocks.blocks());
   double total = 0, largest = 0;
   for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
-    const auto r0 = blocks.rows_begin(b), r1 = blocks.rows_end(b, p.size());
+    const auto r0 = blocks.rows_begin(b), r1 = blocks.rows_end(b);
     std::uint32_t touching = 0;
     for (auto q = blocks.row_begin(r0); q < blocks.row_begin(r1); ++q) {
       const double cut = p.radius[nl.first[q]] + p.radius[nl.second[q]];
