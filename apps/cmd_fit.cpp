@@ -298,6 +298,10 @@ int cmd_predict(int argc, char** argv) {
       "h-s", po::value<double>(&p.h_s_m)->default_value(p.h_s_m), "fluctuation decay height, m")(
       "sigma-floor", po::value<double>(&p.sigma_floor_m_s)->default_value(p.sigma_floor_m_s),
       "velocity spread left in a deep pile, m/s")(
+      "a-p", po::value<double>(&p.a_p)->default_value(p.a_p),
+      "peak pile-driven exit speed, in units of sqrt(g D) (0: none)")(
+      "h-p", po::value<double>(&p.h_p_m)->default_value(p.h_p_m),
+      "pile height of the pile-driven speed's peak, m")(
       "d-min", po::value<double>(&d_lo)->default_value(d_lo), "search bracket, m")(
       "d-max", po::value<double>(&d_hi)->default_value(d_hi), "search bracket, m")("json",
                                                                                    "JSON output");

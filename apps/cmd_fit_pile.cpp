@@ -33,7 +33,10 @@ void print_fit(const FitResult& f, bool json, bool last) {
   std::printf("  %s\n   ", f.model.c_str());
   for (std::size_t i = 0; i < f.values.size(); ++i)
     std::printf(" %s = %.5g +- %.2g", f.names[i].c_str(), f.values[i], f.errors[i]);
-  std::printf("   (rms residual %.3g)\n", std::sqrt(f.chi2_per_dof));
+  if (f.weighted)
+    std::printf("   (chi^2/dof %.3g)\n", f.chi2_per_dof);
+  else
+    std::printf("   (rms residual %.3g)\n", std::sqrt(f.chi2_per_dof));
 }
 
 }  // namespace
@@ -44,6 +47,7 @@ int cmd_fit_pile(int argc, char** argv) {
   cg::ReaderOptions ro;
   double speed = -1, from = 0, inflow = 0, d_lo = 2.5e-3, d_hi = 0.059;
   std::string samples_csv;
+  PileFitOptions fit_options;
   opts.add_options()("help,h", "this help")("trajectory", po::value<std::vector<std::string>>(),
                                             "granflow H5MD files or LAMMPS dumps (runs at "
                                             "different inflows give different pile heights)")(
@@ -66,6 +70,13 @@ int cmd_fit_pile(int argc, char** argv) {
       "d-min", po::value<double>(&d_lo)->default_value(d_lo), "d_c search bracket, m")(
       "d-max", po::value<double>(&d_hi)->default_value(d_hi), "d_c search bracket, m")(
       "samples-csv", po::value<std::string>(&samples_csv), "write the per-frame samples")(
+      "bin-width",
+      po::value<double>(&fit_options.bin_width_m)->default_value(fit_options.bin_width_m),
+      "fit the laws to bin means of this width in h, m (0: to the frames themselves)")(
+      "min-bin-frames",
+      po::value<std::size_t>(&fit_options.min_bin_frames)
+          ->default_value(fit_options.min_bin_frames),
+      "frames a bin needs to be fitted and to count for the measured peak")(
       "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s")(
       "json", "machine-readable output");
   po::positional_options_description pos;
@@ -114,7 +125,8 @@ int cmd_fit_pile(int argc, char** argv) {
             << effusion_flux(s.n_per_m2, region.exit_width_m, s.u_m_s, s.sigma_m_s) << "\n";
       if (!out) throw std::runtime_error("cannot write " + samples_csv);
     }
-    const PileCalibration cal = calibrate_pile(samples, region.exit_width_m, speed);
+    const PileCalibration cal =
+        calibrate_pile(samples, region.exit_width_m, speed, PileParameters{}, fit_options);
     // The effusion closure, frame by frame: flux predicted from the frame's (n, u, sigma) over
     // the measured downward flux, summed over frames (a ratio of totals, robust to empty frames).
     double predicted = 0, measured = 0, h_lo = INFINITY, h_hi = 0;
@@ -160,8 +172,10 @@ int cmd_fit_pile(int argc, char** argv) {
     CriticalSize dc;
     if (vm.count("inflow")) dc = critical_exit_size_with_error(cal, inflow, speed, d_lo, d_hi);
     if (json) {
-      std::printf("{\n  \"frames\": %zu, \"skipped\": %zu, \"h_range_m\": [%.6g, %.6g],\n", frames,
-                  skipped, h_lo, h_hi);
+      std::printf(
+          "{\n  \"frames\": %zu, \"skipped\": %zu, \"bins_fitted\": %zu, \"h_range_m\": [%.6g, "
+          "%.6g],\n",
+          frames, skipped, cal.bins, h_lo, h_hi);
       std::printf("  \"effusion_over_direct_flux\": %.6g,\n  \"fits\": {\n", closure);
       print_fit(cal.density, true, false);
       print_fit(cal.speed, true, false);
@@ -185,6 +199,13 @@ int cmd_fit_pile(int argc, char** argv) {
         "pile calibration: %zu frames from t = %g s, %zu skipped (fewer than %zu grains in the "
         "exit band); pile height %.2f - %.2f mm\n",
         frames, from, skipped, region.min_band_grains, h_lo * 1e3, h_hi * 1e3);
+    if (cal.bins > 0)
+      std::printf(
+          "laws fitted to the means of %zu bins of h (%.2g mm wide, at least %zu frames each), "
+          "weighted by their standard errors\n",
+          cal.bins, fit_options.bin_width_m * 1e3, fit_options.min_bin_frames);
+    else
+      std::printf("laws fitted to the frames themselves (fewer than 5 bins of h qualify)\n");
     print_fit(cal.density, false, false);
     print_fit(cal.speed, false, false);
     print_fit(cal.spread, false, true);
@@ -200,14 +221,14 @@ int cmd_fit_pile(int argc, char** argv) {
     std::printf(
         "as model parameters: granflow predict critical --speed %g --n-sat %.6g --h-n %.6g --a "
         "%.6g --h-u %.6g --c %.6g --b %.6g --h-r %.6g --h-d %.6g --s %.6g --h-s %.6g "
-        "--sigma-floor %.6g\n",
+        "--sigma-floor %.6g --a-p %.6g --h-p %.6g\n",
         speed, p.n_sat_per_m2, p.h_n_m, p.a, p.h_u_m, p.c, p.b, p.h_r_m, p.h_d_m, p.s, p.h_s_m,
-        p.sigma_floor_m_s);
+        p.sigma_floor_m_s, p.a_p, p.h_p_m);
     if (vm.count("inflow"))
       std::printf(
           "critical exit size d_c = %.3f +- %.3f mm for Q_in = %g grains/s (the laws as measured "
           "at D = %g mm, carried to other D by the model: n and the decays independent of D, the "
-          "floor as sqrt(c g D))\n",
+          "floor and the pile-driven drift as sqrt(g D))\n",
           dc.d_c_m * 1e3, dc.sigma_m * 1e3, inflow, region.exit_width_m * 1e3);
     if (!have_peak)
       std::printf("measured peak: no 2.5 mm bin of h holds 10 frames; no estimate from it\n");

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Exit state against pile height from `granflow fit pile --samples-csv` with the fitted laws.
 
-usage: plot_pile.py SAMPLES.csv OUT.png D_m V_m_s n_sat h_n a h_u c b h_r h_d s h_s sigma_floor
+usage: plot_pile.py SAMPLES.csv OUT.png D_m V_m_s n_sat h_n a h_u c b h_r h_d s h_s sigma_floor a_p h_p
 (the parameters as `granflow fit pile` prints them after "as model parameters").
 """
 import csv
@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 samples, out = sys.argv[1], sys.argv[2]
-D, v, n_sat, h_n, a, h_u, c, b, h_r, h_d, s, h_s, floor = (float(x) for x in sys.argv[3:16])
+D, v, n_sat, h_n, a, h_u, c, b, h_r, h_d, s, h_s, floor, a_p, h_p = (float(x) for x in sys.argv[3:18])
 g = 9.8
 rows = list(csv.DictReader(open(samples)))
 h = [float(r["pile_height_m"]) * 1e3 for r in rows]
@@ -25,7 +25,8 @@ def law_n(x):
 
 
 def law_u(x):
-    return a * v * math.exp(-x / h_u) + math.sqrt(c * g * D) * (1 - b * math.exp(-x / h_r)) * math.exp(-x / h_d)
+    return a * v * math.exp(-x / h_u) + math.sqrt(c * g * D) * (1 - b * math.exp(-x / h_r)) * math.exp(-x / h_d) \
+        + a_p * math.sqrt(g * D) * (x / h_p) * math.exp(1 - x / h_p)
 
 
 def law_s(x):

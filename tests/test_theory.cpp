@@ -274,8 +274,11 @@ PileParameters known_pile() {
 TEST(PileCalibration, ExactSamplesGiveTheLawsBack) {
   const PileParameters p = known_pile();
   const double exit = 0.018, v = 2.42;
-  PileParameters start;  // the defaults, away from the truth
-  const PileCalibration c = calibrate_pile(pile_samples(p, exit, v, 0.0, 1), exit, v, start);
+  PileParameters start;                  // the defaults, away from the truth
+  const PileFitOptions frames{0.0, 10};  // 40 samples, one per height: fit them directly
+  const PileCalibration c =
+      calibrate_pile(pile_samples(p, exit, v, 0.0, 1), exit, v, start, frames);
+  EXPECT_EQ(c.bins, 0u);
   const PileParameters& q = c.parameters;
   for (auto [got, want] : {std::pair{q.n_sat_per_m2, p.n_sat_per_m2},
                            {q.h_n_m, p.h_n_m},
@@ -290,7 +293,8 @@ TEST(PileCalibration, ExactSamplesGiveTheLawsBack) {
   // the form chosen, and its parameters come back too.
   PileParameters slowed = p;
   slowed.h_d_m = 0.03;
-  const PileCalibration cs = calibrate_pile(pile_samples(slowed, exit, v, 0.0, 1), exit, v, start);
+  const PileCalibration cs =
+      calibrate_pile(pile_samples(slowed, exit, v, 0.0, 1), exit, v, start, frames);
   EXPECT_EQ(cs.speed.values.size(), 4u);
   EXPECT_NEAR(cs.parameters.h_d_m / slowed.h_d_m, 1.0, 1e-6);
   EXPECT_NEAR(cs.parameters.a / slowed.a, 1.0, 1e-6);
@@ -302,18 +306,98 @@ TEST(PileCalibration, ExactSamplesGiveTheLawsBack) {
   risen.b = 0.6;
   risen.h_r_m = 8e-3;
   risen.h_d_m = 0.03;
-  const PileCalibration cr = calibrate_pile(pile_samples(risen, exit, v, 0.0, 1), exit, v, start);
+  const PileCalibration cr =
+      calibrate_pile(pile_samples(risen, exit, v, 0.0, 1), exit, v, start, frames);
   EXPECT_EQ(cr.speed.names, (std::vector<std::string>{"u_floor_m_s", "b", "h_r_m", "h_d_m"}));
   EXPECT_NEAR(cr.parameters.b / risen.b, 1.0, 1e-6);
   EXPECT_NEAR(cr.parameters.h_r_m / risen.h_r_m, 1.0, 1e-6);
   EXPECT_NEAR(cr.parameters.h_d_m / risen.h_d_m, 1.0, 1e-6);
   EXPECT_NEAR(cr.parameters.c / risen.c, 1.0, 1e-6);
   // At v = 0 only the floors are determined; the decay parameters keep the given values.
-  const PileCalibration z = calibrate_pile(pile_samples(p, exit, 0.0, 0.0, 1), exit, 0.0, start);
+  const PileCalibration z =
+      calibrate_pile(pile_samples(p, exit, 0.0, 0.0, 1), exit, 0.0, start, frames);
   EXPECT_NEAR(z.parameters.c / p.c, 1.0, 1e-9);
   EXPECT_NEAR(z.parameters.sigma_floor_m_s / p.sigma_floor_m_s, 1.0, 1e-9);
   EXPECT_EQ(z.parameters.h_u_m, start.h_u_m);
   EXPECT_EQ(z.speed.values.size(), 1u);
+}
+
+// The pile-driven drift, the one u law here that rises and then falls, as the engine's exits
+// show (data/results/pile_calibration): exact samples give it back, alone and over a floor.
+TEST(PileCalibration, PileDrivenDriftComesBack) {
+  const double exit = 0.018, v = 3.14;
+  PileParameters p = known_pile();
+  p.a = 0;
+  p.c = 0;
+  p.a_p = 1.7;
+  p.h_p_m = 22e-3;
+  std::vector<PileSample> samples;
+  for (int k = 1; k <= 60; ++k) {
+    const double h = 60e-3 * k / 60.0;
+    const PileState st = pile_state(p, h, exit, v);
+    samples.push_back({h, st.n_per_m2, st.u_m_s, st.sigma_m_s});
+  }
+  const PileFitOptions frames{0.0, 10};
+  const PileCalibration c = calibrate_pile(samples, exit, v, PileParameters{}, frames);
+  EXPECT_EQ(c.speed.names, (std::vector<std::string>{"a_p", "h_p_m"}));
+  EXPECT_NEAR(c.parameters.a_p / p.a_p, 1.0, 1e-7);
+  EXPECT_NEAR(c.parameters.h_p_m / p.h_p_m, 1.0, 1e-7);
+  EXPECT_EQ(c.parameters.c, 0.0);
+  // The model's maximum follows: Q_max of the calibrated laws equals the truth's.
+  EXPECT_NEAR(
+      max_dilute_flux(c.parameters, exit, v).q_max_per_s / max_dilute_flux(p, exit, v).q_max_per_s,
+      1.0, 1e-6);
+  PileParameters floored = p;
+  floored.c = 0.3;
+  for (auto& s : samples) s.u_m_s = pile_state(floored, s.h_m, exit, v).u_m_s;
+  const PileCalibration f = calibrate_pile(samples, exit, v, PileParameters{}, frames);
+  EXPECT_EQ(f.speed.names, (std::vector<std::string>{"a_p", "h_p_m", "u_floor_m_s"}));
+  EXPECT_NEAR(f.parameters.a_p / floored.a_p, 1.0, 1e-6);
+  EXPECT_NEAR(f.parameters.c / floored.c, 1.0, 1e-6);
+  // Every other u form sets the drift absent.
+  const PileCalibration m =
+      calibrate_pile(pile_samples(known_pile(), exit, v, 0.0, 1), exit, v, floored, frames);
+  EXPECT_EQ(m.parameters.a_p, 0.0);
+}
+
+// Binned calibration (the default): frames crowded at a few heights, as a run's steady state
+// crowds them, with independent 10% noise on u. The bin means carry standard errors that are
+// right, so chi^2/dof comes out near 1 and the truth lies within the reported errors; bins with
+// too few frames are left out.
+TEST(PileCalibration, BinMeansWeightedByTheirErrors) {
+  const double exit = 0.018, v = 3.14;
+  PileParameters p = known_pile();
+  p.a = 0;
+  p.c = 0;
+  p.a_p = 1.7;
+  p.h_p_m = 22e-3;
+  gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(r, 5);
+  std::vector<PileSample> samples;
+  for (int k = 0; k < 6000; ++k) {
+    // Two thirds at a steady pile of 45-50 mm, the rest spread over 0-60 mm.
+    const double h = k % 3 ? 45e-3 + 5e-3 * gsl_rng_uniform(r) : 60e-3 * gsl_rng_uniform(r);
+    const PileState st = pile_state(p, h, exit, v);
+    samples.push_back({h, st.n_per_m2 * (1 + 0.05 * gsl_ran_ugaussian(r)),
+                       st.u_m_s * (1 + 0.1 * gsl_ran_ugaussian(r)),
+                       st.sigma_m_s * (1 + 0.05 * gsl_ran_ugaussian(r))});
+  }
+  gsl_rng_free(r);
+  const PileCalibration c = calibrate_pile(samples, exit, v);
+  // 24 bins of 2.5 mm over 0-60 mm, all with at least 10 frames (about 83 each outside the
+  // steady pile).
+  EXPECT_EQ(c.bins, 24u);
+  ASSERT_EQ(c.speed.names, (std::vector<std::string>{"a_p", "h_p_m"}));
+  EXPECT_TRUE(c.speed.weighted);
+  // The bin means average the law over 2.5 mm; its curvature biases them by < 0.2% here.
+  EXPECT_GT(c.speed.chi2_per_dof, 0.4);
+  EXPECT_LT(c.speed.chi2_per_dof, 2.0);
+  EXPECT_NEAR(c.parameters.a_p, p.a_p, 3 * c.speed.errors[0]);
+  EXPECT_NEAR(c.parameters.h_p_m, p.h_p_m, 3 * c.speed.errors[1]);
+  // A bin needs min_bin_frames: at 100, only the two crowded bins (about 2000 frames each) and none
+  // of the spread ones qualify, fewer than 5, and the frames are fitted directly.
+  const PileCalibration crowded = calibrate_pile(samples, exit, v, PileParameters{}, {2.5e-3, 100});
+  EXPECT_EQ(crowded.bins, 0u);
 }
 
 TEST(PileCalibration, PropagatedCriticalSizeErrorMatchesMonteCarlo) {

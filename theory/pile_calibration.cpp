@@ -24,7 +24,8 @@ struct Form {
 
 using Params = const std::vector<double>&;
 
-// Physical ranges: every pile height scale positive, the amplitudes a, s non-negative and the
+// Physical ranges: every pile height scale positive, the amplitudes a, s, a_p and the speed floor
+// non-negative (a negative floor under the drift would send the exit state upwards) and the
 // floor deficit b in [0, 1]. Outside them a form can alias another (the build-up form with
 // h_r < 0 and b < 0 is the arrival-speed memory form), so such fits are not candidates.
 bool physical(const FitResult& r) {
@@ -32,7 +33,7 @@ bool physical(const FitResult& r) {
     const std::string& n = r.names[i];
     const double v = r.values[i];
     if (n.rfind("h_", 0) == 0 && !(v > 0)) return false;
-    if ((n == "a" || n == "s") && !(v >= 0)) return false;
+    if ((n == "a" || n == "s" || n == "a_p" || n == "u_floor_m_s") && !(v >= 0)) return false;
     if (n == "b" && !(v >= 0 && v <= 1)) return false;
   }
   return true;
@@ -44,14 +45,15 @@ std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const Pil
                                               const std::vector<PileSample>& samples) {
   // Start values from the samples where there are any, else from the parameters themselves.
   double n_max = st.n_sat_per_m2 / 1.1, u_min = std::sqrt(std::max(st.c, 0.0) * st.g_m_s2 * exit_m),
-         s_min = st.sigma_floor_m_s;
+         s_min = st.sigma_floor_m_s, u_max = st.a_p * std::sqrt(st.g_m_s2 * exit_m);
   if (!samples.empty()) {
-    n_max = 0;
+    n_max = u_max = 0;
     u_min = s_min = INFINITY;
   }
   for (const PileSample& s : samples) {
     n_max = std::max(n_max, s.n_per_m2);
     u_min = std::min(u_min, s.u_m_s);
+    u_max = std::max(u_max, s.u_m_s);
     s_min = std::min(s_min, s.sigma_m_s);
   }
   u_min = std::max(u_min, 1e-3);
@@ -144,6 +146,69 @@ std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const Pil
                  &PileSample::u_m_s,
                  {st.a, st.h_u_m, u_min, h_d0}});
   }
+  // The forms above have no pile-driven drift; the ones below are that drift alone, over a
+  // constant floor, and over the slowed floor.
+  for (Form& f : u)
+    f.apply = [inner = f.apply](PileParameters& q, Params p) {
+      q.a_p = 0;
+      inner(q, p);
+    };
+  const double scale = std::sqrt(g * exit_m);
+  const double a_p0 = std::max(u_max, 1e-3) / scale;
+  auto hump = [scale](double h, double a_p, double h_p) {
+    return a_p * scale * (h / h_p) * std::exp(1 - h / h_p);
+  };
+  const std::vector<std::vector<double>> hump_starts = {{a_p0, 10e-3}, {a_p0, 40e-3}};
+  auto with = [](std::vector<std::vector<double>> starts, std::vector<double> tail) {
+    for (auto& s : starts) s.insert(s.end(), tail.begin(), tail.end());
+    return starts;
+  };
+  u.push_back({{"u(h) = a_p sqrt(g D) (h/h_p) exp(1 - h/h_p)",
+                {"a_p", "h_p_m"},
+                [hump](double h, Params p) { return hump(h, p[0], p[1]); },
+                {}},
+               [](PileParameters& q, Params p) {
+                 q.a = 0;
+                 q.b = 0;
+                 q.c = 0;
+                 q.h_d_m = INFINITY;
+                 q.a_p = p[0];
+                 q.h_p_m = p[1];
+               },
+               &PileSample::u_m_s,
+               {a_p0, st.h_p_m},
+               hump_starts});
+  u.push_back({{"u(h) = a_p sqrt(g D) (h/h_p) exp(1 - h/h_p) + sqrt(c g D)",
+                {"a_p", "h_p_m", "u_floor_m_s"},
+                [hump](double h, Params p) { return hump(h, p[0], p[1]) + p[2]; },
+                {}},
+               [set_floor](PileParameters& q, Params p) {
+                 q.a = 0;
+                 q.b = 0;
+                 q.h_d_m = INFINITY;
+                 q.a_p = p[0];
+                 q.h_p_m = p[1];
+                 set_floor(q, p[2]);
+               },
+               &PileSample::u_m_s,
+               {0.5 * a_p0, st.h_p_m, 0.5 * u_min},
+               with(hump_starts, {0.5 * u_min})});
+  u.push_back(
+      {{"u(h) = a_p sqrt(g D) (h/h_p) exp(1 - h/h_p) + sqrt(c g D) exp(-h/h_d)",
+        {"a_p", "h_p_m", "u_floor_m_s", "h_d_m"},
+        [hump](double h, Params p) { return hump(h, p[0], p[1]) + p[2] * std::exp(-h / p[3]); },
+        {}},
+       [set_floor](PileParameters& q, Params p) {
+         q.a = 0;
+         q.b = 0;
+         q.a_p = p[0];
+         q.h_p_m = p[1];
+         set_floor(q, p[2]);
+         q.h_d_m = p[3];
+       },
+       &PileSample::u_m_s,
+       {0.5 * a_p0, st.h_p_m, 0.5 * u_min, h_d0},
+       with(hump_starts, {0.5 * u_min, h_d0})});
   auto& sig = laws[2];
   sig.push_back(
       {{"sigma(h) = sigma_floor", {"sigma_floor_m_s"}, [](double, Params p) { return p[0]; }, {}},
@@ -168,10 +233,45 @@ std::vector<std::vector<Form>> exit_law_forms(double exit_m, double v, const Pil
   return laws;
 }
 
+// Bin means of the samples over h (each column with its standard error), the bins with at
+// least min_frames samples.
+struct Binned {
+  std::vector<PileSample> mean, error;
+};
+Binned bin_samples(const std::vector<PileSample>& samples, double width, std::size_t min_frames) {
+  Binned out;
+  if (!(width > 0)) return out;
+  std::vector<std::vector<const PileSample*>> bins;
+  for (const PileSample& s : samples) {
+    const auto b = static_cast<std::size_t>(std::max(s.h_m, 0.0) / width);
+    if (b >= bins.size()) bins.resize(b + 1);
+    bins[b].push_back(&s);
+  }
+  constexpr double PileSample::*columns[] = {&PileSample::h_m, &PileSample::n_per_m2,
+                                             &PileSample::u_m_s, &PileSample::sigma_m_s};
+  for (const auto& bin : bins) {
+    if (bin.size() < std::max<std::size_t>(min_frames, 2)) continue;
+    PileSample m{}, e{};
+    const double count = static_cast<double>(bin.size());
+    for (auto col : columns) {
+      double sum = 0, sum2 = 0;
+      for (const PileSample* s : bin) sum += s->*col;
+      const double mean = sum / count;
+      for (const PileSample* s : bin) sum2 += (s->*col - mean) * (s->*col - mean);
+      m.*col = mean;
+      e.*col = std::sqrt(sum2 / (count - 1) / count);
+    }
+    out.mean.push_back(m);
+    out.error.push_back(e);
+  }
+  return out;
+}
+
 }  // namespace
 
 PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double exit_m,
-                               double arrival_m_s, const PileParameters& start) {
+                               double arrival_m_s, const PileParameters& start,
+                               const PileFitOptions& options) {
   if (!(exit_m > 0)) throw FitRefused("exit size must be positive");
   if (!(arrival_m_s >= 0)) throw FitRefused("arrival speed must be >= 0");
   if (samples.size() < 5)
@@ -191,15 +291,24 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
   out.parameters = start;
   out.exit_m = exit_m;
   out.arrival_m_s = arrival_m_s;
+  const Binned binned = bin_samples(samples, options.bin_width_m, options.min_bin_frames);
+  const bool use_bins = binned.mean.size() >= 5;
+  const std::vector<PileSample>& points = use_bins ? binned.mean : samples;
+  out.bins = use_bins ? binned.mean.size() : 0;
   std::vector<double> h;
-  for (const PileSample& s : samples) h.push_back(s.h_m);
+  for (const PileSample& s : points) h.push_back(s.h_m);
   FitOptions opt;
   opt.leave_one_out = false;
   FitResult* slots[] = {&out.density, &out.speed, &out.spread};
-  const auto laws = exit_law_forms(exit_m, arrival_m_s, start, samples);
+  const auto laws = exit_law_forms(exit_m, arrival_m_s, start, points);
   for (std::size_t k = 0; k < laws.size(); ++k) {
-    std::vector<double> y;
-    for (const PileSample& s : samples) y.push_back(s.*laws[k][0].column);
+    std::vector<double> y, sigma;
+    for (const PileSample& s : points) y.push_back(s.*laws[k][0].column);
+    if (use_bins) {
+      for (const PileSample& e : binned.error) sigma.push_back(e.*laws[k][0].column);
+      // A bin whose frames all agree (synthetic data) has no error to weigh it by.
+      if (*std::min_element(sigma.begin(), sigma.end()) <= 0) sigma.clear();
+    }
     // The form with the lowest AIC among those the samples determine (every parameter larger
     // than its standard error) within physical ranges; the first form is always a candidate.
     int best = -1;
@@ -211,7 +320,9 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
       starts.insert(starts.end(), laws[k][c].more_starts.begin(), laws[k][c].more_starts.end());
       for (const auto& s0 : starts) {
         try {
-          FitResult t = fit(laws[k][c].model, h, y, {}, s0, opt);
+          FitResult t = fit(laws[k][c].model, h, y, sigma, s0, opt);
+          if (t.weighted && t.chi2_per_dof > 1)
+            for (double& e : t.errors) e *= std::sqrt(t.chi2_per_dof);
           if (!fitted || t.chi2 < r.chi2) r = t;
           fitted = true;
         } catch (const FitRefused&) {

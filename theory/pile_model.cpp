@@ -18,6 +18,8 @@ PileState pile_state(const PileParameters& p, double h, double exit_m, double v)
   s.u_m_s = p.a * v * std::exp(-h / p.h_u_m) + std::sqrt(p.c * p.g_m_s2 * exit_m) *
                                                    (1 - p.b * std::exp(-h / p.h_r_m)) *
                                                    std::exp(-h / p.h_d_m);
+  if (p.a_p != 0)
+    s.u_m_s += p.a_p * std::sqrt(p.g_m_s2 * exit_m) * (h / p.h_p_m) * std::exp(1 - h / p.h_p_m);
   s.sigma_m_s = p.s * v * std::exp(-h / p.h_s_m) + p.sigma_floor_m_s;
   return s;
 }

@@ -10,9 +10,16 @@
 // with laws for n, u, sigma against h (own proposal, to be calibrated on coarse-grained fields):
 //     n(h)     = n_sat (1 - exp(-h/h_n))
 //     u(h)     = a v_arr exp(-h/h_u) + sqrt(c g D) (1 - b exp(-h/h_r)) exp(-h/h_d)
+//                + a_p sqrt(g D) (h/h_p) exp(1 - h/h_p)
 //                (arrival speed decays in the pile; a floor from the Beverloo exit speed, which
 //                 a shallow pile has not yet built up (b, h_r; b = 0: no rise) and collisions in
-//                 a deep pile slow over h_d (h_d = infinity: no slowing))
+//                 a deep pile slow over h_d (h_d = infinity: no slowing); and a pile-driven
+//                 drift: at small h the grains at the exit are mostly rebounds off the floor
+//                 beside it, with no net downward speed, a growing pile damps the rebounds and
+//                 drives a downward drift, a deep one slows it by collisions; the one-hump law
+//                 peaks at a_p sqrt(g D) at h = h_p (a_p = 0: none). The sqrt(g D) makes the
+//                 exit speed scale as Beverloo's, so Q_max ~ D^{3/2}: measured on engine runs
+//                 at D = 14, 18 and 24 mm, data/results/pile_calibration/README.md)
 //     sigma(h) = s v_arr exp(-h/h_s) + sigma_floor
 #pragma once
 
@@ -30,6 +37,8 @@ struct PileParameters {
   double h_d_m = INFINITY;  // pile height over which collisions slow the floor (inf: never)
   double b = 0.0;           // deficit of the floor in a shallow pile (0: none)
   double h_r_m = 5e-3;      // pile height over which the floor builds up
+  double a_p = 0.0;         // peak pile-driven exit speed in units of sqrt(g D) (0: none)
+  double h_p_m = 25e-3;     // pile height of that peak (engine runs: 20-25 mm, D = 14-24 mm)
   double s = 0.3;           // fluctuation fraction of the arrival speed
   double h_s_m = 6e-3;
   double sigma_floor_m_s = 0.0;
