@@ -13,6 +13,7 @@
 #include "apps/subcommands.hpp"
 #include "coarsegrain/exit_sampler.hpp"
 #include "theory/pile_calibration.hpp"
+#include "theory/table.hpp"
 
 namespace po = boost::program_options;
 using namespace granflow::theory;
@@ -70,6 +71,9 @@ int cmd_fit_pile(int argc, char** argv) {
       "d-min", po::value<double>(&d_lo)->default_value(d_lo), "d_c search bracket, m")(
       "d-max", po::value<double>(&d_hi)->default_value(d_hi), "d_c search bracket, m")(
       "samples-csv", po::value<std::string>(&samples_csv), "write the per-frame samples")(
+      "samples", po::value<std::vector<std::string>>(),
+      "read per-frame samples written by --samples-csv instead of trajectories (repeatable; "
+      "--from, --band and the region options then do not apply)")(
       "bin-width",
       po::value<double>(&fit_options.bin_width_m)->default_value(fit_options.bin_width_m),
       "fit the laws to bin means of this width in h, m (0: to the frames themselves)")(
@@ -83,9 +87,10 @@ int cmd_fit_pile(int argc, char** argv) {
   pos.add("trajectory", -1);
   po::variables_map vm;
   if (!parse_command_line(argc, argv, opts, pos, vm, "granflow fit pile")) return 2;
-  if (vm.count("help") || !vm.count("trajectory") || !vm.count("exit-width") ||
-      !vm.count("speed")) {
-    std::cout << "usage: granflow fit pile TRAJECTORY... --exit-width D --speed V [--inflow Q]\n\n"
+  if (vm.count("help") || (!vm.count("trajectory") && !vm.count("samples")) ||
+      !vm.count("exit-width") || !vm.count("speed")) {
+    std::cout << "usage: granflow fit pile TRAJECTORY... --exit-width D --speed V [--inflow Q]\n"
+                 "       granflow fit pile --samples S.csv... --exit-width D --speed V ...\n\n"
               << opts;
     return vm.count("help") ? 0 : 2;
   }
@@ -100,7 +105,30 @@ int cmd_fit_pile(int argc, char** argv) {
     std::vector<cg::ExitSample> kept;
     std::size_t frames = 0, skipped = 0;
     cg::Frame f;
-    for (const std::string& path : vm["trajectory"].as<std::vector<std::string>>()) {
+    if (vm.count("samples"))
+      for (const std::string& path : vm["samples"].as<std::vector<std::string>>()) {
+        const Table t = read_csv(path);
+        const auto time = t.column("time_s"), h = t.column("pile_height_m"),
+                   n = t.column("n_per_m2"), u = t.column("u_m_s"), sig = t.column("sigma_m_s"),
+                   flux = t.column("direct_flux_per_s");
+        for (std::size_t r = 0; r < t.rows(); ++r) {
+          if (time[r] < from) continue;
+          ++frames;
+          cg::ExitSample s;
+          s.time_s = time[r];
+          s.pile_height_m = h[r];
+          s.n_per_m2 = n[r];
+          s.u_m_s = u[r];
+          s.sigma_m_s = sig[r];
+          s.direct_flux_per_s = flux[r];
+          kept.push_back(s);
+          samples.push_back({s.pile_height_m, s.n_per_m2, s.u_m_s, s.sigma_m_s});
+        }
+      }
+    const auto trajectories = vm.count("trajectory")
+                                  ? vm["trajectory"].as<std::vector<std::string>>()
+                                  : std::vector<std::string>{};
+    for (const std::string& path : trajectories) {
       auto reader = cg::open_trajectory(path, ro);
       while (reader->next(f)) {
         if (f.time_s < from) continue;
@@ -116,6 +144,7 @@ int cmd_fit_pile(int argc, char** argv) {
     }
     if (!samples_csv.empty()) {
       std::ofstream out(samples_csv);
+      out.precision(10);  // enough for --samples to give the fits back
       out << "time_s,pile_height_m,column_grains,band_grains,n_per_m2,u_m_s,sigma_m_s,"
              "direct_flux_per_s,effusion_flux_per_s\n";
       for (const auto& s : kept)

@@ -245,6 +245,21 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
   EXPECT_NEAR(scalar("critical_exit_from_peak_m"),
               D * std::pow(3000 / scalar("measured_peak_flux_per_s"), 2.0 / 3.0), 1e-9);
   EXPECT_GT(scalar("measured_peak_se_per_s"), 0.0);
+  // The per-frame samples written out and read back give the same calibration.
+  const std::string csv = tmp("pile_samples.csv");
+  ASSERT_EQ(run("fit pile " + dump + " --dt 1e-3 --exit-width 0.04 --band 0.01 --speed 2.42 " +
+                "--samples-csv " + csv)
+                .code,
+            0);
+  const Result again =
+      run("fit pile --samples " + csv + " --exit-width 0.04 --speed 2.42 --inflow 3000 --json");
+  ASSERT_EQ(again.code, 0) << again.output;
+  for (const std::string key : {"n_sat_per_m2", "a", "h_u_m", "u_floor_m_s", "sigma_floor_m_s"}) {
+    const auto k = again.output.find("\"" + key + "\": [");
+    ASSERT_NE(k, std::string::npos) << key << " in " << again.output;
+    EXPECT_NEAR(std::stod(again.output.substr(k + key.size() + 5)) / value(key), 1, 1e-7) << key;
+  }
+  std::filesystem::remove(csv);
   // Missing required options and a bad speed are refused with a non-zero exit.
   EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --speed 2").code, 2);
   EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --exit-width 0.04 --speed -1").code, 2);
