@@ -202,9 +202,9 @@ int cmd_fit_pile(int argc, char** argv) {
     if (vm.count("inflow")) dc = critical_exit_size_with_error(cal, inflow, speed, d_lo, d_hi);
     if (json) {
       std::printf(
-          "{\n  \"frames\": %zu, \"skipped\": %zu, \"bins_fitted\": %zu, \"h_range_m\": [%.6g, "
-          "%.6g],\n",
-          frames, skipped, cal.bins, h_lo, h_hi);
+          "{\n  \"exit_width_m\": %.10g, \"arrival_m_s\": %.10g,\n  \"frames\": %zu, "
+          "\"skipped\": %zu, \"bins_fitted\": %zu, \"h_range_m\": [%.6g, %.6g],\n",
+          region.exit_width_m, speed, frames, skipped, cal.bins, h_lo, h_hi);
       std::printf("  \"effusion_over_direct_flux\": %.6g,\n  \"fits\": {\n", closure);
       print_fit(cal.density, true, false);
       print_fit(cal.speed, true, false);
