@@ -182,13 +182,22 @@ int cmd_fit_pile(int argc, char** argv) {
       bin_count[b] += 1;
     }
     double peak = 0, peak_h = 0, peak_se = 0;
-    for (std::size_t b = 0; b < bin_sum.size(); ++b)
-      if (bin_count[b] >= 10 && bin_sum[b] / bin_count[b] > peak) {
+    std::size_t peak_bin = 0, last_bin = 0;
+    for (std::size_t b = 0; b < bin_sum.size(); ++b) {
+      if (bin_count[b] < 10) continue;
+      last_bin = b;
+      if (bin_sum[b] / bin_count[b] > peak) {
         peak = bin_sum[b] / bin_count[b];
+        peak_bin = b;
         peak_h = (static_cast<double>(b) + 0.5) * kBin;
         const double var = (bin_sum2[b] - bin_count[b] * peak * peak) / (bin_count[b] - 1);
         peak_se = std::sqrt(std::max(var, 0.0) / bin_count[b]);
       }
+    }
+    // Runs whose piles never grew past the maximum (an inflow the source cannot raise above
+    // Q_max) leave the peak at the edge of the sampled heights, and the model's maximum, if
+    // any, in heights no frame saw: neither is then a measurement of Q_max.
+    const bool peak_at_edge = peak > 0 && peak_bin == last_bin;
     // A model-light estimate of d_c: the measured peak carried to other exits as D^(3/2) (a
     // flux n D u with u ~ sqrt(g D) at a fixed exit state, as the floor law and 2D Beverloo
     // scale); the peak's standard error carries over with the exponent 2/3. The largest of the
@@ -200,6 +209,19 @@ int cmd_fit_pile(int argc, char** argv) {
     const FluxMaximum model_max = max_dilute_flux(cal.parameters, region.exit_width_m, speed);
     CriticalSize dc;
     if (vm.count("inflow")) dc = critical_exit_size_with_error(cal, inflow, speed, d_lo, d_hi);
+    const bool model_max_sampled = model_max.h_at_max_m >= h_lo && model_max.h_at_max_m <= h_hi;
+    if (peak_at_edge)
+      std::fprintf(stderr,
+                   "granflow fit pile: warning: the measured flux is largest in the highest "
+                   "sampled bin (h = %.1f mm): the piles did not grow past the maximum, so %.0f "
+                   "grains/s is a lower bound of Q_max\n",
+                   peak_h * 1e3, peak);
+    if (!model_max_sampled)
+      std::fprintf(stderr,
+                   "granflow fit pile: warning: the model's maximum (h = %.1f mm) lies outside "
+                   "the sampled pile heights %.1f - %.1f mm: the samples do not determine it, "
+                   "and d_c from it is not a result\n",
+                   model_max.h_at_max_m * 1e3, h_lo * 1e3, h_hi * 1e3);
     if (json) {
       std::printf(
           "{\n  \"exit_width_m\": %.10g, \"arrival_m_s\": %.10g,\n  \"frames\": %zu, "
@@ -212,8 +234,10 @@ int cmd_fit_pile(int argc, char** argv) {
       std::printf(
           "  },\n  \"c\": %.10g, \"q_max_per_s\": %.10g, \"h_at_max_m\": %.10g, "
           "\"measured_peak_flux_per_s\": %.10g, \"measured_peak_se_per_s\": %.10g, "
-          "\"measured_peak_h_m\": %.10g",
-          p.c, model_max.q_max_per_s, model_max.h_at_max_m, peak, peak_se, peak_h);
+          "\"measured_peak_h_m\": %.10g,\n  \"measured_peak_at_edge\": %s, "
+          "\"model_max_within_samples\": %s",
+          p.c, model_max.q_max_per_s, model_max.h_at_max_m, peak, peak_se, peak_h,
+          peak_at_edge ? "true" : "false", model_max_sampled ? "true" : "false");
       if (vm.count("inflow"))
         std::printf(
             ",\n  \"critical_exit_m\": %.10g, \"critical_exit_sigma_m\": %.10g,\n"

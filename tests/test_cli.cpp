@@ -266,6 +266,30 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
   if (!HasFailure()) std::filesystem::remove(dump);
 }
 
+TEST(Cli, FitPileWarnsWhenPilesNeverPassedTheMaximum) {
+  // Samples whose flux only rises with h (n builds up, u and sigma fixed): the piles never grew
+  // past a maximum. The measured peak is then a lower bound and the model's maximum lies beyond
+  // the sampled heights; both are said, in the text and in the JSON.
+  const std::string csv = tmp("rising.csv");
+  {
+    std::ofstream out(csv);
+    out << "time_s,pile_height_m,n_per_m2,u_m_s,sigma_m_s,direct_flux_per_s\n";
+    for (int k = 0; k < 400; ++k) {
+      const double h = 1e-3 + 19e-3 * (k % 40) / 39.0;
+      const double n = 2e5 * (1 - std::exp(-h / 8e-3)), u = 0.6, sigma = 0.3;
+      out << 0.4 + 0.002 * k << "," << h << "," << n << "," << u << "," << sigma << ","
+          << n * 0.018 * u * (1 + 0.01 * ((k * 7919) % 13 - 6)) << "\n";
+    }
+  }
+  const Result r = run("fit pile --samples " + csv + " --exit-width 0.018 --speed 2.42 --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"measured_peak_at_edge\": true"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"model_max_within_samples\": false"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("is a lower bound of Q_max"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("lies outside the sampled pile heights"), std::string::npos) << r.output;
+  std::filesystem::remove(csv);
+}
+
 TEST(Cli, InflowShortfallIsReported) {
   const std::string out = tmp("crowded.h5");
   const Result r = run("run -q -o " + out +
