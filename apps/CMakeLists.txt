@@ -5,6 +5,8 @@ add_executable(granflow
   cmd_bench.cpp
   cmd_fit.cpp
   cmd_fit_pile.cpp
+  cmd_fit_pile_exits.cpp
+  pile_samples.cpp
   cmd_cg.cpp
   cmd_convergence.cpp
   cmd_check_stability.cpp

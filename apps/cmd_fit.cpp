@@ -119,13 +119,15 @@ int plot_fits(const std::string& png, const std::vector<double>& x, const std::v
 int cmd_fit(int argc, char** argv) {
   // The pile calibration reads a trajectory, not a table: its own options (cmd_fit_pile.cpp).
   if (argc > 1 && std::string(argv[1]) == "pile") return cmd_fit_pile(argc - 1, argv + 1);
+  if (argc > 1 && std::string(argv[1]) == "pile-exits")
+    return cmd_fit_pile_exits(argc - 1, argv + 1);
   po::options_description opts("granflow fit options");
   std::string exit_col, rate_col, sigma_col, form;
   double grain = 0, number_density = 0, density = 0, g = 9.8;
   int dim = 2;
   opts.add_options()("help,h", "this help")(
       "model", po::value<std::string>(),
-      "beverloo | mankoc | janda | hou (pile: see granflow fit pile --help)")(
+      "beverloo | mankoc | janda | hou (pile, pile-exits: see granflow fit pile --help)")(
       "table", po::value<std::string>(), "CSV table with a header row")(
       "dim", po::value<int>(&dim)->default_value(2), "2 (exponent 3/2) or 3 (exponent 5/2)")(
       "grain-diameter", po::value<double>(&grain)->default_value(2e-3), "grain diameter d, m")(
@@ -212,7 +214,7 @@ int cmd_fit(int argc, char** argv) {
     }
     if (model != "beverloo" && model != "mankoc" && model != "janda") {
       std::cerr << "granflow fit: unknown model '" << model
-                << "'; allowed: beverloo|mankoc|janda|hou|pile\n";
+                << "'; allowed: beverloo|mankoc|janda|hou|pile|pile-exits\n";
       return 2;
     }
     if ((number_density > 0) == (density > 0)) {

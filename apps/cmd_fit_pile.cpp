@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "apps/app_util.hpp"
+#include "apps/pile_samples.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/exit_sampler.hpp"
 #include "theory/pile_calibration.hpp"
@@ -101,47 +102,14 @@ int cmd_fit_pile(int argc, char** argv) {
   const bool json = vm.count("json");
   ro.dimension = 2;  // the exit sampling is 2D; a 2D LAMMPS dump still carries z columns
   try {
-    std::vector<PileSample> samples;
-    std::vector<cg::ExitSample> kept;
-    std::size_t frames = 0, skipped = 0;
-    cg::Frame f;
-    if (vm.count("samples"))
-      for (const std::string& path : vm["samples"].as<std::vector<std::string>>()) {
-        const Table t = read_csv(path);
-        const auto time = t.column("time_s"), h = t.column("pile_height_m"),
-                   n = t.column("n_per_m2"), u = t.column("u_m_s"), sig = t.column("sigma_m_s"),
-                   flux = t.column("direct_flux_per_s");
-        for (std::size_t r = 0; r < t.rows(); ++r) {
-          if (time[r] < from) continue;
-          ++frames;
-          cg::ExitSample s;
-          s.time_s = time[r];
-          s.pile_height_m = h[r];
-          s.n_per_m2 = n[r];
-          s.u_m_s = u[r];
-          s.sigma_m_s = sig[r];
-          s.direct_flux_per_s = flux[r];
-          kept.push_back(s);
-          samples.push_back({s.pile_height_m, s.n_per_m2, s.u_m_s, s.sigma_m_s});
-        }
-      }
-    const auto trajectories = vm.count("trajectory")
-                                  ? vm["trajectory"].as<std::vector<std::string>>()
-                                  : std::vector<std::string>{};
-    for (const std::string& path : trajectories) {
-      auto reader = cg::open_trajectory(path, ro);
-      while (reader->next(f)) {
-        if (f.time_s < from) continue;
-        ++frames;
-        const auto s = cg::sample_exit(f, region);
-        if (!s) {
-          ++skipped;
-          continue;
-        }
-        kept.push_back(*s);
-        samples.push_back({s->pile_height_m, s->n_per_m2, s->u_m_s, s->sigma_m_s});
-      }
-    }
+    PileSampleSet set;
+    for (const char* key : {"samples", "trajectory"})
+      if (vm.count(key))
+        for (const std::string& path : vm[key].as<std::vector<std::string>>())
+          add_pile_samples(path, std::string(key) == "samples", region, ro, from, set);
+    const std::vector<PileSample>& samples = set.samples;
+    const std::vector<cg::ExitSample>& kept = set.kept;
+    const std::size_t frames = set.frames, skipped = set.skipped;
     if (!samples_csv.empty()) {
       std::ofstream out(samples_csv);
       out.precision(10);  // enough for --samples to give the fits back
@@ -292,6 +260,9 @@ int cmd_fit_pile(int argc, char** argv) {
           d_peak * 1e3, d_peak_se * 1e3);
     return 0;
   } catch (const cg::TrajectoryError& e) {
+    std::cerr << "granflow fit pile: " << e.what() << "\n";
+    return 2;
+  } catch (const TableError& e) {
     std::cerr << "granflow fit pile: " << e.what() << "\n";
     return 2;
   } catch (const FitRefused& e) {

@@ -290,6 +290,48 @@ TEST(Cli, FitPileWarnsWhenPilesNeverPassedTheMaximum) {
   std::filesystem::remove(csv);
 }
 
+TEST(Cli, FitPileExitsInterpolatesBetweenCalibratedExits) {
+  // Samples of the hump law at 14 and 18 mm with every speed scaled as sqrt(g D): the model's
+  // Q_max then grows exactly as D^{3/2}, and d_c is where that power law meets Q_in.
+  auto write = [](const std::string& path, double D) {
+    std::ofstream out(path);
+    out.precision(12);
+    out << "time_s,pile_height_m,n_per_m2,u_m_s,sigma_m_s,direct_flux_per_s\n";
+    for (int k = 1; k <= 60; ++k) {
+      const double h = 1e-3 * k, n = 2.2e5 * (1 - std::exp(-h / 14e-3));
+      const double u = 1.7 * std::sqrt(9.8 * D) * (h / 22e-3) * std::exp(1 - h / 22e-3);
+      const double sigma = 0.2 * std::sqrt(D / 0.018);
+      out << 0.4 + 0.002 * k << "," << h << "," << n << "," << u << "," << sigma << "," << n * D * u
+          << "\n";
+    }
+  };
+  const std::string a = tmp("exit14.csv"), b = tmp("exit18.csv");
+  write(a, 0.014);
+  write(b, 0.018);
+  const std::string common = " --speed 3.14 --bin-width 0 --json";
+  const Result r =
+      run("fit pile-exits --inflow 2000 --exit 0.018:" + b + " --exit 0.014:" + a + common);
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto scalar = [&](const std::string& key) {
+    const auto k = r.output.find("\"" + key + "\": ");
+    EXPECT_NE(k, std::string::npos) << key << " in " << r.output;
+    return k == std::string::npos ? NAN : std::stod(r.output.substr(k + key.size() + 4));
+  };
+  EXPECT_NEAR(scalar("alpha"), 1.5, 1e-6);
+  const double q14 = scalar("q_max_per_s");  // the first exit listed is the smallest
+  EXPECT_NEAR(scalar("critical_exit_m"), 0.014 * std::pow(2000 / q14, 2.0 / 3.0), 1e-9);
+  // Bad input: a malformed --exit names itself; one exit is refused.
+  const Result bad =
+      run("fit pile-exits --inflow 2000 --exit 18mm:" + a + " --exit 0.014:" + a + common);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("--exit '18mm:"), std::string::npos) << bad.output;
+  const Result one = run("fit pile-exits --inflow 2000 --exit 0.014:" + a + common);
+  EXPECT_EQ(one.code, 4);
+  EXPECT_NE(one.output.find("two exits or more"), std::string::npos) << one.output;
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
 TEST(Cli, InflowShortfallIsReported) {
   const std::string out = tmp("crowded.h5");
   const Result r = run("run -q -o " + out +

@@ -13,6 +13,7 @@
 #include "theory/expression.hpp"
 #include "theory/hou_scaling.hpp"
 #include "theory/pile_calibration.hpp"
+#include "theory/pile_exits.hpp"
 #include "theory/pile_model.hpp"
 #include "theory/table.hpp"
 
@@ -481,4 +482,106 @@ TEST(Table, ErrorsNameRowAndColumn) {
   }
   EXPECT_THROW(parse_csv("D_m,Q\n0.01,nan\n"), TableError);
   EXPECT_THROW(parse_csv("D_m,Q\n0.01\n"), TableError);
+}
+
+namespace {
+// Exact samples of the hump law at one exit over h = 1-60 mm, the spread floor scaled as
+// sqrt(g D) with the speeds, so the model's Q_max grows exactly as D^{3/2} across exits.
+PileCalibration hump_calibration(double exit, double v) {
+  PileParameters p;
+  p.n_sat_per_m2 = 2.2e5;
+  p.h_n_m = 14e-3;
+  p.a = 0;
+  p.c = 0;
+  p.a_p = 1.7;
+  p.h_p_m = 22e-3;
+  p.s = 0;
+  p.sigma_floor_m_s = 0.2 * std::sqrt(exit / 0.018);
+  std::vector<PileSample> samples;
+  for (int k = 1; k <= 60; ++k) {
+    const double h = 1e-3 * k;
+    const PileState st = pile_state(p, h, exit, v);
+    samples.push_back({h, st.n_per_m2, st.u_m_s, st.sigma_m_s});
+  }
+  return calibrate_pile(samples, exit, v, PileParameters{}, PileFitOptions{0.0, 10});
+}
+}  // namespace
+
+TEST(PileExits, PowerLawMaximaInterpolateExactly) {
+  const double v = 3.14;
+  const std::vector<PileCalibration> cals = {hump_calibration(0.024, v), hump_calibration(0.014, v),
+                                             hump_calibration(0.018, v)};
+  const double q14 = max_dilute_flux(cals[1].parameters, 0.014, v).q_max_per_s;
+  const double inflow = 1.3 * q14;  // between the 14 and 18 mm maxima
+  const CriticalFromExits c = critical_exit_size_from_exits(cals, inflow);
+  ASSERT_EQ(c.exits.size(), 3u);
+  EXPECT_EQ(c.exits[0].exit_m, 0.014);  // sorted by exit
+  EXPECT_EQ(c.lower, 0u);
+  EXPECT_FALSE(c.extrapolated);
+  EXPECT_NEAR(c.alpha, 1.5, 1e-6);
+  EXPECT_NEAR(c.d_c_m / (0.014 * std::pow(1.3, 2.0 / 3.0)), 1.0, 1e-6);
+  // Exact samples: no error to propagate.
+  EXPECT_LT(c.sigma_m, 1e-6 * c.d_c_m);
+  // Above every maximum: the two largest exits, extrapolated.
+  const CriticalFromExits high = critical_exit_size_from_exits(cals, 10 * q14);
+  EXPECT_TRUE(high.extrapolated);
+  EXPECT_EQ(high.lower, 1u);
+  EXPECT_NEAR(high.d_c_m / (0.014 * std::pow(10.0, 2.0 / 3.0)), 1.0, 1e-6);
+}
+
+TEST(PileExits, ErrorFromTheMaximaMatchesMonteCarlo) {
+  // Noisy samples at two exits: the reported sigma(d_c), propagated from each exit's Q_max
+  // error, against the spread of the power-law crossing over 20000 Gaussian draws of the two
+  // maxima (an independent calculation of the same interpolation). Within 5%.
+  const double v = 3.14;
+  std::vector<PileCalibration> cals;
+  gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(r, 3);
+  for (double exit : {0.014, 0.018}) {
+    PileCalibration exact = hump_calibration(exit, v);
+    std::vector<PileSample> samples;
+    for (int k = 0; k < 600; ++k) {
+      const double h = 1e-3 + 59e-3 * gsl_rng_uniform(r);
+      const PileState st = pile_state(exact.parameters, h, exit, v);
+      samples.push_back({h, st.n_per_m2 * (1 + 0.05 * gsl_ran_ugaussian(r)),
+                         st.u_m_s * (1 + 0.1 * gsl_ran_ugaussian(r)),
+                         st.sigma_m_s * (1 + 0.05 * gsl_ran_ugaussian(r))});
+    }
+    cals.push_back(calibrate_pile(samples, exit, v));
+  }
+  const double inflow = 0.5 * (max_dilute_flux(cals[0].parameters, 0.014, v).q_max_per_s +
+                               max_dilute_flux(cals[1].parameters, 0.018, v).q_max_per_s);
+  const CriticalFromExits c = critical_exit_size_from_exits(cals, inflow);
+  ASSERT_GT(c.exits[0].sigma_per_s, 0.0);
+  double sum = 0, sum2 = 0;
+  const int draws = 20000;
+  for (int k = 0; k < draws; ++k) {
+    const double qa = c.exits[0].q_max_per_s + c.exits[0].sigma_per_s * gsl_ran_ugaussian(r);
+    const double qb = c.exits[1].q_max_per_s + c.exits[1].sigma_per_s * gsl_ran_ugaussian(r);
+    const double alpha = std::log(qb / qa) / std::log(0.018 / 0.014);
+    const double d = 0.014 * std::pow(inflow / qa, 1 / alpha);
+    sum += d;
+    sum2 += d * d;
+  }
+  gsl_rng_free(r);
+  const double mean = sum / draws, sd = std::sqrt(sum2 / draws - mean * mean);
+  EXPECT_NEAR(c.sigma_m / sd, 1.0, 0.05) << "linear " << c.sigma_m << " m, MC " << sd << " m";
+}
+
+TEST(PileExits, RefusesWhatItCannotCompare) {
+  const double v = 3.14;
+  const PileCalibration a = hump_calibration(0.014, v), b = hump_calibration(0.018, v);
+  EXPECT_THROW(critical_exit_size_from_exits({a}, 1000), FitRefused);
+  EXPECT_THROW(critical_exit_size_from_exits({a, a}, 1000), FitRefused);
+  EXPECT_THROW(critical_exit_size_from_exits({a, hump_calibration(0.018, 4.68)}, 1000), FitRefused);
+  // A calibration whose samples stop below the maximum (the piles never passed it).
+  PileCalibration short_piles = b;
+  short_piles.h_max_m = 10e-3;
+  try {
+    critical_exit_size_from_exits({a, short_piles}, 1000);
+    FAIL();
+  } catch (const FitRefused& e) {
+    EXPECT_NE(std::string(e.what()).find("never passed the maximum"), std::string::npos)
+        << e.what();
+  }
 }

@@ -5,6 +5,7 @@ add_library(granflow_theory
   hou_scaling.cpp
   pile_model.cpp
   pile_calibration.cpp
+  pile_exits.cpp
   expression.cpp
 )
 target_include_directories(granflow_theory PUBLIC ${PROJECT_SOURCE_DIR})

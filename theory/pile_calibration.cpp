@@ -291,6 +291,8 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
   out.parameters = start;
   out.exit_m = exit_m;
   out.arrival_m_s = arrival_m_s;
+  out.h_min_m = h_lo;
+  out.h_max_m = h_hi;
   const Binned binned = bin_samples(samples, options.bin_width_m, options.min_bin_frames);
   const bool use_bins = binned.mean.size() >= 5;
   const std::vector<PileSample>& points = use_bins ? binned.mean : samples;
@@ -346,10 +348,8 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
   return out;
 }
 
-CriticalSize critical_exit_size_with_error(const PileCalibration& cal, double inflow_per_s,
-                                           double arrival_m_s, double d_lo_m, double d_hi_m) {
-  CriticalSize out;
-  out.d_c_m = critical_exit_size(cal.parameters, inflow_per_s, arrival_m_s, d_lo_m, d_hi_m);
+double propagated_sigma(const PileCalibration& cal,
+                        const std::function<double(const PileParameters&)>& quantity) {
   // The forms as calibrated (at the calibration's exit and speed), to re-apply perturbed values.
   const auto laws = exit_law_forms(cal.exit_m, cal.arrival_m_s, cal.parameters, {});
   const FitResult* fits[] = {&cal.density, &cal.speed, &cal.spread};
@@ -362,20 +362,29 @@ CriticalSize critical_exit_size_with_error(const PileCalibration& cal, double in
     for (std::size_t i = 0; i < np; ++i) {
       const double step = 1e-3 * std::max(std::abs(f.values[i]), f.errors[i]);
       if (!(step > 0)) continue;
-      auto d_c_with = [&](double delta) {
+      auto with = [&](double delta) {
         PileParameters p = cal.parameters;
         std::vector<double> v = f.values;
         v[i] += delta;
         form.apply(p, v);
-        return critical_exit_size(p, inflow_per_s, arrival_m_s, d_lo_m, d_hi_m);
+        return quantity(p);
       };
-      grad[i] = (d_c_with(step) - d_c_with(-step)) / (2 * step);
+      grad[i] = (with(step) - with(-step)) / (2 * step);
     }
     for (std::size_t i = 0; i < np; ++i)
       for (std::size_t j = 0; j < np; ++j)
         var += grad[i] * grad[j] * f.correlation[i][j] * f.errors[i] * f.errors[j];
   }
-  out.sigma_m = std::sqrt(std::max(var, 0.0));
+  return std::sqrt(std::max(var, 0.0));
+}
+
+CriticalSize critical_exit_size_with_error(const PileCalibration& cal, double inflow_per_s,
+                                           double arrival_m_s, double d_lo_m, double d_hi_m) {
+  CriticalSize out;
+  out.d_c_m = critical_exit_size(cal.parameters, inflow_per_s, arrival_m_s, d_lo_m, d_hi_m);
+  out.sigma_m = propagated_sigma(cal, [&](const PileParameters& p) {
+    return critical_exit_size(p, inflow_per_s, arrival_m_s, d_lo_m, d_hi_m);
+  });
   return out;
 }
 

@@ -17,6 +17,7 @@
 // value. At v = 0 the arrival-speed terms vanish and are never offered.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "theory/fit.hpp"
@@ -45,6 +46,7 @@ struct PileFitOptions {
 struct PileCalibration {
   PileParameters parameters;
   double exit_m = 0, arrival_m_s = 0;  // where the samples were taken
+  double h_min_m = 0, h_max_m = 0;     // the pile heights they span
   // The form chosen for each law (index into the candidates, pile_calibration.cpp).
   int form[3] = {0, 0, 0};
   FitResult density, speed, spread;  // n(h), u(h), sigma(h)
@@ -64,8 +66,13 @@ struct CriticalSize {
   double d_c_m = 0;
   double sigma_m = 0;  // one standard error, linear propagation of the fit covariances
 };
-// d_c from the calibrated laws, with sigma^2 = J C J^T: J the central-difference gradient of d_c
-// in the fitted parameters, C block-diagonal over the three independent fits.
+// One standard error of any quantity computed from the calibrated parameters: sigma^2 = J C J^T,
+// J the central-difference gradient of the quantity in the fitted parameters, C block-diagonal
+// over the three independent fits.
+double propagated_sigma(const PileCalibration& cal,
+                        const std::function<double(const PileParameters&)>& quantity);
+
+// d_c from the calibrated laws, with its propagated_sigma.
 CriticalSize critical_exit_size_with_error(const PileCalibration& cal, double inflow_per_s,
                                            double arrival_m_s, double d_lo_m, double d_hi_m);
 
