@@ -16,3 +16,4 @@ target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})
 # `granflow cg --maps` runs the map script found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY_DIR}/plot_maps.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_fit.py ${CMAKE_CURRENT_BINARY_DIR}/plot_fit.py COPYONLY)
+configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_pile.py ${CMAKE_CURRENT_BINARY_DIR}/plot_pile.py COPYONLY)

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "apps/app_util.hpp"
 #include "apps/pile_samples.hpp"
@@ -48,7 +49,7 @@ int cmd_fit_pile(int argc, char** argv) {
   cg::ExitRegion region;
   cg::ReaderOptions ro;
   double speed = -1, from = 0, inflow = 0, d_lo = 2.5e-3, d_hi = 0.059;
-  std::string samples_csv;
+  std::string samples_csv, plot_png;
   PileFitOptions fit_options;
   opts.add_options()("help,h", "this help")("trajectory", po::value<std::vector<std::string>>(),
                                             "granflow H5MD files or LAMMPS dumps (runs at "
@@ -72,6 +73,8 @@ int cmd_fit_pile(int argc, char** argv) {
       "d-min", po::value<double>(&d_lo)->default_value(d_lo), "d_c search bracket, m")(
       "d-max", po::value<double>(&d_hi)->default_value(d_hi), "d_c search bracket, m")(
       "samples-csv", po::value<std::string>(&samples_csv), "write the per-frame samples")(
+      "plot", po::value<std::string>(&plot_png),
+      "PNG of n, u, sigma and the flux against h with the fitted laws (scripts/plot_pile.py)")(
       "samples", po::value<std::vector<std::string>>(),
       "read per-frame samples written by --samples-csv instead of trajectories (repeatable; "
       "--from, --band and the region options then do not apply)")(
@@ -110,8 +113,8 @@ int cmd_fit_pile(int argc, char** argv) {
     const std::vector<PileSample>& samples = set.samples;
     const std::vector<cg::ExitSample>& kept = set.kept;
     const std::size_t frames = set.frames, skipped = set.skipped;
-    if (!samples_csv.empty()) {
-      std::ofstream out(samples_csv);
+    auto write_samples = [&](const std::string& path) {
+      std::ofstream out(path);
       out.precision(10);  // enough for --samples to give the fits back
       out << "time_s,pile_height_m,column_grains,band_grains,n_per_m2,u_m_s,sigma_m_s,"
              "direct_flux_per_s,effusion_flux_per_s\n";
@@ -120,10 +123,27 @@ int cmd_fit_pile(int argc, char** argv) {
             << "," << s.n_per_m2 << "," << s.u_m_s << "," << s.sigma_m_s << ","
             << s.direct_flux_per_s << ","
             << effusion_flux(s.n_per_m2, region.exit_width_m, s.u_m_s, s.sigma_m_s) << "\n";
-      if (!out) throw std::runtime_error("cannot write " + samples_csv);
-    }
+      if (!out) throw std::runtime_error("cannot write " + path);
+    };
+    if (!samples_csv.empty()) write_samples(samples_csv);
     const PileCalibration cal =
         calibrate_pile(samples, region.exit_width_m, speed, PileParameters{}, fit_options);
+    int plot_rc = 0;
+    if (!plot_png.empty()) {
+      const std::string csv = samples_csv.empty() ? plot_png + ".samples.csv" : samples_csv;
+      if (samples_csv.empty()) write_samples(csv);
+      const PileParameters& q = cal.parameters;
+      std::ostringstream args;
+      args.precision(10);
+      args << "'" << csv << "' '" << plot_png << "'";
+      for (double x : {region.exit_width_m, speed, q.n_sat_per_m2, q.h_n_m, q.a, q.h_u_m, q.c, q.b,
+                       q.h_r_m, q.h_d_m, q.s, q.h_s_m, q.sigma_floor_m_s, q.a_p, q.h_p_m})
+        args << " " << x;
+      plot_rc = run_script_beside_executable("plot_pile.py", args.str() + " >/dev/null");
+      if (samples_csv.empty()) std::remove(csv.c_str());
+      if (plot_rc != 0)
+        std::cerr << "granflow fit pile: the plot was not written (plot_pile.py failed)\n";
+    }
     // The effusion closure, frame by frame: flux predicted from the frame's (n, u, sigma) over
     // the measured downward flux, summed over frames (a ratio of totals, robust to empty frames).
     double predicted = 0, measured = 0, h_lo = INFINITY, h_hi = 0;
@@ -214,7 +234,7 @@ int cmd_fit_pile(int argc, char** argv) {
             dc.d_c_m, dc.sigma_m, have_peak ? d_peak : -1.0,
             have_peak ? d_peak_se : -1.0);  // -1: no estimate
       std::printf("\n}\n");
-      return 0;
+      return plot_rc != 0 ? 1 : 0;
     }
     std::printf(
         "pile calibration: %zu frames from t = %g s, %zu skipped (fewer than %zu grains in the "
@@ -258,7 +278,7 @@ int cmd_fit_pile(int argc, char** argv) {
           "from the measured peak alone, carried as D^(3/2): d_c = %.2f +- %.2f mm (biased low by "
           "about the peak's standard error)\n",
           d_peak * 1e3, d_peak_se * 1e3);
-    return 0;
+    return plot_rc != 0 ? 1 : 0;
   } catch (const cg::TrajectoryError& e) {
     std::cerr << "granflow fit pile: " << e.what() << "\n";
     return 2;
@@ -271,6 +291,9 @@ int cmd_fit_pile(int argc, char** argv) {
   } catch (const std::domain_error& e) {
     std::cerr << "granflow fit pile: " << e.what() << "\n";
     return 4;
+  } catch (const std::runtime_error& e) {  // a file that cannot be written
+    std::cerr << "granflow fit pile: " << e.what() << "\n";
+    return 2;
   }
 }
 
