@@ -261,6 +261,11 @@ int cmd_bench(int argc, char** argv) {
       if (tn.particle_steps_per_s > all.particle_steps_per_s) all = tn;
     }
     report(name, b.particles().size(), one, all, threads);
+    // What the timed state is: the cost per grain follows its contacts and listed pairs.
+    const ContactStats c = a.contact_stats();
+    std::printf("%-22s at the end: %.2f contacts per grain (pairs and walls), %.2f listed pairs\n",
+                "", c.mean_contacts_per_particle,
+                static_cast<double>(a.listed_pairs()) / static_cast<double>(a.particles().size()));
   };
   if (which == "all" || which == "dense")
     measure([&] { return dense_packing(paper); }, "dense packing");

@@ -264,6 +264,10 @@ class Simulation {
     return out;
   }
 
+  std::size_t listed_pairs() const {
+    return nl_.first.size();
+  }
+
   std::size_t neighbour_builds() const {
     return nl_.builds();
   }
