@@ -66,6 +66,10 @@ class ForceBlocks {
     for (std::uint32_t b = 0; b < nb; ++b)
       for (std::uint32_t k = lo_[b]; k < lo_[b] + slice_size(b); ++k)
         cover_[fill[k]++] = offset_[b] + (k - lo_[b]);
+    // How far the slices of the blocks before each block reach.
+    reach_before_.assign(nb + 1, 0);
+    for (std::uint32_t b = 0; b < nb; ++b)
+      reach_before_[b + 1] = std::max(reach_before_[b], lo_[b] + slice_size(b));
     // Until a force pass has counted the contacts, every listed pair counts as one.
     touching_.assign(nb, 0);
     for (std::uint32_t b = 0; b < nb; ++b)
@@ -116,6 +120,10 @@ class ForceBlocks {
   }
 
   std::uint32_t blocks() const { return static_cast<std::uint32_t>(lo_.size()); }
+  // One past the last particle that a slice of a block before b covers (0 for b = 0). Pairs
+  // run forward (j > i), so a particle at or beyond this in block b or later is read and
+  // written by blocks b... only: once those are done, its force is complete.
+  std::uint32_t reach_before(std::uint32_t b) const { return reach_before_[b]; }
   std::uint32_t rows_begin(std::uint32_t b) const { return lo_[b]; }
   std::uint32_t rows_end(std::uint32_t b) const { return std::min(particles(), lo_[b] + rows_); }
   // Particles the partition was built for.
@@ -137,7 +145,7 @@ class ForceBlocks {
 
  private:
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
-  std::vector<std::uint32_t> touching_, split_;
+  std::vector<std::uint32_t> touching_, split_, reach_before_;
   std::uint32_t rows_ = kMinRowsPerBlock;
 };
 

@@ -147,8 +147,7 @@ class Simulation {
             predict_velocities(h);
           }
         }
-        block_forces();
-        sum_kick_drift(h, dt, s + 1 < steps, my_slot);
+        forces_kick_drift(h, dt, s + 1 < steps, my_slot);
 #pragma omp barrier
       }
     }
@@ -488,7 +487,35 @@ class Simulation {
   // cost more in cache-line transfers than it gained in balance).
   void block_forces() {
     const auto [b0, b1] = my_blocks();
+    for (std::uint32_t b = b0; b < b1; ++b) block_force(b);
+      // The per-particle sums read other threads' slices.
+#pragma omp barrier
+  }
+
+  // The velocity-Verlet step's force pass and per-particle pass fused by block: a particle is
+  // integrated as soon as the blocks that reach it are done, while its slice and state are
+  // still in cache. This thread's particles that a slice of another thread's block reaches (the
+  // first few of its run, ForceBlocks::reach_before) are read by that thread's pair loop and
+  // wait for the barrier. Same operations in the same order as the two passes: same results.
+  void forces_kick_drift(double h, double dt, bool and_drift, double& my_max_disp2) {
+    const auto [b0, b1] = my_blocks();
+    const std::uint32_t shared_end = b0 < b1 ? blocks_.reach_before(b0) : 0;
+    double m = 0.0;
     for (std::uint32_t b = b0; b < b1; ++b) {
+      block_force(b);
+      const std::uint32_t r0 = std::max(blocks_.rows_begin(b), shared_end);
+      if (r0 < blocks_.rows_end(b)) kick_drift_rows(r0, blocks_.rows_end(b), h, dt, and_drift, m);
+    }
+#pragma omp barrier
+    for (std::uint32_t b = b0; b < b1 && blocks_.rows_begin(b) < shared_end; ++b)
+      kick_drift_rows(blocks_.rows_begin(b), std::min(blocks_.rows_end(b), shared_end), h, dt,
+                      and_drift, m);
+    my_max_disp2 = m;
+  }
+
+  // Block b's pairs and its rows' walls into its buffer slice, counting its contacts.
+  void block_force(std::uint32_t b) {
+    {
       std::uint32_t touching = 0;
       Accumulator* const slice = accumulator_.data() + blocks_.offset(b);
       const std::uint32_t lo = blocks_.first_particle(b);
@@ -527,8 +554,6 @@ class Simulation {
       }
       blocks_.set_touching(b, touching);
     }
-    // The per-particle sums read other threads' slices.
-#pragma omp barrier
   }
 
   // What both integrators need before their parallel region: whether the lists are stale, whether
@@ -719,13 +744,21 @@ class Simulation {
   // Per particle: gravity plus its slices in block order, the half kick with the new force
   // (h = 0 only sets the forces), then, with `and_drift`, the next step's half kick and drift.
   void sum_kick_drift(double h, double dt, bool and_drift, double& my_max_disp2) {
+    double m = 0.0;
+    const auto [b0, b1] = my_blocks();
+    for (std::uint32_t b = b0; b < b1; ++b)
+      kick_drift_rows(blocks_.rows_begin(b), blocks_.rows_end(b), h, dt, and_drift, m);
+    my_max_disp2 = m;
+  }
+  // Particles [r0, r1): their sums, kick and, with `and_drift`, the next half kick and drift;
+  // the largest squared displacement since the last build into m.
+  void kick_drift_rows(std::uint32_t r0, std::uint32_t r1, double h, double dt, bool and_drift,
+                       double& m) {
     const Vec<D> g = cfg_.gravity_m_s2;
     const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
     const Vec<D>* ref = nl_.reference_positions().data();
-    double m = 0.0;
-    const auto [b0, b1] = my_blocks();
-    for (std::uint32_t b = b0; b < b1; ++b) {
-      for (std::size_t i = blocks_.rows_begin(b); i < blocks_.rows_end(b); ++i) {
+    {
+      for (std::size_t i = r0; i < r1; ++i) {
         const Vec<D> f = total_force(i, g);
         const Spin<D> t = total_torque(i);
         p_.f[i] = f;
@@ -744,7 +777,6 @@ class Simulation {
         }
       }
     }
-    my_max_disp2 = m;
   }
 
   Normal normal_;

@@ -160,6 +160,20 @@ TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
         sum += buffer[blocks.cover(c)];
       ASSERT_EQ(sum, direct[k]) << "particle " << k << ", seed " << seed;
     }
+    // The fused step integrates a particle once the blocks up to its own are done, and defers
+    // those below reach_before(b0) of a thread's first block b0. That needs: no pair of a block
+    // at or after b reads a particle before block b, and every particle a block before b reaches
+    // lies below reach_before(b).
+    for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
+      std::uint32_t reach = 0;
+      for (std::uint32_t e = 0; e < b; ++e)
+        for (auto q = blocks.row_begin(blocks.rows_begin(e));
+             q < blocks.row_begin(blocks.rows_end(e)); ++q)
+          reach = std::max(reach, nl.second[q] + 1);
+      EXPECT_GE(blocks.reach_before(b), reach) << "block " << b << ", seed " << seed;
+      for (auto q = blocks.row_begin(blocks.rows_begin(b)); q < nl.first.size(); ++q)
+        ASSERT_GE(nl.second[q], blocks.rows_begin(b)) << "a later pair reads an earlier block";
+    }
   }
 }
 
