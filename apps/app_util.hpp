@@ -3,6 +3,7 @@
 
 #include <boost/program_options.hpp>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 namespace granflow::app {
@@ -21,6 +22,14 @@ inline bool parse_command_line(int argc, char** argv,
     return false;
   }
   return true;
+}
+
+// A double option with its default, shown in --help as "0.03" rather than the 17 digits of
+// 0.029999999999999999 (the value itself is kept exactly).
+inline boost::program_options::typed_value<double>* with_default(double* target, double value) {
+  std::ostringstream shown;
+  shown << value;
+  return boost::program_options::value<double>(target)->default_value(value, shown.str());
 }
 
 // Runs a Python script that sits beside this executable (apps/CMakeLists.txt copies the

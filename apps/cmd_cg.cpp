@@ -46,7 +46,7 @@ int cmd_cg(int argc, char** argv) {
   opts.add_options()("help,h", "this help")("input", po::value<std::string>(), "trajectory file")(
       "kernel", po::value<std::string>(&kernel)->default_value("gaussian"),
       "gaussian | lucy | bin")(
-      "width", po::value<double>(&width)->default_value(1e-3),
+      "width", with_default(&width, 1e-3),
       "kernel width, m: Gaussian standard deviation (cut at 3 w) or Lucy/bin cutoff radius")(
       "spacing", po::value<std::string>(&spacing_s)->default_value("0.001"),
       "grid spacing per axis, m (one value or dx,dy[,dz])")(

@@ -26,7 +26,7 @@ int cmd_check_stability(int argc, char** argv) {
   opts.add_options()("help,h", "this help")("scene", po::value<std::string>(), "scene file")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "override a key: section.key=value")(
-      "tolerance", po::value<double>(&tolerance)->default_value(5e-3),
+      "tolerance", with_default(&tolerance, 5e-3),
       "largest accepted restitution error against the ODE reference");
   po::positional_options_description pos;
   pos.add("scene", 1);

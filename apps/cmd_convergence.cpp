@@ -302,7 +302,7 @@ int cmd_convergence(int argc, char** argv) {
   po::options_description opts("granflow convergence options");
   opts.add_options()("help,h", "this help")("mode", po::value<std::string>(), "collision | scene")(
       "scene", po::value<std::string>(), "scene file (scene mode)")(
-      "speed", po::value<double>()->default_value(2.42),
+      "speed", with_default(nullptr, 2.42),
       "collision: impact speed, m/s (paper: sqrt(2 g L) = 2.42)")(
       "wall", "collision: grain against a wall instead of two grains")(
       "steps-per-contact", po::value<std::string>()->default_value("200,100,50,20,10,5"),

@@ -130,13 +130,13 @@ int cmd_fit(int argc, char** argv) {
       "beverloo | mankoc | janda | hou (pile, pile-exits: see granflow fit pile --help)")(
       "table", po::value<std::string>(), "CSV table with a header row")(
       "dim", po::value<int>(&dim)->default_value(2), "2 (exponent 3/2) or 3 (exponent 5/2)")(
-      "grain-diameter", po::value<double>(&grain)->default_value(2e-3), "grain diameter d, m")(
+      "grain-diameter", with_default(&grain, 2e-3), "grain diameter d, m")(
       "number-density", po::value<double>(&number_density),
       "grains per m^2 (2D) or m^3 (3D) of the dense packing: fit a number rate")(
       "density", po::value<double>(&density),
       "bulk density, kg/m^2 (2D) or kg/m^3: fit a mass rate")(
-      "gravity", po::value<double>(&g)->default_value(9.8), "g, m/s^2 (paper: 9.8)")(
-      "free-exponent", "fit the Beverloo exponent too")(
+      "gravity", with_default(&g, 9.8), "g, m/s^2 (paper: 9.8)")("free-exponent",
+                                                                 "fit the Beverloo exponent too")(
       "exit-column", po::value<std::string>(&exit_col)->default_value("D_m"),
       "exit size column, m")("rate-column", po::value<std::string>(&rate_col)->default_value("Q"),
                              "rate column")(
@@ -278,35 +278,28 @@ int cmd_predict(int argc, char** argv) {
   PileParameters p;
   double inflow = 3000, speed = 0, d_lo = 2.5e-3, d_hi = 0.059;
   opts.add_options()("help,h", "this help")("what", po::value<std::string>(), "critical")(
-      "inflow", po::value<double>(&inflow)->default_value(3000),
-      "inflow Q_in, grains/s (paper: 3000)")(
+      "inflow", with_default(&inflow, 3000), "inflow Q_in, grains/s (paper: 3000)")(
       "speed", po::value<double>(&speed),
       "arrival speed at the exit, m/s (paper: sqrt(v0^2 + 2 g L))")(
-      "n-sat", po::value<double>(&p.n_sat_per_m2)->default_value(p.n_sat_per_m2),
+      "n-sat", with_default(&p.n_sat_per_m2, p.n_sat_per_m2),
       "saturated exit number density, 1/m^2 (default: Hou's packing 0.65 for d = 2 mm)")(
-      "h-n", po::value<double>(&p.h_n_m)->default_value(p.h_n_m), "density build-up height, m")(
-      "a", po::value<double>(&p.a)->default_value(p.a),
-      "fraction of the arrival speed at the exit")(
-      "h-u", po::value<double>(&p.h_u_m)->default_value(p.h_u_m), "speed decay height, m")(
-      "c", po::value<double>(&p.c)->default_value(p.c), "exit speed floor sqrt(c g D)")(
-      "h-d", po::value<double>(&p.h_d_m)->default_value(p.h_d_m),
+      "h-n", with_default(&p.h_n_m, p.h_n_m), "density build-up height, m")(
+      "a", with_default(&p.a, p.a), "fraction of the arrival speed at the exit")(
+      "h-u", with_default(&p.h_u_m, p.h_u_m), "speed decay height, m")(
+      "c", with_default(&p.c, p.c), "exit speed floor sqrt(c g D)")(
+      "h-d", with_default(&p.h_d_m, p.h_d_m),
       "pile height over which collisions slow the floor, m (inf: no slowing)")(
-      "b", po::value<double>(&p.b)->default_value(p.b),
-      "deficit of the floor in a shallow pile (0: none)")(
-      "h-r", po::value<double>(&p.h_r_m)->default_value(p.h_r_m),
-      "pile height over which the floor builds up, m")("s",
-                                                       po::value<double>(&p.s)->default_value(p.s),
-                                                       "fluctuation fraction of the arrival speed")(
-      "h-s", po::value<double>(&p.h_s_m)->default_value(p.h_s_m), "fluctuation decay height, m")(
-      "sigma-floor", po::value<double>(&p.sigma_floor_m_s)->default_value(p.sigma_floor_m_s),
+      "b", with_default(&p.b, p.b), "deficit of the floor in a shallow pile (0: none)")(
+      "h-r", with_default(&p.h_r_m, p.h_r_m), "pile height over which the floor builds up, m")(
+      "s", with_default(&p.s, p.s), "fluctuation fraction of the arrival speed")(
+      "h-s", with_default(&p.h_s_m, p.h_s_m), "fluctuation decay height, m")(
+      "sigma-floor", with_default(&p.sigma_floor_m_s, p.sigma_floor_m_s),
       "velocity spread left in a deep pile, m/s")(
-      "a-p", po::value<double>(&p.a_p)->default_value(p.a_p),
+      "a-p", with_default(&p.a_p, p.a_p),
       "peak pile-driven exit speed, in units of sqrt(g D) (0: none)")(
-      "h-p", po::value<double>(&p.h_p_m)->default_value(p.h_p_m),
-      "pile height of the pile-driven speed's peak, m")(
-      "d-min", po::value<double>(&d_lo)->default_value(d_lo), "search bracket, m")(
-      "d-max", po::value<double>(&d_hi)->default_value(d_hi), "search bracket, m")("json",
-                                                                                   "JSON output");
+      "h-p", with_default(&p.h_p_m, p.h_p_m), "pile height of the pile-driven speed's peak, m")(
+      "d-min", with_default(&d_lo, d_lo), "search bracket, m")(
+      "d-max", with_default(&d_hi, d_hi), "search bracket, m")("json", "JSON output");
   po::positional_options_description pos;
   pos.add("what", 1);
   po::variables_map vm;

@@ -57,29 +57,27 @@ int cmd_fit_pile(int argc, char** argv) {
       "exit-width", po::value<double>(&region.exit_width_m), "exit width D, m (required)")(
       "speed", po::value<double>(&speed),
       "arrival speed at the exit, m/s (required; paper: sqrt(v0^2 + 2 g L))")(
-      "x-centre", po::value<double>(&region.x_centre_m)->default_value(region.x_centre_m),
-      "exit centre, m (paper's channel: W/2)")(
-      "plate-y", po::value<double>(&region.plate_y_m)->default_value(region.plate_y_m),
-      "height of the bottom plate, m")(
-      "band", po::value<double>(&region.band_height_m)->default_value(region.band_height_m),
+      "x-centre", with_default(&region.x_centre_m, region.x_centre_m),
+      "exit centre, m (paper's channel: W/2)")("plate-y",
+                                               with_default(&region.plate_y_m, region.plate_y_m),
+                                               "height of the bottom plate, m")(
+      "band", with_default(&region.band_height_m, region.band_height_m),
       "height of the exit band where n, u, sigma are measured, m")(
-      "column", po::value<double>(&region.column_height_m)->default_value(region.column_height_m),
+      "column", with_default(&region.column_height_m, region.column_height_m),
       "height of the column whose grains make the pile height, m")(
-      "dense-fraction",
-      po::value<double>(&region.dense_area_fraction)->default_value(region.dense_area_fraction),
+      "dense-fraction", with_default(&region.dense_area_fraction, region.dense_area_fraction),
       "area fraction that converts the column count to a height (discs' rcp, Berryman 1983)")(
-      "from", po::value<double>(&from)->default_value(0), "skip frames before this time, s")(
+      "from", with_default(&from, 0), "skip frames before this time, s")(
       "inflow", po::value<double>(&inflow), "Q_in, grains/s: also give d_c with its error")(
-      "d-min", po::value<double>(&d_lo)->default_value(d_lo), "d_c search bracket, m")(
-      "d-max", po::value<double>(&d_hi)->default_value(d_hi), "d_c search bracket, m")(
+      "d-min", with_default(&d_lo, d_lo), "d_c search bracket, m")(
+      "d-max", with_default(&d_hi, d_hi), "d_c search bracket, m")(
       "samples-csv", po::value<std::string>(&samples_csv), "write the per-frame samples")(
       "plot", po::value<std::string>(&plot_png),
       "PNG of n, u, sigma and the flux against h with the fitted laws (scripts/plot_pile.py)")(
       "samples", po::value<std::vector<std::string>>(),
       "read per-frame samples written by --samples-csv instead of trajectories (repeatable; "
       "--from, --band and the region options then do not apply)")(
-      "bin-width",
-      po::value<double>(&fit_options.bin_width_m)->default_value(fit_options.bin_width_m),
+      "bin-width", with_default(&fit_options.bin_width_m, fit_options.bin_width_m),
       "fit the laws to bin means of this width in h, m (0: to the frames themselves)")(
       "min-bin-frames",
       po::value<std::size_t>(&fit_options.min_bin_frames)

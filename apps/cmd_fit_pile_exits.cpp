@@ -64,17 +64,16 @@ int cmd_fit_pile_exits(int argc, char** argv) {
       "samples CSV from fit pile --samples-csv, told apart by the .csv ending); two or more")(
       "speed", po::value<double>(&speed), "arrival speed at the exit, m/s (required)")(
       "inflow", po::value<double>(&inflow), "Q_in, grains/s (required)")(
-      "from", po::value<double>(&from)->default_value(0), "skip frames before this time, s")(
-      "x-centre", po::value<double>(&region.x_centre_m)->default_value(region.x_centre_m),
-      "exit centre, m (paper's channel: W/2)")(
-      "plate-y", po::value<double>(&region.plate_y_m)->default_value(region.plate_y_m),
-      "height of the bottom plate, m")(
-      "band", po::value<double>(&region.band_height_m)->default_value(region.band_height_m),
-      "height of the exit band, m")(
-      "column", po::value<double>(&region.column_height_m)->default_value(region.column_height_m),
-      "height of the pile column, m")(
-      "bin-width",
-      po::value<double>(&fit_options.bin_width_m)->default_value(fit_options.bin_width_m),
+      "from", with_default(&from, 0), "skip frames before this time, s")(
+      "x-centre", with_default(&region.x_centre_m, region.x_centre_m),
+      "exit centre, m (paper's channel: W/2)")("plate-y",
+                                               with_default(&region.plate_y_m, region.plate_y_m),
+                                               "height of the bottom plate, m")(
+      "band", with_default(&region.band_height_m, region.band_height_m),
+      "height of the exit band, m")("column",
+                                    with_default(&region.column_height_m, region.column_height_m),
+                                    "height of the pile column, m")(
+      "bin-width", with_default(&fit_options.bin_width_m, fit_options.bin_width_m),
       "fit the laws to bin means of this width in h, m (0: to the frames)")(
       "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s")(
       "json", "machine-readable output");
