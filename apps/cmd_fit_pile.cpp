@@ -144,12 +144,11 @@ int cmd_fit_pile(int argc, char** argv) {
     }
     // The effusion closure, frame by frame: flux predicted from the frame's (n, u, sigma) over
     // the measured downward flux, summed over frames (a ratio of totals, robust to empty frames).
-    double predicted = 0, measured = 0, h_lo = INFINITY, h_hi = 0;
+    double predicted = 0, measured = 0;
+    const double h_lo = cal.h_min_m, h_hi = cal.h_max_m;
     for (const auto& s : kept) {
       predicted += effusion_flux(s.n_per_m2, region.exit_width_m, s.u_m_s, s.sigma_m_s);
       measured += s.direct_flux_per_s;
-      h_lo = std::min(h_lo, s.pile_height_m);
-      h_hi = std::max(h_hi, s.pile_height_m);
     }
     const double closure = predicted / measured;
     // The measured flux against h in bins of 2.5 mm (bins with at least 10 frames): its peak,
@@ -192,10 +191,9 @@ int cmd_fit_pile(int argc, char** argv) {
     const double d_peak = have_peak ? region.exit_width_m * std::pow(inflow / peak, 2.0 / 3.0) : 0;
     const double d_peak_se = d_peak * (2.0 / 3.0) * peak_se / peak;
     const PileParameters& p = cal.parameters;
-    const FluxMaximum model_max = max_dilute_flux(cal.parameters, region.exit_width_m, speed);
+    const auto [model_max, model_max_sampled] = calibrated_maximum(cal);
     CriticalSize dc;
     if (vm.count("inflow")) dc = critical_exit_size_with_error(cal, inflow, speed, d_lo, d_hi);
-    const bool model_max_sampled = model_max.h_at_max_m >= h_lo && model_max.h_at_max_m <= h_hi;
     if (peak_at_edge)
       std::fprintf(stderr,
                    "granflow fit pile: warning: the measured flux is largest in the highest "

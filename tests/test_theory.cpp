@@ -323,15 +323,23 @@ TEST(PileCalibration, ExactSamplesGiveTheLawsBack) {
   EXPECT_EQ(z.speed.values.size(), 1u);
 }
 
-// The pile-driven drift, the one u law here that rises and then falls, as the engine's exits
-// show (data/results/pile_calibration): exact samples give it back, alone and over a floor.
-TEST(PileCalibration, PileDrivenDriftComesBack) {
-  const double exit = 0.018, v = 3.14;
+namespace {
+// The known pile with the pile-driven drift in place of the arrival-speed memory.
+PileParameters drift_pile() {
   PileParameters p = known_pile();
   p.a = 0;
   p.c = 0;
   p.a_p = 1.7;
   p.h_p_m = 22e-3;
+  return p;
+}
+}  // namespace
+
+// The pile-driven drift, the one u law here that rises and then falls, as the engine's exits
+// show (data/results/pile_calibration): exact samples give it back, alone and over a floor.
+TEST(PileCalibration, PileDrivenDriftComesBack) {
+  const double exit = 0.018, v = 3.14;
+  const PileParameters p = drift_pile();
   std::vector<PileSample> samples;
   for (int k = 1; k <= 60; ++k) {
     const double h = 60e-3 * k / 60.0;
@@ -367,11 +375,7 @@ TEST(PileCalibration, PileDrivenDriftComesBack) {
 // too few frames are left out.
 TEST(PileCalibration, BinMeansWeightedByTheirErrors) {
   const double exit = 0.018, v = 3.14;
-  PileParameters p = known_pile();
-  p.a = 0;
-  p.c = 0;
-  p.a_p = 1.7;
-  p.h_p_m = 22e-3;
+  const PileParameters p = drift_pile();
   gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
   gsl_rng_set(r, 5);
   std::vector<PileSample> samples;
@@ -488,13 +492,7 @@ namespace {
 // Exact samples of the hump law at one exit over h = 1-60 mm, the spread floor scaled as
 // sqrt(g D) with the speeds, so the model's Q_max grows exactly as D^{3/2} across exits.
 PileCalibration hump_calibration(double exit, double v) {
-  PileParameters p;
-  p.n_sat_per_m2 = 2.2e5;
-  p.h_n_m = 14e-3;
-  p.a = 0;
-  p.c = 0;
-  p.a_p = 1.7;
-  p.h_p_m = 22e-3;
+  PileParameters p = drift_pile();
   p.s = 0;
   p.sigma_floor_m_s = 0.2 * std::sqrt(exit / 0.018);
   std::vector<PileSample> samples;

@@ -348,6 +348,11 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
   return out;
 }
 
+CalibratedMaximum calibrated_maximum(const PileCalibration& cal) {
+  const FluxMaximum m = max_dilute_flux(cal.parameters, cal.exit_m, cal.arrival_m_s);
+  return {m, m.h_at_max_m >= cal.h_min_m && m.h_at_max_m <= cal.h_max_m};
+}
+
 double propagated_sigma(const PileCalibration& cal,
                         const std::function<double(const PileParameters&)>& quantity) {
   // The forms as calibrated (at the calibration's exit and speed), to re-apply perturbed values.

@@ -66,6 +66,14 @@ struct CriticalSize {
   double d_c_m = 0;
   double sigma_m = 0;  // one standard error, linear propagation of the fit covariances
 };
+// The model's maximum dilute flux at the calibration's own exit and speed, and whether it lies
+// within the pile heights the samples span (else the piles never passed it: not a measurement).
+struct CalibratedMaximum {
+  FluxMaximum flux;
+  bool sampled;
+};
+CalibratedMaximum calibrated_maximum(const PileCalibration& cal);
+
 // One standard error of any quantity computed from the calibrated parameters: sigma^2 = J C J^T,
 // J the central-difference gradient of the quantity in the fitted parameters, C block-diagonal
 // over the three independent fits.

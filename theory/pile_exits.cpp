@@ -36,8 +36,8 @@ CriticalFromExits critical_exit_size_from_exits(const std::vector<PileCalibratio
     if (std::abs(c.arrival_m_s - v) > 0.01 * std::max(v, 1e-12))
       throw FitRefused(describe(c) + " is at another arrival speed than " +
                        describe(*sorted.front()));
-    const FluxMaximum m = max_dilute_flux(c.parameters, c.exit_m, c.arrival_m_s);
-    if (m.h_at_max_m < c.h_min_m || m.h_at_max_m > c.h_max_m) {
+    const auto [m, sampled] = calibrated_maximum(c);
+    if (!sampled) {
       std::ostringstream o;
       o << describe(c) << " has its maximum at h = " << m.h_at_max_m * 1e3
         << " mm, outside the sampled pile heights " << c.h_min_m * 1e3 << " - " << c.h_max_m * 1e3
