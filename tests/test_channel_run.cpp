@@ -1,6 +1,8 @@
 // Channel-scene runs through run_scene(): mass balance at every sample, the output file against
 // the run's own counts, determinism across thread counts, and the guard stopping a bad run with a
 // valid file. Stiffness softened by 100 (physics.md 7) to fit CI's time.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -43,7 +45,11 @@ std::vector<long long> read_ints(hid_t f, const std::string& path) {
 }
 
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("granflow_test_" + name)).string();
+  // The process id keeps tests that ctest runs side by side (each test its own process) off
+  // each other's files: the Verlet and Gear determinism tests both write det1.h5 and det2.h5.
+  return (std::filesystem::temp_directory_path() /
+          ("granflow_test_" + std::to_string(getpid()) + "_" + name))
+      .string();
 }
 
 RunSummary quick_run(const std::string& file, std::vector<std::string> extra) {
@@ -94,10 +100,9 @@ TEST(ChannelRun, MassBalanceAndOutflowLog) {
 
 void check_deterministic_across_thread_counts(const std::string& integrator) {
   // Enough grains (> 1024) for the parallel loops to engage.
-  const std::vector<std::string> sets = {"run.duration_s=0.12", "inflow.rate_per_s=20000",
-                                         "inflow.band_height_m=0.08", "inflow.fixed_n=0",
-                                         "output.frame_interval_s=0.03",
-                                         "run.integrator=" + integrator};
+  const std::vector<std::string> sets = {
+      "run.duration_s=0.12", "inflow.rate_per_s=20000",      "inflow.band_height_m=0.08",
+      "inflow.fixed_n=0",    "output.frame_interval_s=0.03", "run.integrator=" + integrator};
   auto with = [&](const std::string& file, int threads) {
     auto s = sets;
     s.push_back("run.threads=" + std::to_string(threads));

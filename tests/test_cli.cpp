@@ -1,5 +1,7 @@
 // The granflow command on bad input: a clear message naming the key, a non-zero exit, and no
 // file written (an existing file is left untouched).
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -32,7 +34,11 @@ Result run(const std::string& args) {
 }
 
 std::string tmp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("granflow_cli_" + name)).string();
+  // The process id keeps tests that ctest runs side by side (each test its own process) off
+  // each other's files: the Verlet and Gear determinism tests both write det1.h5 and det2.h5.
+  return (std::filesystem::temp_directory_path() /
+          ("granflow_cli_" + std::to_string(getpid()) + "_" + name))
+      .string();
 }
 
 // A convergence CSV: the header, and per row the numbers after the knob name.
