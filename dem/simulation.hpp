@@ -754,29 +754,57 @@ class Simulation {
   // the largest squared displacement since the last build into m.
   void kick_drift_rows(std::uint32_t r0, std::uint32_t r1, double h, double dt, bool and_drift,
                        double& m) {
+    if (and_drift)
+      kick_drift_rows_impl<true>(r0, r1, h, dt, m);
+    else
+      kick_drift_rows_impl<false>(r0, r1, h, dt, m);
+  }
+  // Raw pointers and one store per array: Eigen's vector stores may alias anything, so through
+  // the vectors' members every store would make the compiler reload every data pointer.
+  template <bool kDrift>
+  void kick_drift_rows_impl(std::uint32_t r0, std::uint32_t r1, double h, double dt, double& m) {
     const Vec<D> g = cfg_.gravity_m_s2;
     const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
-    const Vec<D>* ref = nl_.reference_positions().data();
-    {
-      for (std::size_t i = r0; i < r1; ++i) {
-        const Vec<D> f = total_force(i, g);
-        const Spin<D> t = total_torque(i);
-        p_.f[i] = f;
-        p_.tau[i] = t;
-        const Vec<D> dv = (h * p_.inv_mass[i]) * f;
-        const Spin<D> dw = (h * p_.inv_inertia[i]) * t;
-        p_.v[i] += dv;
-        p_.w[i] += dw;
-        if (and_drift) {
-          p_.v[i] += dv;
-          p_.x[i] += dt * p_.v[i];
-          vp_[i] = p_.v[i] + extra * dv;
-          p_.w[i] += dw;
-          if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + extra * dw;
-          m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
-        }
+    const Vec<D>* const ref = nl_.reference_positions().data();
+    Vec<D>* const x = p_.x.data();
+    Vec<D>* const v = p_.v.data();
+    Vec<D>* const f = p_.f.data();
+    Vec<D>* const vp = vp_.data();
+    Spin<D>* const w = p_.w.data();
+    Spin<D>* const tau = p_.tau.data();
+    Spin<D>* const wp = Tangential::has_force ? wp_.data() : nullptr;
+    const double* const inv_mass = p_.inv_mass.data();
+    const double* const inv_inertia = p_.inv_inertia.data();
+    const Accumulator* const acc = accumulator_.data();
+    double mm = m;
+    for (std::size_t i = r0; i < r1; ++i) {
+      Vec<D> fi = g / inv_mass[i];
+      Spin<D> ti = zero_spin<D>();
+      for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c) {
+        const Accumulator& a = acc[blocks_.cover(c)];
+        fi += a.force;
+        if constexpr (Tangential::has_force) ti += a.torque;
+      }
+      f[i] = fi;
+      tau[i] = ti;
+      const Vec<D> dv = (h * inv_mass[i]) * fi;
+      const Spin<D> dw = (h * inv_inertia[i]) * ti;
+      if constexpr (kDrift) {
+        const Vec<D> vi = (v[i] + dv) + dv;
+        const Spin<D> wi = (w[i] + dw) + dw;
+        const Vec<D> xi = x[i] + dt * vi;
+        v[i] = vi;
+        x[i] = xi;
+        vp[i] = vi + extra * dv;
+        w[i] = wi;
+        if constexpr (Tangential::has_force) wp[i] = wi + extra * dw;
+        mm = std::max(mm, (xi - ref[i]).squaredNorm());
+      } else {
+        v[i] += dv;
+        w[i] += dw;
       }
     }
+    m = mm;
   }
 
   Normal normal_;
