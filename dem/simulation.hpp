@@ -385,7 +385,8 @@ class Simulation {
     }
     blocks_.build(p_.size(), nl_.first, nl_.second);
     blocks_.plan(planned_threads_);
-    accumulator_.resize(blocks_.buffer_size());
+    // Zero between steps: the per-particle pass zeroes each entry as it reads it.
+    accumulator_.assign(blocks_.buffer_size(), Accumulator{});
     if constexpr (Tangential::has_history) restore_history(old_pairs, old_walls);
     vp_.resize(p_.size());
     if constexpr (Tangential::has_force) wp_.resize(p_.size());
@@ -519,7 +520,7 @@ class Simulation {
       std::uint32_t touching = 0;
       Accumulator* const slice = accumulator_.data() + blocks_.offset(b);
       const std::uint32_t lo = blocks_.first_particle(b);
-      std::fill(slice, slice + blocks_.slice_size(b), Accumulator{});
+      // The slice is zero: the per-particle pass that read it last cleared it.
       const std::uint32_t r1 = blocks_.rows_end(b);
       for (std::uint32_t i = blocks_.rows_begin(b); i < r1; ++i) {
         Accumulator own{};
@@ -613,19 +614,18 @@ class Simulation {
     return m;
   }
 
-  // Gravity plus the slices that cover particle i, in block order.
-  Vec<D> total_force(std::size_t i, const Vec<D>& g) const {
-    Vec<D> f = g / p_.inv_mass[i];
-    for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c)
-      f += accumulator_[blocks_.cover(c)].force;
-    return f;
-  }
-  Spin<D> total_torque(std::size_t i) const {
-    Spin<D> t = zero_spin<D>();
-    if constexpr (Tangential::has_force)
-      for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c)
-        t += accumulator_[blocks_.cover(c)].torque;
-    return t;
+  // Gravity plus the slices that cover particle i, in block order, into f and t; the entries
+  // read are cleared for the next force pass (each belongs to this particle alone), so that
+  // pass needs no separate clearing sweep.
+  void take_totals(std::size_t i, const Vec<D>& g, Vec<D>& f, Spin<D>& t) {
+    f = g / p_.inv_mass[i];
+    t = zero_spin<D>();
+    for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c) {
+      Accumulator& a = accumulator_[blocks_.cover(c)];
+      f += a.force;
+      if constexpr (Tangential::has_force) t += a.torque;
+      a = Accumulator{};
+    }
   }
 
   // Gear 6-value predictor-corrector (Allen & Tildesley 1987, app. E). The state holds scaled
@@ -719,8 +719,9 @@ class Simulation {
     const Vec<D> g = cfg_.gravity_m_s2;
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      const Vec<D> f = total_force(i, g);
-      const Spin<D> t = total_torque(i);
+      Vec<D> f;
+      Spin<D> t;
+      take_totals(i, g, f, t);
       p_.f[i] = f;
       p_.tau[i] = t;
       auto& [r2, r3, r4, r5] = gear_[i].r;
@@ -775,15 +776,16 @@ class Simulation {
     Spin<D>* const wp = Tangential::has_force ? wp_.data() : nullptr;
     const double* const inv_mass = p_.inv_mass.data();
     const double* const inv_inertia = p_.inv_inertia.data();
-    const Accumulator* const acc = accumulator_.data();
+    Accumulator* const acc = accumulator_.data();
     double mm = m;
     for (std::size_t i = r0; i < r1; ++i) {
       Vec<D> fi = g / inv_mass[i];
       Spin<D> ti = zero_spin<D>();
       for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c) {
-        const Accumulator& a = acc[blocks_.cover(c)];
+        Accumulator& a = acc[blocks_.cover(c)];
         fi += a.force;
         if constexpr (Tangential::has_force) ti += a.torque;
+        a = Accumulator{};  // see take_totals
       }
       f[i] = fi;
       tau[i] = ti;
