@@ -61,6 +61,7 @@ void fill_hex(PaperSim& sim, const Paper& paper, std::size_t n, double w) {
 struct Timing {
   double particle_steps_per_s;
   double steps;
+  double particle_steps = 0, seconds = 0;  // of this round
 };
 
 template <class Sim>
@@ -76,7 +77,7 @@ Timing time_steps(Sim& sim, std::int64_t steps) {
     ps += static_cast<double>(m) * static_cast<double>(sim.particles().size());
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return {ps / s, static_cast<double>(steps)};
+  return {ps / s, static_cast<double>(steps), ps, s};
 }
 
 void report(const char* name, std::size_t n, const Timing& one, const Timing& all, int threads) {
@@ -250,7 +251,7 @@ int cmd_bench(int argc, char** argv) {
     auto a = make();
     omp_set_num_threads(threads);
     auto b = make();
-    Timing one{0, 0}, all{0, 0};
+    Timing one{0, 0}, all{0, 0}, whole_one{0, 0}, whole_all{0, 0};
     const std::int64_t per_round = std::max<std::int64_t>(1, steps / kRepeats);
     for (int r = 0; r < kRepeats; ++r) {
       omp_set_num_threads(1);
@@ -259,8 +260,23 @@ int cmd_bench(int argc, char** argv) {
       const Timing tn = time_steps(b, per_round);
       if (t1.particle_steps_per_s > one.particle_steps_per_s) one = t1;
       if (tn.particle_steps_per_s > all.particle_steps_per_s) all = tn;
+      whole_one.particle_steps += t1.particle_steps;
+      whole_one.seconds += t1.seconds;
+      whole_all.particle_steps += tn.particle_steps;
+      whole_all.seconds += tn.seconds;
     }
     report(name, b.particles().size(), one, all, threads);
+    // The best round is the figure least disturbed by a shared machine, but a state that
+    // changes while it is timed (the dense lattice gains contacts for 6e4 steps, and its cost
+    // per step rises from 15 to 22 ns) makes the rounds unequal. The whole run covers the same
+    // steps from the same state as LAMMPS's run in scripts/bench_lammps.sh.
+    whole_one.particle_steps_per_s = whole_one.particle_steps / whole_one.seconds;
+    whole_all.particle_steps_per_s = whole_all.particle_steps / whole_all.seconds;
+    std::printf("%-22s whole run (%lld steps): 1 thread: %6.3g particle-steps/s (%5.1f ns each)   "
+                "%d threads: %6.3g /s (%5.1f ns)\n",
+                "", static_cast<long long>(per_round * kRepeats), whole_one.particle_steps_per_s,
+                1e9 / whole_one.particle_steps_per_s, threads, whole_all.particle_steps_per_s,
+                1e9 / whole_all.particle_steps_per_s);
     // What the timed state is: the cost per grain follows its contacts and listed pairs.
     const ContactStats c = a.contact_stats();
     std::printf("%-22s at the end: %.2f contacts per grain (pairs and walls), %.2f listed pairs\n",

@@ -25,7 +25,10 @@ echo "LAMMPS (serial): $lmp_rate particle-steps/s ($(awk -v r="$lmp_rate" 'BEGIN
 
 out=$("$build/apps/granflow" bench --case dense --steps "$steps")
 echo "$out"
-gf_one=$(grep "dense packing" <<<"$out" | sed -E 's/.*1 thread: +([0-9.e+-]+) particle-steps.*/\1/')
-gf_all=$(grep "dense packing" <<<"$out" | sed -E 's/.*threads: +([0-9.e+-]+) \/s.*/\1/')
+# The whole run (all rounds: the same steps from the same state as LAMMPS's run), not the best
+# round: the lattice gains contacts while it is timed, so its first rounds are the cheapest.
+whole=$(grep -A2 "dense packing" <<<"$out" | grep "whole run")
+gf_one=$(sed -E 's/.*1 thread: +([0-9.e+-]+) particle-steps.*/\1/' <<<"$whole")
+gf_all=$(sed -E 's/.*threads: +([0-9.e+-]+) \/s.*/\1/' <<<"$whole")
 awk -v g="$gf_one" -v a="$gf_all" -v l="$lmp_rate" 'BEGIN{
   printf "ratio granflow/LAMMPS, 1 core: %.2f   (granflow all cores vs LAMMPS 1 core: %.2f)\n", g/l, a/l}'
