@@ -124,6 +124,22 @@ class ForceBlocks {
   // run forward (j > i), so a particle at or beyond this in block b or later is read and
   // written by blocks b... only: once those are done, its force is complete.
   std::uint32_t reach_before(std::uint32_t b) const { return reach_before_[b]; }
+  // Block b's particles when no block before b - 1 reaches them (nearly always: a block is at
+  // least a pair's span long): particle k's entries are previous_offset + k (for k below
+  // previous_reach, block b - 1's slice) and own_offset + k, in that order. Else simple = false
+  // and the general list (cover_begin, cover) holds them. The offsets are buffer index minus
+  // particle index, so they wrap as unsigned numbers and come right once k is added.
+  struct Cover {
+    bool simple;
+    std::size_t own_offset, previous_offset;
+    std::uint32_t previous_reach;
+  };
+  Cover simple_cover(std::uint32_t b) const {
+    const std::size_t own = std::size_t{offset_[b]} - lo_[b];
+    if (b == 0) return {true, own, 0, 0};
+    if (reach_before_[b - 1] > lo_[b]) return {false, 0, 0, 0};
+    return {true, own, std::size_t{offset_[b - 1]} - lo_[b - 1], lo_[b - 1] + slice_size(b - 1)};
+  }
   std::uint32_t rows_begin(std::uint32_t b) const { return lo_[b]; }
   std::uint32_t rows_end(std::uint32_t b) const { return std::min(particles(), lo_[b] + rows_); }
   // Particles the partition was built for.

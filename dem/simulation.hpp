@@ -505,11 +505,12 @@ class Simulation {
     for (std::uint32_t b = b0; b < b1; ++b) {
       block_force(b);
       const std::uint32_t r0 = std::max(blocks_.rows_begin(b), shared_end);
-      if (r0 < blocks_.rows_end(b)) kick_drift_rows(r0, blocks_.rows_end(b), h, dt, and_drift, m);
+      if (r0 < blocks_.rows_end(b))
+        kick_drift_rows(b, r0, blocks_.rows_end(b), h, dt, and_drift, m);
     }
 #pragma omp barrier
     for (std::uint32_t b = b0; b < b1 && blocks_.rows_begin(b) < shared_end; ++b)
-      kick_drift_rows(blocks_.rows_begin(b), std::min(blocks_.rows_end(b), shared_end), h, dt,
+      kick_drift_rows(b, blocks_.rows_begin(b), std::min(blocks_.rows_end(b), shared_end), h, dt,
                       and_drift, m);
     my_max_disp2 = m;
   }
@@ -748,22 +749,23 @@ class Simulation {
     double m = 0.0;
     const auto [b0, b1] = my_blocks();
     for (std::uint32_t b = b0; b < b1; ++b)
-      kick_drift_rows(blocks_.rows_begin(b), blocks_.rows_end(b), h, dt, and_drift, m);
+      kick_drift_rows(b, blocks_.rows_begin(b), blocks_.rows_end(b), h, dt, and_drift, m);
     my_max_disp2 = m;
   }
   // Particles [r0, r1): their sums, kick and, with `and_drift`, the next half kick and drift;
   // the largest squared displacement since the last build into m.
-  void kick_drift_rows(std::uint32_t r0, std::uint32_t r1, double h, double dt, bool and_drift,
-                       double& m) {
+  void kick_drift_rows(std::uint32_t b, std::uint32_t r0, std::uint32_t r1, double h, double dt,
+                       bool and_drift, double& m) {
     if (and_drift)
-      kick_drift_rows_impl<true>(r0, r1, h, dt, m);
+      kick_drift_rows_impl<true>(b, r0, r1, h, dt, m);
     else
-      kick_drift_rows_impl<false>(r0, r1, h, dt, m);
+      kick_drift_rows_impl<false>(b, r0, r1, h, dt, m);
   }
   // Raw pointers and one store per array: Eigen's vector stores may alias anything, so through
   // the vectors' members every store would make the compiler reload every data pointer.
   template <bool kDrift>
-  void kick_drift_rows_impl(std::uint32_t r0, std::uint32_t r1, double h, double dt, double& m) {
+  void kick_drift_rows_impl(std::uint32_t b, std::uint32_t r0, std::uint32_t r1, double h,
+                            double dt, double& m) {
     const Vec<D> g = cfg_.gravity_m_s2;
     const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
     const Vec<D>* const ref = nl_.reference_positions().data();
@@ -778,15 +780,12 @@ class Simulation {
     const double* const inv_inertia = p_.inv_inertia.data();
     Accumulator* const acc = accumulator_.data();
     double mm = m;
-    for (std::size_t i = r0; i < r1; ++i) {
+    // One particle: gravity plus the entries `take(i, fi, ti)` adds (in block order, clearing
+    // them: see take_totals), then the kicks and the drift.
+    auto one = [&](std::size_t i, auto&& take) {
       Vec<D> fi = g / inv_mass[i];
       Spin<D> ti = zero_spin<D>();
-      for (auto c = blocks_.cover_begin(i); c < blocks_.cover_begin(i + 1); ++c) {
-        Accumulator& a = acc[blocks_.cover(c)];
-        fi += a.force;
-        if constexpr (Tangential::has_force) ti += a.torque;
-        a = Accumulator{};  // see take_totals
-      }
+      take(i, fi, ti);
       f[i] = fi;
       tau[i] = ti;
       const Vec<D> dv = (h * inv_mass[i]) * fi;
@@ -805,6 +804,31 @@ class Simulation {
         v[i] += dv;
         w[i] += dw;
       }
+    };
+    auto add = [&](std::size_t entry, Vec<D>& fi, Spin<D>& ti) {
+      Accumulator& a = acc[entry];
+      fi += a.force;
+      if constexpr (Tangential::has_force) ti += a.torque;
+      a = Accumulator{};
+    };
+    const ForceBlocks::Cover cover = blocks_.simple_cover(b);
+    if (cover.simple) {
+      // Entries by arithmetic: block b's slice, and before it block b - 1's where it reaches.
+      const std::size_t own = cover.own_offset, prev = cover.previous_offset;
+      const std::size_t split = std::clamp<std::size_t>(cover.previous_reach, r0, r1);
+      for (std::size_t i = r0; i < split; ++i)
+        one(i, [&](std::size_t k, Vec<D>& fi, Spin<D>& ti) {
+          add(prev + k, fi, ti);
+          add(own + k, fi, ti);
+        });
+      for (std::size_t i = split; i < r1; ++i)
+        one(i, [&](std::size_t k, Vec<D>& fi, Spin<D>& ti) { add(own + k, fi, ti); });
+    } else {
+      for (std::size_t i = r0; i < r1; ++i)
+        one(i, [&](std::size_t k, Vec<D>& fi, Spin<D>& ti) {
+          for (auto c = blocks_.cover_begin(k); c < blocks_.cover_begin(k + 1); ++c)
+            add(blocks_.cover(c), fi, ti);
+        });
     }
     m = mm;
   }

@@ -177,6 +177,43 @@ TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
   }
 }
 
+// The per-particle pass finds a particle's entries by arithmetic where simple_cover says it
+// may: they must be the general cover list's, in its order. Seed 4's strip and a tiny box, whose
+// pairs span more than a block, check that the general list is used where the arithmetic fails.
+TEST(ForceBlocks, SimpleCoverIsTheCoverList) {
+  std::size_t simple_blocks = 0, general_blocks = 0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    Particles<2> p = random_particles<2>(3000, 0.06, 2e-4, 2e-3, seed);
+    if (seed == 4)
+      for (auto& x : p.x) x = Vec<2>(8 * x.x(), 0.25 * x.y());
+    if (seed == 5)  // dense enough that the blocks are the minimum length but pairs span more
+      for (auto& x : p.x) x = Vec<2>(40 * x.x(), 0.05 * x.y());
+    NeighbourList<2> nl(2e-4);
+    nl.build(p, {});
+    ForceBlocks blocks;
+    blocks.build(p.size(), nl.first, nl.second);
+    for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
+      const ForceBlocks::Cover c = blocks.simple_cover(b);
+      if (!c.simple) {
+        ++general_blocks;
+        continue;
+      }
+      ++simple_blocks;
+      for (std::uint32_t k = blocks.rows_begin(b); k < blocks.rows_end(b); ++k) {
+        std::vector<std::size_t> arithmetic;
+        if (k < c.previous_reach) arithmetic.push_back(c.previous_offset + k);
+        arithmetic.push_back(c.own_offset + k);
+        std::vector<std::size_t> listed;
+        for (auto e = blocks.cover_begin(k); e < blocks.cover_begin(k + 1); ++e)
+          listed.push_back(blocks.cover(e));
+        ASSERT_EQ(arithmetic, listed) << "particle " << k << ", block " << b << ", seed " << seed;
+      }
+    }
+  }
+  EXPECT_GT(simple_blocks, 50u);
+  EXPECT_GT(general_blocks, 0u) << "no configuration exercised the general list";
+}
+
 TEST(ForceBlocks, ThreadRunsTileTheBlocksAndBalanceTheContacts) {
   // Half the grains packed tight (many contacts), half loose: the runs planned for 1-4 threads
   // are contiguous, cover every block once, and hold equal shares of the work (touching pairs
