@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "apps/subcommands.hpp"
@@ -96,6 +98,77 @@ PaperSim dense_packing(const Paper& paper) {
   fill_hex(sim, paper, 3000, 0.06);
   sim.prime();
   for (int k = 0; k < 20000; ++k) sim.step();  // let the lattice take its weight
+  return sim;
+}
+
+// A packing poured the paper's way (3000 grains/s at v0 = 0 from a 20 mm band under the lid,
+// the default scene's insertion) into the closed channel for 1 s, then left to settle for
+// 0.6 s more: a random pile, unlike the lattice, whose contacts hold still while it is timed.
+// Written as CSV (x, y, vx, vy, w; SI units; 17 digits) for --packing.
+int pour_packing(const Paper& paper, const std::string& path) {
+  const Channel<2> ch = build_channel<2>(0.06, 0.3, 0.0, 0.0);
+  PaperSim sim = paper.make(ch);
+  Inflow<2>::Config ic;
+  ic.rate_per_s = 3000;
+  ic.band_lo = Vec<2>(0, 0.28);
+  ic.band_hi = Vec<2>(0.06, 0.3);
+  Inflow<2> inflow(ic, paper.grain, 1);
+  double e = 0;
+  sim.prime();
+  const auto pass_every = static_cast<std::int64_t>(1e-5 / paper.dt);
+  const auto chunk = static_cast<std::int64_t>(0.1 / paper.dt);
+  while (sim.time() < 1.6) {
+    if (sim.time() < 1.0) {
+      for (std::int64_t k = 0; k < chunk && sim.time() < 1.0; k += pass_every) {
+        sim.advance(pass_every);
+        inflow.pass(sim, sim.time(), 0, e, Vec<2>::Zero());
+      }
+    } else {
+      sim.advance(chunk);
+    }
+    const ContactStats c = sim.contact_stats();
+    std::printf("t = %.2f s: %zu grains, kinetic energy %.3g J, %.2f contacts per grain\n",
+                sim.time(), sim.particles().size(), sim.kinetic_energy(),
+                c.mean_contacts_per_particle);
+    std::fflush(stdout);
+  }
+  std::ofstream o(path);
+  o.precision(17);
+  o << "x_m,y_m,vx_m_s,vy_m_s,w_rad_s\n";
+  const auto& p = sim.particles();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    o << p.x[i].x() << "," << p.x[i].y() << "," << p.v[i].x() << "," << p.v[i].y() << ","
+      << p.w[i] << "\n";
+  if (!o) {
+    std::cerr << "granflow bench: cannot write " << path << "\n";
+    return 1;
+  }
+  std::printf("wrote %zu grains to %s\n", p.size(), path.c_str());
+  return 0;
+}
+
+// The packing of --packing: paper grains at the positions and velocities of pour_packing's CSV.
+PaperSim read_packing(const Paper& paper, const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open packing file '" + path + "' (make one with --pour)");
+  PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.0, 0.0));
+  std::string line;
+  std::getline(in, line);
+  const double r = paper.grain.radius_min_m;
+  std::int64_t id = 0;
+  while (std::getline(in, line)) {
+    double c[5];
+    char sep;
+    std::istringstream ls(line);
+    ls >> c[0] >> sep >> c[1] >> sep >> c[2] >> sep >> c[3] >> sep >> c[4];
+    if (!ls)
+      throw std::runtime_error(path + ": line " + std::to_string(id + 2) +
+                               " is not x,y,vx,vy,w");
+    sim.add_particle(Vec<2>(c[0], c[1]), Vec<2>(c[2], c[3]), r, paper.grain.mass(r),
+                     paper.grain.inertia(r), id++);
+    sim.particles().w.back() = c[4];
+  }
+  sim.prime();
   return sim;
 }
 
@@ -199,7 +272,7 @@ int bench_cg() {
 
 int cmd_bench(int argc, char** argv) {
   po::options_description opts("granflow bench options");
-  std::string which, export_path;
+  std::string which, export_path, packing_path, pour_path;
   std::int64_t steps = 0;
   std::size_t max_n = 0;
   opts.add_options()("help,h", "this help")("case",
@@ -209,7 +282,12 @@ int cmd_bench(int argc, char** argv) {
       "max-n", po::value<std::size_t>(&max_n)->default_value(1000000),
       "largest N of the scaling case")("export-lammps", po::value<std::string>(&export_path),
                                        "write the settled dense packing as a LAMMPS data file (for "
-                                       "scripts/bench_lammps.sh) and exit");
+                                       "scripts/bench_lammps.sh) and exit")(
+      "packing", po::value<std::string>(&packing_path),
+      "dense case and --export-lammps: this CSV packing (from --pour) instead of the lattice")(
+      "pour", po::value<std::string>(&pour_path),
+      "pour 3000 grains into the closed paper channel, let them settle, write the packing CSV "
+      "and exit");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, opts), vm);
@@ -230,10 +308,22 @@ int cmd_bench(int argc, char** argv) {
   }
   if (which == "cg") return bench_cg();
   const Paper paper;
+  if (!pour_path.empty()) return pour_packing(paper, pour_path);
+  const auto dense = [&] {
+    return packing_path.empty() ? dense_packing(paper) : read_packing(paper, packing_path);
+  };
+  if (!packing_path.empty()) {
+    try {
+      dense();
+    } catch (const std::exception& e) {
+      std::cerr << "granflow bench: --packing: " << e.what() << "\n";
+      return 2;
+    }
+  }
   const int threads = omp_get_max_threads();
   if (!export_path.empty()) {
     omp_set_num_threads(threads);
-    const PaperSim sim = dense_packing(paper);
+    const PaperSim sim = dense();
     write_lammps_data(sim, export_path);
     std::printf("wrote %zu grains to %s (dt = %.6g s)\n", sim.particles().size(),
                 export_path.c_str(), paper.dt);
@@ -284,7 +374,7 @@ int cmd_bench(int argc, char** argv) {
                 static_cast<double>(a.listed_pairs()) / static_cast<double>(a.particles().size()));
   };
   if (which == "all" || which == "dense")
-    measure([&] { return dense_packing(paper); }, "dense packing");
+    measure(dense, packing_path.empty() ? "dense packing" : "dense packing (file)");
   if (which == "all" || which == "dilute") {
     // The channel after 0.3 s of the paper's inflow at v0 = 0 (exit 18 mm): a dilute stream.
     auto make = [&] {

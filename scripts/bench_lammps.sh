@@ -1,16 +1,20 @@
 #!/usr/bin/env bash
 # Side-by-side throughput of granflow and LAMMPS (Debian package `lammps`, serial) on the same
 # settled dense packing of 3000 grains in the closed paper channel, same law, same dt.
-# Usage: scripts/bench_lammps.sh [BUILD_DIR] [STEPS]
+# Usage: scripts/bench_lammps.sh [BUILD_DIR] [STEPS] [PACKING_CSV]
+# PACKING_CSV (from `granflow bench --pour`, e.g. data/bench/dense_poured_3000.csv) replaces the
+# hexagonal lattice by that packing in both codes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
 steps=${2:-5000}
+packing=()
+[ -n "${3:-}" ] && packing=(--packing "$3")
 command -v lmp >/dev/null || GRANFLOW_WITH_LAMMPS=1 bash scripts/install-deps.sh
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-line=$("$build/apps/granflow" bench --export-lammps "$work/dense.data")
+line=$("$build/apps/granflow" bench "${packing[@]}" --export-lammps "$work/dense.data")
 dt=$(sed -E 's/.*dt = ([0-9.e+-]+) s.*/\1/' <<<"$line")
 echo "$line"
 
@@ -23,7 +27,7 @@ lmp_rate=$(awk -v s="$lmp_seconds" -v n="$lmp_atoms" -v k="$steps" 'BEGIN{printf
 echo "LAMMPS (serial): $loop"
 echo "LAMMPS (serial): $lmp_rate particle-steps/s ($(awk -v r="$lmp_rate" 'BEGIN{printf "%.1f", 1e9/r}') ns each)"
 
-out=$("$build/apps/granflow" bench --case dense --steps "$steps")
+out=$("$build/apps/granflow" bench "${packing[@]}" --case dense --steps "$steps")
 echo "$out"
 # The whole run (all rounds: the same steps from the same state as LAMMPS's run), not the best
 # round: the lattice gains contacts while it is timed, so its first rounds are the cheapest.

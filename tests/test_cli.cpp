@@ -110,6 +110,39 @@ TEST(Cli, UnknownCommand) {
   EXPECT_NE(r.output.find("unknown command"), std::string::npos);
 }
 
+// A packing CSV (bench --pour's format) reaches the LAMMPS export grain for grain, with its
+// velocities; a malformed line or a missing file is refused with its name and exit 2.
+TEST(Cli, BenchPackingFileRoundTrip) {
+  const std::string csv = tmp("packing.csv"), data = tmp("packing.data"), bad = tmp("bad.csv");
+  {
+    std::ofstream o(csv);
+    o << "x_m,y_m,vx_m_s,vy_m_s,w_rad_s\n0.01,0.001,0.5,-0.25,3\n0.03,0.001,0,0,0\n"
+         "0.02,0.004,0,-1,0\n";
+    std::ofstream b(bad);
+    b << "x_m,y_m,vx_m_s,vy_m_s,w_rad_s\n0.01,0.001,0.5\n";
+  }
+  const Result r = run("bench --packing " + csv + " --export-lammps " + data);
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(data);
+  std::stringstream all;
+  all << in.rdbuf();
+  const std::string text = all.str();
+  EXPECT_NE(text.find("3 atoms"), std::string::npos) << text;
+  // Atom 1 at (0.01, 0.001) with v = (0.5, -0.25) and w = 3 (ids follow the file's order).
+  EXPECT_NE(text.find("1 1 0.002 "), std::string::npos) << text;
+  EXPECT_NE(text.find("0.5 -0.25 0 0 0 3"), std::string::npos) << text;
+
+  const Result rb = run("bench --packing " + bad + " --case dense");
+  EXPECT_EQ(rb.code, 2);
+  EXPECT_NE(rb.output.find("line 2"), std::string::npos) << rb.output;
+  const Result rm = run("bench --packing " + tmp("missing.csv") + " --case dense");
+  EXPECT_EQ(rm.code, 2);
+  EXPECT_NE(rm.output.find("missing.csv"), std::string::npos) << rm.output;
+  std::filesystem::remove(csv);
+  std::filesystem::remove(data);
+  std::filesystem::remove(bad);
+}
+
 TEST(Cli, FitBeverlooFromTable) {
   // Exact 2D Beverloo data, C = 1.1, k = 1.5, d = 2 mm, n = 2.6e5 /m^2.
   const std::string csv = tmp("beverloo.csv");
