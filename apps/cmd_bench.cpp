@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <boost/program_options.hpp>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,6 +38,8 @@ struct Paper {
   double dt = 0;
   GrainSpec grain{1e-3, 1e-3, 3840, false, 0};
   Paper() { dt = check_time_step(scene).dt_s; }
+  // Steps between insertion passes: the scene's boundary interval, 1e-5 s.
+  std::int64_t inflow_pass_steps() const { return static_cast<std::int64_t>(1e-5 / dt); }
   PaperSim make(const Channel<2>& ch) const {
     SimulationConfig<2> c;
     c.dt_s = dt;
@@ -46,6 +49,16 @@ struct Paper {
                     ViscousCoulombTangential{scene.kappa_t, scene.mu}, c, ch.walls);
   }
 };
+
+// The default scene's insertion: 3000 grains/s at v0 = 0, at random in the 20 mm band under
+// the lid of the paper channel (data/scenes/huang2006.ini), seed 1.
+Inflow<2> paper_inflow(const Paper& paper) {
+  Inflow<2>::Config ic;
+  ic.rate_per_s = 3000;
+  ic.band_lo = Vec<2>(0, 0.28);
+  ic.band_hi = Vec<2>(0.06, 0.3);
+  return Inflow<2>(ic, paper.grain, 1);
+}
 
 // Hexagonal packing of n grains resting in a closed box of width w (rows touching, 1e-7 m gaps).
 void fill_hex(PaperSim& sim, const Paper& paper, std::size_t n, double w) {
@@ -106,16 +119,11 @@ PaperSim dense_packing(const Paper& paper) {
 // 0.6 s more: a random pile, unlike the lattice, whose contacts hold still while it is timed.
 // Written as CSV (x, y, vx, vy, w; SI units; 17 digits) for --packing.
 int pour_packing(const Paper& paper, const std::string& path) {
-  const Channel<2> ch = build_channel<2>(0.06, 0.3, 0.0, 0.0);
-  PaperSim sim = paper.make(ch);
-  Inflow<2>::Config ic;
-  ic.rate_per_s = 3000;
-  ic.band_lo = Vec<2>(0, 0.28);
-  ic.band_hi = Vec<2>(0.06, 0.3);
-  Inflow<2> inflow(ic, paper.grain, 1);
+  PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.0, 0.0));
+  Inflow<2> inflow = paper_inflow(paper);
   double e = 0;
   sim.prime();
-  const auto pass_every = static_cast<std::int64_t>(1e-5 / paper.dt);
+  const std::int64_t pass_every = paper.inflow_pass_steps();
   const auto chunk = static_cast<std::int64_t>(0.1 / paper.dt);
   while (sim.time() < 1.6) {
     if (sim.time() < 1.0) {
@@ -147,25 +155,35 @@ int pour_packing(const Paper& paper, const std::string& path) {
   return 0;
 }
 
-// The packing of --packing: paper grains at the positions and velocities of pour_packing's CSV.
-PaperSim read_packing(const Paper& paper, const std::string& path) {
+// The rows (x, y, vx, vy, w) of pour_packing's CSV; throws naming the file or the bad line.
+using PackingRow = std::array<double, 5>;
+std::vector<PackingRow> read_packing(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open packing file '" + path + "' (make one with --pour)");
-  PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.0, 0.0));
+  std::vector<PackingRow> rows;
   std::string line;
   std::getline(in, line);
-  const double r = paper.grain.radius_min_m;
-  std::int64_t id = 0;
   while (std::getline(in, line)) {
-    double c[5];
+    PackingRow c;
     char sep;
     std::istringstream ls(line);
     ls >> c[0] >> sep >> c[1] >> sep >> c[2] >> sep >> c[3] >> sep >> c[4];
     if (!ls)
-      throw std::runtime_error(path + ": line " + std::to_string(id + 2) +
+      throw std::runtime_error(path + ": line " + std::to_string(rows.size() + 2) +
                                " is not x,y,vx,vy,w");
+    rows.push_back(c);
+  }
+  return rows;
+}
+
+// Paper grains at those positions and velocities in the closed paper channel.
+PaperSim packing_sim(const Paper& paper, const std::vector<PackingRow>& rows) {
+  PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.0, 0.0));
+  const double r = paper.grain.radius_min_m;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const PackingRow& c = rows[k];
     sim.add_particle(Vec<2>(c[0], c[1]), Vec<2>(c[2], c[3]), r, paper.grain.mass(r),
-                     paper.grain.inertia(r), id++);
+                     paper.grain.inertia(r), static_cast<std::int64_t>(k));
     sim.particles().w.back() = c[4];
   }
   sim.prime();
@@ -309,17 +327,18 @@ int cmd_bench(int argc, char** argv) {
   if (which == "cg") return bench_cg();
   const Paper paper;
   if (!pour_path.empty()) return pour_packing(paper, pour_path);
-  const auto dense = [&] {
-    return packing_path.empty() ? dense_packing(paper) : read_packing(paper, packing_path);
-  };
+  std::vector<PackingRow> packing;
   if (!packing_path.empty()) {
     try {
-      dense();
+      packing = read_packing(packing_path);
     } catch (const std::exception& e) {
       std::cerr << "granflow bench: --packing: " << e.what() << "\n";
       return 2;
     }
   }
+  const auto dense = [&] {
+    return packing_path.empty() ? dense_packing(paper) : packing_sim(paper, packing);
+  };
   const int threads = omp_get_max_threads();
   if (!export_path.empty()) {
     omp_set_num_threads(threads);
@@ -378,16 +397,11 @@ int cmd_bench(int argc, char** argv) {
   if (which == "all" || which == "dilute") {
     // The channel after 0.3 s of the paper's inflow at v0 = 0 (exit 18 mm): a dilute stream.
     auto make = [&] {
-      const Channel<2> ch = build_channel<2>(0.06, 0.3, 0.018, 0.0);
-      PaperSim sim = paper.make(ch);
-      Inflow<2>::Config ic;
-      ic.rate_per_s = 3000;
-      ic.band_lo = Vec<2>(0, 0.28);
-      ic.band_hi = Vec<2>(0.06, 0.3);
-      Inflow<2> inflow(ic, paper.grain, 1);
+      PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.018, 0.0));
+      Inflow<2> inflow = paper_inflow(paper);
       double e = 0;
       sim.prime();
-      const auto pass_every = static_cast<std::int64_t>(1e-5 / paper.dt);
+      const std::int64_t pass_every = paper.inflow_pass_steps();
       for (std::int64_t k = 1; sim.time() < 0.3; ++k) {
         sim.step();
         if (k % pass_every == 0) inflow.pass(sim, sim.time(), 0, e, Vec<2>::Zero());

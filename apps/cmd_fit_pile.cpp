@@ -57,16 +57,6 @@ int cmd_fit_pile(int argc, char** argv) {
       "exit-width", po::value<double>(&region.exit_width_m), "exit width D, m (required)")(
       "speed", po::value<double>(&speed),
       "arrival speed at the exit, m/s (required; paper: sqrt(v0^2 + 2 g L))")(
-      "x-centre", with_default(&region.x_centre_m, region.x_centre_m),
-      "exit centre, m (paper's channel: W/2)")("plate-y",
-                                               with_default(&region.plate_y_m, region.plate_y_m),
-                                               "height of the bottom plate, m")(
-      "band", with_default(&region.band_height_m, region.band_height_m),
-      "height of the exit band where n, u, sigma are measured, m")(
-      "column", with_default(&region.column_height_m, region.column_height_m),
-      "height of the column whose grains make the pile height, m")(
-      "dense-fraction", with_default(&region.dense_area_fraction, region.dense_area_fraction),
-      "area fraction that converts the column count to a height (discs' rcp, Berryman 1983)")(
       "from", with_default(&from, 0), "skip frames before this time, s")(
       "inflow", po::value<double>(&inflow), "Q_in, grains/s: also give d_c with its error")(
       "d-min", with_default(&d_lo, d_lo), "d_c search bracket, m")(
@@ -87,6 +77,7 @@ int cmd_fit_pile(int argc, char** argv) {
       "json", "machine-readable output");
   po::positional_options_description pos;
   pos.add("trajectory", -1);
+  opts.add(exit_region_options(region));
   po::variables_map vm;
   if (!parse_command_line(argc, argv, opts, pos, vm, "granflow fit pile")) return 2;
   if (vm.count("help") || (!vm.count("trajectory") && !vm.count("samples")) ||

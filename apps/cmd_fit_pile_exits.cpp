@@ -65,18 +65,11 @@ int cmd_fit_pile_exits(int argc, char** argv) {
       "speed", po::value<double>(&speed), "arrival speed at the exit, m/s (required)")(
       "inflow", po::value<double>(&inflow), "Q_in, grains/s (required)")(
       "from", with_default(&from, 0), "skip frames before this time, s")(
-      "x-centre", with_default(&region.x_centre_m, region.x_centre_m),
-      "exit centre, m (paper's channel: W/2)")("plate-y",
-                                               with_default(&region.plate_y_m, region.plate_y_m),
-                                               "height of the bottom plate, m")(
-      "band", with_default(&region.band_height_m, region.band_height_m),
-      "height of the exit band, m")("column",
-                                    with_default(&region.column_height_m, region.column_height_m),
-                                    "height of the pile column, m")(
       "bin-width", with_default(&fit_options.bin_width_m, fit_options.bin_width_m),
       "fit the laws to bin means of this width in h, m (0: to the frames)")(
       "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s")(
       "json", "machine-readable output");
+  opts.add(exit_region_options(region));
   po::variables_map vm;
   if (!parse_command_line(argc, argv, opts, {}, vm, "granflow fit pile-exits")) return 2;
   if (vm.count("help") || !vm.count("exit") || !vm.count("speed") || !vm.count("inflow")) {

@@ -1,8 +1,23 @@
 #include "apps/pile_samples.hpp"
 
+#include "apps/app_util.hpp"
 #include "theory/table.hpp"
 
 namespace granflow::app {
+
+boost::program_options::options_description exit_region_options(cg::ExitRegion& region) {
+  boost::program_options::options_description o("exit region");
+  o.add_options()("x-centre", with_default(&region.x_centre_m, region.x_centre_m),
+                  "exit centre, m (paper's channel: W/2)")(
+      "plate-y", with_default(&region.plate_y_m, region.plate_y_m), "height of the bottom plate, m")(
+      "band", with_default(&region.band_height_m, region.band_height_m),
+      "height of the exit band where n, u, sigma are measured, m")(
+      "column", with_default(&region.column_height_m, region.column_height_m),
+      "height of the column whose grains make the pile height, m")(
+      "dense-fraction", with_default(&region.dense_area_fraction, region.dense_area_fraction),
+      "area fraction that converts the column count to a height (discs' rcp, Berryman 1983)");
+  return o;
+}
 
 void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitRegion& region,
                       const cg::ReaderOptions& reader, double from_s, PileSampleSet& out) {

@@ -2,6 +2,7 @@
 // that `granflow fit pile --samples-csv` writes.
 #pragma once
 
+#include <boost/program_options.hpp>
 #include <string>
 #include <vector>
 
@@ -21,5 +22,9 @@ struct PileSampleSet {
 // trajectory (granflow H5MD or LAMMPS dump) sampled over `region`.
 void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitRegion& region,
                       const cg::ReaderOptions& reader, double from_s, PileSampleSet& out);
+
+// The options that place the exit region (all but the exit width, which each command asks for
+// in its own way), with the region's defaults; fit pile and fit pile-exits share them.
+boost::program_options::options_description exit_region_options(cg::ExitRegion& region);
 
 }  // namespace granflow::app
