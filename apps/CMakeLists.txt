@@ -17,3 +17,6 @@ target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY_DIR}/plot_maps.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_fit.py ${CMAKE_CURRENT_BINARY_DIR}/plot_fit.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_pile.py ${CMAKE_CURRENT_BINARY_DIR}/plot_pile.py COPYONLY)
+# `granflow bench`'s default dense case is the poured pile, found beside the executable.
+configure_file(${PROJECT_SOURCE_DIR}/data/bench/dense_poured_3000.csv
+               ${CMAKE_CURRENT_BINARY_DIR}/dense_poured_3000.csv COPYONLY)

@@ -6,7 +6,7 @@
 
 namespace granflow::app {
 
-int run_script_beside_executable(const std::string& script, const std::string& args) {
+std::string path_beside_executable(const std::string& name) {
   char self[4096];
   const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
   std::string dir = ".";
@@ -15,8 +15,12 @@ int run_script_beside_executable(const std::string& script, const std::string& a
     dir = std::string(self);
     dir = dir.substr(0, dir.find_last_of('/'));
   }
+  return dir + "/" + name;
+}
+
+int run_script_beside_executable(const std::string& script, const std::string& args) {
   const std::string python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
-  return std::system((python + " '" + dir + "/" + script + "' " + args).c_str());
+  return std::system((python + " '" + path_beside_executable(script) + "' " + args).c_str());
 }
 
 }  // namespace granflow::app

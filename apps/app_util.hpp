@@ -32,6 +32,10 @@ inline boost::program_options::typed_value<double>* with_default(double* target,
   return boost::program_options::value<double>(target)->default_value(value, shown.str());
 }
 
+// The path of a file beside this executable (apps/CMakeLists.txt copies the plotting scripts
+// and the benchmark packing there), so an installed or cloned build finds them from any cwd.
+std::string path_beside_executable(const std::string& name);
+
 // Runs a Python script that sits beside this executable (apps/CMakeLists.txt copies the
 // plotting scripts there) with Debian's python3; returns the exit status.
 int run_script_beside_executable(const std::string& script, const std::string& args);

@@ -1,6 +1,7 @@
 // granflow bench: engine throughput in particle-steps per second, measured side by side for one
 // and for all threads, on (a) a dense packing of about 3000 grains settled in the closed paper
-// channel, (b) the paper's dilute inflow scene, (c) hexagonal packings of 10^3 ... 10^6 grains in
+// channel (by default the poured pile data/bench/dense_poured_3000.csv, copied beside the
+// executable at build time; `--packing lattice` for a hexagonal lattice), (b) the paper's dilute inflow scene, (c) hexagonal packings of 10^3 ... 10^6 grains in
 // a wide closed box, so cost versus N is visible. Paper contact law and stiffness throughout.
 #include <omp.h>
 
@@ -15,6 +16,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
 #include "dem/channel.hpp"
@@ -301,8 +303,10 @@ int cmd_bench(int argc, char** argv) {
       "largest N of the scaling case")("export-lammps", po::value<std::string>(&export_path),
                                        "write the settled dense packing as a LAMMPS data file (for "
                                        "scripts/bench_lammps.sh) and exit")(
-      "packing", po::value<std::string>(&packing_path),
-      "dense case and --export-lammps: this CSV packing (from --pour) instead of the lattice")(
+      "packing", po::value<std::string>(&packing_path)->default_value("poured", "poured"),
+      "dense case and --export-lammps: 'poured' (data/bench/dense_poured_3000.csv, found beside "
+      "the executable), 'lattice' (a hexagonal lattice of 3000 grains after 20000 steps; it keeps "
+      "ringing while it is timed) or a CSV file from --pour")(
       "pour", po::value<std::string>(&pour_path),
       "pour 3000 grains into the closed paper channel, let them settle, write the packing CSV "
       "and exit");
@@ -327,8 +331,10 @@ int cmd_bench(int argc, char** argv) {
   if (which == "cg") return bench_cg();
   const Paper paper;
   if (!pour_path.empty()) return pour_packing(paper, pour_path);
+  const bool lattice = packing_path == "lattice";
+  if (packing_path == "poured") packing_path = path_beside_executable("dense_poured_3000.csv");
   std::vector<PackingRow> packing;
-  if (!packing_path.empty()) {
+  if (!lattice) {
     try {
       packing = read_packing(packing_path);
     } catch (const std::exception& e) {
@@ -337,7 +343,7 @@ int cmd_bench(int argc, char** argv) {
     }
   }
   const auto dense = [&] {
-    return packing_path.empty() ? dense_packing(paper) : packing_sim(paper, packing);
+    return lattice ? dense_packing(paper) : packing_sim(paper, packing);
   };
   const int threads = omp_get_max_threads();
   if (!export_path.empty()) {
@@ -393,7 +399,7 @@ int cmd_bench(int argc, char** argv) {
                 static_cast<double>(a.listed_pairs()) / static_cast<double>(a.particles().size()));
   };
   if (which == "all" || which == "dense")
-    measure(dense, packing_path.empty() ? "dense packing" : "dense packing (file)");
+    measure(dense, lattice ? "dense packing (lattice)" : "dense packing (poured)");
   if (which == "all" || which == "dilute") {
     // The channel after 0.3 s of the paper's inflow at v0 = 0 (exit 18 mm): a dilute stream.
     auto make = [&] {

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Side-by-side throughput of granflow and LAMMPS (Debian package `lammps`, serial) on the same
 # settled dense packing of 3000 grains in the closed paper channel, same law, same dt.
-# Usage: scripts/bench_lammps.sh [BUILD_DIR] [STEPS] [PACKING_CSV]
-# PACKING_CSV (from `granflow bench --pour`, e.g. data/bench/dense_poured_3000.csv) replaces the
-# hexagonal lattice by that packing in both codes.
+# Usage: scripts/bench_lammps.sh [BUILD_DIR] [STEPS] [PACKING]
+# PACKING is granflow bench's --packing: poured (the default: data/bench/dense_poured_3000.csv),
+# lattice (a hexagonal lattice that keeps ringing while it is timed), or a CSV from `bench --pour`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}

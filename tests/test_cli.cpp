@@ -110,6 +110,19 @@ TEST(Cli, UnknownCommand) {
   EXPECT_NE(r.output.find("unknown command"), std::string::npos);
 }
 
+// The default dense packing is the poured pile the build copies beside the executable: its
+// 3000 grains reach the LAMMPS export from any working directory.
+TEST(Cli, BenchDefaultPackingIsThePouredPile) {
+  const std::string data = tmp("poured.data");
+  const Result r = run("bench --export-lammps " + data);
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(data);
+  std::stringstream all;
+  all << in.rdbuf();
+  EXPECT_NE(all.str().find("3000 atoms"), std::string::npos) << all.str().substr(0, 200);
+  std::filesystem::remove(data);
+}
+
 // A packing CSV (bench --pour's format) reaches the LAMMPS export grain for grain, with its
 // velocities; a malformed line or a missing file is refused with its name and exit 2.
 TEST(Cli, BenchPackingFileRoundTrip) {
