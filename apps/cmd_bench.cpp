@@ -1,8 +1,9 @@
 // granflow bench: engine throughput in particle-steps per second, measured side by side for one
 // and for all threads, on (a) a dense packing of about 3000 grains settled in the closed paper
 // channel (by default the poured pile data/bench/dense_poured_3000.csv, copied beside the
-// executable at build time; `--packing lattice` for a hexagonal lattice), (b) the paper's dilute inflow scene, (c) hexagonal packings of 10^3 ... 10^6 grains in
-// a wide closed box, so cost versus N is visible. Paper contact law and stiffness throughout.
+// executable at build time; `--packing lattice` for a hexagonal lattice), (b) the paper's
+// dilute inflow scene, (c) hexagonal packings of 10^3 ... 10^6 grains in a wide closed box, so
+// cost versus N is visible. Paper contact law and stiffness throughout.
 #include <omp.h>
 
 #include <boost/program_options.hpp>
