@@ -6,8 +6,8 @@
 // cost versus N is visible. Paper contact law and stiffness throughout.
 #include <omp.h>
 
-#include <boost/program_options.hpp>
 #include <array>
+#include <boost/program_options.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -148,8 +148,8 @@ int pour_packing(const Paper& paper, const std::string& path) {
   o << "x_m,y_m,vx_m_s,vy_m_s,w_rad_s\n";
   const auto& p = sim.particles();
   for (std::size_t i = 0; i < p.size(); ++i)
-    o << p.x[i].x() << "," << p.x[i].y() << "," << p.v[i].x() << "," << p.v[i].y() << ","
-      << p.w[i] << "\n";
+    o << p.x[i].x() << "," << p.x[i].y() << "," << p.v[i].x() << "," << p.v[i].y() << "," << p.w[i]
+      << "\n";
   if (!o) {
     std::cerr << "granflow bench: cannot write " << path << "\n";
     return 1;
@@ -162,7 +162,8 @@ int pour_packing(const Paper& paper, const std::string& path) {
 using PackingRow = std::array<double, 5>;
 std::vector<PackingRow> read_packing(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open packing file '" + path + "' (make one with --pour)");
+  if (!in)
+    throw std::runtime_error("cannot open packing file '" + path + "' (make one with --pour)");
   std::vector<PackingRow> rows;
   std::string line;
   std::getline(in, line);
@@ -343,9 +344,7 @@ int cmd_bench(int argc, char** argv) {
       return 2;
     }
   }
-  const auto dense = [&] {
-    return lattice ? dense_packing(paper) : packing_sim(paper, packing);
-  };
+  const auto dense = [&] { return lattice ? dense_packing(paper) : packing_sim(paper, packing); };
   const int threads = omp_get_max_threads();
   if (!export_path.empty()) {
     omp_set_num_threads(threads);
@@ -388,11 +387,12 @@ int cmd_bench(int argc, char** argv) {
     // steps from the same state as LAMMPS's run in scripts/bench_lammps.sh.
     whole_one.particle_steps_per_s = whole_one.particle_steps / whole_one.seconds;
     whole_all.particle_steps_per_s = whole_all.particle_steps / whole_all.seconds;
-    std::printf("%-22s whole run (%lld steps): 1 thread: %6.3g particle-steps/s (%5.1f ns each)   "
-                "%d threads: %6.3g /s (%5.1f ns)\n",
-                "", static_cast<long long>(per_round * kRepeats), whole_one.particle_steps_per_s,
-                1e9 / whole_one.particle_steps_per_s, threads, whole_all.particle_steps_per_s,
-                1e9 / whole_all.particle_steps_per_s);
+    std::printf(
+        "%-22s whole run (%lld steps): 1 thread: %6.3g particle-steps/s (%5.1f ns each)   "
+        "%d threads: %6.3g /s (%5.1f ns)\n",
+        "", static_cast<long long>(per_round * kRepeats), whole_one.particle_steps_per_s,
+        1e9 / whole_one.particle_steps_per_s, threads, whole_all.particle_steps_per_s,
+        1e9 / whole_all.particle_steps_per_s);
     // What the timed state is: the cost per grain follows its contacts and listed pairs.
     const ContactStats c = a.contact_stats();
     std::printf("%-22s at the end: %.2f contacts per grain (pairs and walls), %.2f listed pairs\n",
