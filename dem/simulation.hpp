@@ -272,6 +272,81 @@ class Simulation {
   }
 
  private:
+  // Per particle and block: the force (and torque, only with tangential force) summed so far.
+  struct ForceAndTorque {
+    Vec<D> force = Vec<D>::Zero();
+    Spin<D> torque = zero_spin<D>();
+  };
+  struct ForceOnly {
+    Vec<D> force = Vec<D>::Zero();
+  };
+  using Accumulator = std::conditional_t<Tangential::has_force, ForceAndTorque, ForceOnly>;
+
+  // The paper's law in 2D (the default scene's) has a scalar kernel of its own: the pair force
+  // is a chain of two roots and a division, too long for the processor to overlap many pairs,
+  // and this form shortens it. Eigen's two-vectors spent shuffles on every dot product, and
+  // their stores, which may alias anything, made every array pointer reload after each pair.
+  static constexpr bool kPlanarViscous =
+      D == 2 && std::is_same_v<Tangential, ViscousCoulombTangential>;
+  struct PlanarForce {
+    double fx, fy;  // on i, N
+    double ft;      // tangential component along t = (-n_y, n_x); n x F_t = ft
+  };
+  // Pair force on i at separation (dx, dy) = x_i - x_j with r2 = |d|^2 < (r_i + r_j)^2,
+  // relative velocity (dvx, dvy) = v_i - v_j and rim speeds s_i = r_i w_i, s_j = r_j w_j.
+  PlanarForce planar_viscous_force(double dx, double dy, double dvx, double dvy, double r2,
+                                   double ri, double rj, double si, double sj) const {
+    // |d| times the normal and tangential relative speeds, while the root is computed.
+    const double dv_n = dx * dvx + dy * dvy, dv_t = dx * dvy - dy * dvx;
+    // 1/r as r / r^2: the root and the division run side by side, not one after the other.
+    const double r = std::sqrt(r2);
+    const double inv_r = r * (1.0 / r2);
+    const double nx = dx * inv_r, ny = dy * inv_r;
+    const double fn = normal_.force(ri + rj - r, -dv_n * inv_r);
+    // In 2D v_t is a scalar and -min(kappa_t |v_t|, mu F_n) sign(v_t) a clamp.
+    const double vt = dv_t * inv_r - (si + sj);
+    const double cap = tangential_.mu * fn;
+    const double ft = -std::clamp(tangential_.kappa_t * vt, -cap, cap);
+    return {fn * nx - ft * ny, fn * ny + ft * nx, ft};
+  }
+
+  // Row i's pairs into `own` and the slice (first particle lo); returns its contacts.
+  std::uint32_t planar_viscous_row(std::uint32_t i, std::uint32_t lo, Accumulator* __restrict slice,
+                                   Accumulator& own) const {
+    const double* __restrict const x = p_.x.data()->data();
+    const double* __restrict const v = vp_.data()->data();
+    const double* __restrict const w = wp_.data();
+    const double* __restrict const radius = p_.radius.data();
+    const std::uint32_t* __restrict const second = nl_.second.data();
+    const std::uint32_t q0 = blocks_.row_begin(i), q1 = blocks_.row_begin(i + 1);
+    const double xi_x = x[2 * i], xi_y = x[2 * i + 1], vi_x = v[2 * i], vi_y = v[2 * i + 1];
+    const double ri = radius[i], si = ri * w[i];
+    double fx_own = 0, fy_own = 0, t_own = 0;
+    std::uint32_t count = 0;
+    for (std::uint32_t q = q0; q < q1; ++q) {
+      const std::uint32_t j = second[q];
+      const double dx = xi_x - x[2 * j], dy = xi_y - x[2 * j + 1];
+      const double rj = radius[j];
+      const double sum = ri + rj;
+      const double r2 = dx * dx + dy * dy;
+      if (r2 >= sum * sum) continue;
+      ++count;
+      const PlanarForce c = planar_viscous_force(dx, dy, vi_x - v[2 * j], vi_y - v[2 * j + 1], r2,
+                                                 ri, rj, si, rj * w[j]);
+      fx_own += c.fx;
+      fy_own += c.fy;
+      t_own -= ri * c.ft;
+      Accumulator& other = slice[j - lo];
+      other.force[0] -= c.fx;
+      other.force[1] -= c.fy;
+      other.torque -= rj * c.ft;
+    }
+    own.force[0] = fx_own;
+    own.force[1] = fy_own;
+    own.torque = t_own;
+    return count;
+  }
+
   // Tangential force on i for contact point relative velocity vc and normal n (from the other
   // body to i); `hist` is the contact's spring for laws with history (else unused). kAdvance
   // false evaluates the spring as it stands (for reports between steps) without stretching it.
@@ -347,22 +422,22 @@ class Simulation {
     const double r2 = d.squaredNorm();
     if (r2 >= sum * sum) return out;
     out.touching = true;
+    if constexpr (kPlanarViscous) {
+      (void)hist;
+      const Vec<D> dv = vp_[i] - vp_[j];
+      const PlanarForce c =
+          planar_viscous_force(d.x(), d.y(), dv.x(), dv.y(), r2, p_.radius[i], p_.radius[j],
+                               p_.radius[i] * wp_[i], p_.radius[j] * wp_[j]);
+      out.force = Vec<D>(c.fx, c.fy);
+      out.spin = c.ft;  // n x (ft t) = ft
+      return out;
+    }
     const double r = std::sqrt(r2);
     const Vec<D> nrm = d * (1.0 / r);
     const Vec<D> vrel = vp_[i] - vp_[j];
     const double fn = normal_.force(sum - r, -nrm.dot(vrel));
     out.force = fn * nrm;
-    if constexpr (D == 2 && std::is_same_v<Tangential, ViscousCoulombTangential>) {
-      // In 2D the tangent is t = (-n_y, n_x) and v_t a scalar: no norm, no projection, and
-      // -min(kappa_t |v_t|, mu F_n) sign(v_t) is a clamp, without the division.
-      (void)hist;
-      const Vec<2> t(-nrm.y(), nrm.x());
-      const double vt = vrel.dot(t) - (p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j]);
-      const double cap = tangential_.mu * fn;
-      const double ft = -std::clamp(tangential_.kappa_t * vt, -cap, cap);
-      out.force += ft * t;
-      out.spin = ft;  // n x (ft t) = ft
-    } else if constexpr (Tangential::has_force) {
+    if constexpr (Tangential::has_force) {
       const Spin<D> arm = p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j];
       const Vec<D> vc = vrel - cross(arm, nrm);
       const Vec<D> ft = tangential_force<kAdvance>(vc, nrm, fn, hist);
@@ -526,22 +601,26 @@ class Simulation {
       for (std::uint32_t i = blocks_.rows_begin(b); i < r1; ++i) {
         Accumulator own{};
         const double ri = p_.radius[i];
-        for (std::uint32_t q = blocks_.row_begin(i); q < blocks_.row_begin(i + 1); ++q) {
-          const std::uint32_t j = nl_.second[q];
-          Vec<D>* hist = nullptr;
-          if constexpr (Tangential::has_history) hist = &pair_hist_[q];
-          const PairForce c = evaluate_pair(i, j, hist);
-          if (!c.touching) {
-            if constexpr (Tangential::has_history) pair_hist_[q].setZero();
-            continue;
-          }
-          ++touching;
-          own.force += c.force;
-          Accumulator& other = slice[j - lo];
-          other.force -= c.force;
-          if constexpr (Tangential::has_force) {
-            own.torque -= ri * c.spin;
-            other.torque -= p_.radius[j] * c.spin;
+        if constexpr (kPlanarViscous) {
+          touching += planar_viscous_row(i, lo, slice, own);
+        } else {
+          for (std::uint32_t q = blocks_.row_begin(i); q < blocks_.row_begin(i + 1); ++q) {
+            const std::uint32_t j = nl_.second[q];
+            Vec<D>* hist = nullptr;
+            if constexpr (Tangential::has_history) hist = &pair_hist_[q];
+            const PairForce c = evaluate_pair(i, j, hist);
+            if (!c.touching) {
+              if constexpr (Tangential::has_history) pair_hist_[q].setZero();
+              continue;
+            }
+            ++touching;
+            own.force += c.force;
+            Accumulator& other = slice[j - lo];
+            other.force -= c.force;
+            if constexpr (Tangential::has_force) {
+              own.torque -= ri * c.spin;
+              other.torque -= p_.radius[j] * c.spin;
+            }
           }
         }
         for (auto e = nl_.wall_begin[i]; e < nl_.wall_begin[i + 1]; ++e) {
@@ -844,15 +923,6 @@ class Simulation {
   bool lists_dirty_ = true;
   std::vector<Vec<D>> vp_;
   std::vector<Spin<D>> wp_;
-  // Per particle and block: the force (and torque, only with tangential force) summed so far.
-  struct ForceAndTorque {
-    Vec<D> force = Vec<D>::Zero();
-    Spin<D> torque = zero_spin<D>();
-  };
-  struct ForceOnly {
-    Vec<D> force = Vec<D>::Zero();
-  };
-  using Accumulator = std::conditional_t<Tangential::has_force, ForceAndTorque, ForceOnly>;
   ForceBlocks blocks_;
   std::vector<GearState> gear_;  // only with Integrator::gear5
   std::vector<Accumulator> accumulator_;
