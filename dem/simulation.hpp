@@ -306,7 +306,11 @@ class Simulation {
     // In 2D v_t is a scalar and -min(kappa_t |v_t|, mu F_n) sign(v_t) a clamp.
     const double vt = dv_t * inv_r - (si + sj);
     const double cap = tangential_.mu * fn;
-    const double ft = -std::clamp(tangential_.kappa_t * vt, -cap, cap);
+    // A branch, not min/max: where the contact sticks (nearly all of a pile's) the friction
+    // then does not wait for F_n, which ends the longest chain of the pair force.
+    const double viscous = tangential_.kappa_t * vt;
+    double ft = -viscous;
+    if (__builtin_expect(std::abs(viscous) > cap, 0)) ft = viscous > 0 ? -cap : cap;
     return {fn * nx - ft * ny, fn * ny + ft * nx, ft};
   }
 
