@@ -10,7 +10,17 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(GRANFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(GRANFLOW_NATIVE "Tune for the build machine (-march=native)" OFF)
+option(GRANFLOW_NATIVE "Tune for the build machine (-march=native); overrides GRANFLOW_ISA" OFF)
+# The instruction set. `auto` is x86-64-v3 (AVX2 and FMA: Intel Haswell, AMD Zen and later) when
+# the build machine runs it, else the x86-64 baseline: the README builds where it runs, and the
+# force loop of the paper's law takes 15% less time with it (three-operand instructions free it
+# of register copies, FMA shortens its chains: scripts/bench_ab.sh on the dense pile, 22.8 ->
+# 19.4 ns per particle-step). `baseline` builds a binary for any x86-64 machine.
+set(GRANFLOW_ISA "auto" CACHE STRING "Instruction set: auto | baseline | x86-64-v3")
+set_property(CACHE GRANFLOW_ISA PROPERTY STRINGS auto baseline x86-64-v3)
+if(NOT GRANFLOW_ISA MATCHES "^(auto|baseline|x86-64-v3)$")
+  message(FATAL_ERROR "GRANFLOW_ISA='${GRANFLOW_ISA}': allowed auto, baseline, x86-64-v3")
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # Nothing here reads errno; without it sqrt compiles to one instruction, with no call for
@@ -22,7 +32,23 @@ if(GRANFLOW_SANITIZE)
 endif()
 if(GRANFLOW_NATIVE)
   add_compile_options(-march=native)
+  set(granflow_isa "native")
+elseif(GRANFLOW_ISA STREQUAL "auto")
+  include(CheckCXXSourceRuns)
+  check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"x86-64-v3\") ? 0 : 1; }"
+                        GRANFLOW_BUILD_MACHINE_HAS_X86_64_V3)
+  if(GRANFLOW_BUILD_MACHINE_HAS_X86_64_V3)
+    set(granflow_isa "x86-64-v3")
+  else()
+    set(granflow_isa "baseline")
+  endif()
+else()
+  set(granflow_isa "${GRANFLOW_ISA}")
 endif()
+if(granflow_isa STREQUAL "x86-64-v3")
+  add_compile_options(-march=x86-64-v3)
+endif()
+message(STATUS "granflow instruction set: ${granflow_isa}")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GSL REQUIRED)

@@ -36,10 +36,11 @@ TEST(ContactStress, StaticColumnCarriesItsWeight) {
   sim.prime();
   const int settle = static_cast<int>(0.4 / cfg.dt_s);
   for (int k = 0; k < settle; ++k) sim.step();
-  // Five frames, with every contact.
+  // Five frames, with every contact, 2000 steps (40 contact times) apart: the column still
+  // rings faintly, and a shorter window left its stress a few % off the weight near the top.
   std::vector<cg::Frame> frames;
   for (int f = 0; f < 5; ++f) {
-    for (int k = 0; k < 200; ++k) sim.step();
+    for (int k = 0; k < 2000; ++k) sim.step();
     cg::Frame fr;
     fr.dim = 2;
     fr.time_s = sim.time();
