@@ -395,9 +395,17 @@ class Simulation {
     const double r2 = d.squaredNorm();
     const double ri = p_.radius[i];
     if (r2 >= ri * ri) return out;
+    const Vec<D>& vi = vp_[i];
+    if constexpr (kPlanarViscous) {
+      // The pair kernel with a body of radius and speed zero (effective_pair's wall).
+      const PlanarForce c =
+          planar_viscous_force(d.x(), d.y(), vi.x(), vi.y(), r2, ri, 0.0, ri * wp_[i], 0.0);
+      out.force = Vec<D>(c.fx, c.fy);
+      out.torque = -ri * c.ft;
+      return out;
+    }
     const double r = std::sqrt(r2);
     const Vec<D> n = d / r;
-    const Vec<D>& vi = vp_[i];
     const double fn = normal_.force(ri - r, -n.dot(vi));
     out.force = fn * n;
     if constexpr (Tangential::has_force) {

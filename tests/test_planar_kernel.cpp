@@ -1,7 +1,7 @@
-// The paper's law in 2D has a scalar kernel of its own (Simulation::planar_viscous_force); the
-// 3D engine evaluates the same law through the generic vector path (normal, tangential
-// projection, Coulomb cap on |v_t|). Grains in the plane z = 0 spinning about z are the same
-// physical system, so every force and torque must agree to rounding: an independent check of
+// The paper's law in 2D has a scalar kernel of its own (Simulation::planar_viscous_force, for
+// pairs and walls); the 3D engine evaluates the same law through the generic vector path (normal,
+// tangential projection, Coulomb cap on |v_t|). Grains in the plane z = 0 spinning about z are the
+// same physical system, so every force and torque must agree to rounding: an independent check of
 // the 2D kernel's algebra (1/r as r/r^2, speeds from d, the clamp for the cap, torque signs).
 #include <gtest/gtest.h>
 
@@ -46,12 +46,39 @@ std::vector<Grain> jittered_lattice(int side, std::uint64_t seed) {
 template <int D>
 using PaperLawSim = Simulation<D, KuwabaraKonoNormal, ViscousCoulombTangential>;
 
+// A floor under the lattice's first row and walls beside its first and last columns, pressed
+// 3 um into them (a segment in 2D, a wide rectangle through z = 0 in 3D).
 template <int D>
-PaperLawSim<D> primed(const std::vector<Grain>& grains) {
+std::vector<Wall<D>> box_walls(int side) {
+  const double lo = -kRadius + 3e-6, hi = (side - 1) * 1.9975e-3 + kRadius - 3e-6;
+  std::vector<Wall<D>> walls;
+  auto add = [&](double x0, double y0, double ex, double ey, const char* name) {
+    std::array<Vec<D>, D - 1> e;
+    Vec<D> o = Vec<D>::Zero();
+    o[0] = x0;
+    o[1] = y0;
+    e[0] = Vec<D>::Zero();
+    e[0][0] = ex;
+    e[0][1] = ey;
+    if constexpr (D == 3) {
+      o[2] = -1.0;
+      e[1] = Vec<3>(0.0, 0.0, 2.0);
+    }
+    walls.emplace_back(o, e, name);
+  };
+  add(lo - 0.01, lo, hi - lo + 0.02, 0.0, "floor");
+  add(lo, lo - 0.01, 0.0, hi - lo + 0.02, "left");
+  add(hi, lo - 0.01, 0.0, hi - lo + 0.02, "right");
+  return walls;
+}
+
+template <int D>
+PaperLawSim<D> primed(const std::vector<Grain>& grains, int side) {
   SimulationConfig<D> cfg;
   cfg.dt_s = 1e-8;
   // The paper's constants (Sec. 3): k_n = 5e9 N m^-3/2, kappa_n = 300, kappa_t = 0.3, mu = 0.2.
-  PaperLawSim<D> sim(KuwabaraKonoNormal{5e9, 300.0}, ViscousCoulombTangential{0.3, 0.2}, cfg);
+  PaperLawSim<D> sim(KuwabaraKonoNormal{5e9, 300.0}, ViscousCoulombTangential{0.3, 0.2}, cfg,
+                     box_walls<D>(side));
   for (std::size_t k = 0; k < grains.size(); ++k) {
     const Grain& c = grains[k];
     Vec<D> x = Vec<D>::Zero(), v = Vec<D>::Zero();
@@ -72,9 +99,10 @@ PaperLawSim<D> primed(const std::vector<Grain>& grains) {
 }  // namespace
 
 TEST(PlanarKernel, MatchesTheThreeDimensionalPathToRounding) {
-  const std::vector<Grain> grains = jittered_lattice(30, 7);
-  PaperLawSim<2> two = primed<2>(grains);
-  PaperLawSim<3> three = primed<3>(grains);
+  const int side = 30;
+  const std::vector<Grain> grains = jittered_lattice(side, 7);
+  PaperLawSim<2> two = primed<2>(grains, side);
+  PaperLawSim<3> three = primed<3>(grains, side);
   const auto& p2 = two.particles();
   const auto& p3 = three.particles();
   ASSERT_EQ(p2.size(), p3.size());
@@ -93,7 +121,9 @@ TEST(PlanarKernel, MatchesTheThreeDimensionalPathToRounding) {
   // Enough contacts of each kind for the comparison to mean something.
   const ContactStats c2 = two.contact_stats(), c3 = three.contact_stats();
   EXPECT_EQ(c2.particle_contacts, c3.particle_contacts);
+  EXPECT_EQ(c2.wall_contacts, c3.wall_contacts);
   EXPECT_GT(c2.particle_contacts, 600u);
+  EXPECT_GT(c2.wall_contacts, 40u);
   EXPECT_GT(f_scale, 1e-1);  // N: overlaps of up to 1e-5 m
   EXPECT_GT(t_scale, 1e-6);  // N m
   // Rounding only: a few ulps of the largest force, summed over a grain's contacts.
