@@ -85,25 +85,38 @@ class ForceBlocks {
   // Contiguous runs keep every loop of a step on the same particles per thread; the balance
   // matters because a pile's compressed bottom has far more contacts per block than its loose
   // top (the bottom half of the dense packing took 2.1 times the force time of the top half).
-  // The sums do not depend on the split.
-  void plan(int threads) {
+  // The sums do not depend on the split. `speed` (one per thread, any positive scale; empty
+  // for equal) gives each thread a share of the work in proportion: the cores of a shared
+  // machine do not run at one speed (on the development host one vCPU ran at 3.6 GHz while the
+  // other ran at 2.2-2.3), and an even split leaves the faster one waiting.
+  void plan(int threads, const std::vector<double>& speed = {}) {
     const auto nb = blocks();
     threads = std::max(threads, 1);
     split_.assign(static_cast<std::size_t>(threads) + 1, nb);
     split_[0] = 0;
-    double total = 0;
-    std::vector<double> prefix(nb + 1, 0.0);
+    prefix_.assign(nb + 1, 0.0);
     for (std::uint32_t b = 0; b < nb; ++b) {
       const double rows = rows_end(b) - lo_[b];
-      prefix[b + 1] = prefix[b] + touching_[b] + rows;
+      prefix_[b + 1] = prefix_[b] + touching_[b] + rows;
     }
-    total = prefix[nb];
+    const double total = prefix_[nb];
+    const bool weighted = speed.size() == static_cast<std::size_t>(threads);
+    double speed_sum = 0;
+    for (int t = 0; weighted && t < threads; ++t) speed_sum += speed[static_cast<std::size_t>(t)];
+    double share = 0;
     for (int t = 1; t < threads; ++t) {
-      const double target = total * t / threads;
-      const auto it = std::lower_bound(prefix.begin(), prefix.end(), target);
+      share = weighted ? share + speed[static_cast<std::size_t>(t) - 1] / speed_sum
+                       : static_cast<double>(t) / threads;
+      const auto it = std::lower_bound(prefix_.begin(), prefix_.end(), total * share);
       split_[static_cast<std::size_t>(t)] = static_cast<std::uint32_t>(
-          std::min<std::ptrdiff_t>(it - prefix.begin(), static_cast<std::ptrdiff_t>(nb)));
+          std::min<std::ptrdiff_t>(it - prefix_.begin(), static_cast<std::ptrdiff_t>(nb)));
     }
+  }
+  // The work (touching pairs plus particles, as plan counts it) of thread t's planned run.
+  double planned_work(int t) const {
+    const auto k = static_cast<std::size_t>(t);
+    if (k + 1 >= split_.size() || prefix_.empty()) return 0.0;
+    return prefix_[split_[k + 1]] - prefix_[split_[k]];
   }
   // Blocks [first, second) of `thread` in a team of `threads`: the planned run, or an even split
   // when the team is not the planned one.
@@ -162,6 +175,7 @@ class ForceBlocks {
  private:
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
   std::vector<std::uint32_t> touching_, split_, reach_before_;
+  std::vector<double> prefix_;  // work before each block, as the last plan counted it
   std::uint32_t rows_ = kMinRowsPerBlock;
 };
 

@@ -137,6 +137,7 @@ class Simulation {
 #pragma omp parallel if (parallel)
     {
       double& my_slot = displacement_slot();
+      double busy_s = 0.0;
       drift(dt, h, !dirty, my_slot);
 #pragma omp barrier
       for (std::int64_t s = 0; s < steps; ++s) {
@@ -147,10 +148,12 @@ class Simulation {
             predict_velocities(h);
           }
         }
-        forces_kick_drift(h, dt, s + 1 < steps, my_slot);
+        forces_kick_drift(h, dt, s + 1 < steps, my_slot, busy_s);
 #pragma omp barrier
       }
+      record_busy_time(busy_s);
     }
+    update_thread_speeds();
     step_ += steps;
     time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;  // no drift from summing dt
   }
@@ -471,7 +474,7 @@ class Simulation {
       gear_.swap(permuted);
     }
     blocks_.build(p_.size(), nl_.first, nl_.second);
-    blocks_.plan(planned_threads_);
+    blocks_.plan(planned_threads_, thread_speed_);
     // Zero between steps: the per-particle pass zeroes each entry as it reads it.
     accumulator_.assign(blocks_.buffer_size(), Accumulator{});
     if constexpr (Tangential::has_history) restore_history(old_pairs, old_walls);
@@ -585,16 +588,19 @@ class Simulation {
   // still in cache. This thread's particles that a slice of another thread's block reaches (the
   // first few of its run, ForceBlocks::reach_before) are read by that thread's pair loop and
   // wait for the barrier. Same operations in the same order as the two passes: same results.
-  void forces_kick_drift(double h, double dt, bool and_drift, double& my_max_disp2) {
+  void forces_kick_drift(double h, double dt, bool and_drift, double& my_max_disp2,
+                         double& busy_s) {
     const auto [b0, b1] = my_blocks();
     const std::uint32_t shared_end = b0 < b1 ? blocks_.reach_before(b0) : 0;
     double m = 0.0;
+    const double start_s = wall_clock_s();
     for (std::uint32_t b = b0; b < b1; ++b) {
       block_force(b);
       const std::uint32_t r0 = std::max(blocks_.rows_begin(b), shared_end);
       if (r0 < blocks_.rows_end(b))
         kick_drift_rows(b, r0, blocks_.rows_end(b), h, dt, and_drift, m);
     }
+    busy_s += wall_clock_s() - start_s;
 #pragma omp barrier
     for (std::uint32_t b = b0; b < b1 && blocks_.rows_begin(b) < shared_end; ++b)
       kick_drift_rows(b, blocks_.rows_begin(b), std::min(blocks_.rows_end(b), shared_end), h, dt,
@@ -662,9 +668,45 @@ class Simulation {
     if constexpr (Tangential::has_force) wp_.resize(n);
     const bool parallel = n >= kParallelThreshold;
     reset_displacement_slots(parallel);
-    planned_threads_ = static_cast<int>(displacement_slot_.size() / kSlotStride);
-    if (!dirty) blocks_.plan(planned_threads_);
+    const int threads = static_cast<int>(displacement_slot_.size() / kSlotStride);
+    if (threads != planned_threads_) thread_speed_.clear();
+    planned_threads_ = threads;
+    busy_slot_.assign(displacement_slot_.size(), 0.0);
+    if (!dirty) blocks_.plan(planned_threads_, thread_speed_);
     return {dirty, parallel, 0.25 * nl_.skin() * nl_.skin()};
+  }
+
+  static double wall_clock_s() {
+#ifdef _OPENMP
+    return omp_get_wtime();
+#else
+    return 0.0;
+#endif
+  }
+  // Each thread's time in the force and integration loops of the last advance(), before it
+  // waits: with the work its run held, how fast its core went, for the next split. The split
+  // never changes a result (ForceBlocks::plan), only who waits.
+  void record_busy_time(double busy_s) {
+#ifdef _OPENMP
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    if (omp_get_num_threads() == planned_threads_ && t < busy_slot_.size() / kSlotStride)
+      busy_slot_[t * kSlotStride] = busy_s;
+#else
+    (void)busy_s;
+#endif
+  }
+  void update_thread_speeds() {
+    const int threads = planned_threads_;
+    if (threads < 2 || static_cast<int>(busy_slot_.size() / kSlotStride) != threads) return;
+    std::vector<double> speed(static_cast<std::size_t>(threads), 0.0);
+    for (int t = 0; t < threads; ++t) {
+      const double busy = busy_slot_[static_cast<std::size_t>(t) * kSlotStride];
+      const double work = blocks_.planned_work(t);
+      // Too little to time (a few steps, or an empty run): keep the last estimate.
+      if (!(busy > 1e-4) || !(work > 0)) return;
+      speed[static_cast<std::size_t>(t)] = work / busy;
+    }
+    thread_speed_ = std::move(speed);
   }
 
   // This thread's run of blocks (ForceBlocks::plan); all of them outside a parallel region.
@@ -940,7 +982,9 @@ class Simulation {
   std::vector<Accumulator> accumulator_;
   // One slot per thread for its largest displacement, a cache line apart.
   static constexpr std::size_t kSlotStride = 8;
-  int planned_threads_ = 1;  // team size the block split was planned for
+  int planned_threads_ = 1;           // team size the block split was planned for
+  std::vector<double> busy_slot_;     // per thread, a cache line apart: see record_busy_time
+  std::vector<double> thread_speed_;  // work per second of each thread in the last advance()
   std::vector<double> displacement_slot_;
   std::vector<Vec<D>> pair_hist_, wall_hist_;  // only with history
   std::vector<std::int64_t> p_id_at_build_;    // only with history

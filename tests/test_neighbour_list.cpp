@@ -257,3 +257,40 @@ TEST(ForceBlocks, ThreadRunsTileTheBlocksAndBalanceTheContacts) {
     EXPECT_LE(c0, c1);
   }
 }
+
+// A plan weighted by thread speed gives each thread its share of the work (touching pairs plus
+// particles), to within one block, and the runs still tile the blocks in order.
+TEST(ForceBlocks, PlanSharesWorkBySpeed) {
+  Particles<2> p = random_particles<2>(3000, 0.06, 2e-4, 2e-3, 1);
+  NeighbourList<2> nl(2e-4);
+  nl.build(p, {});
+  ForceBlocks blocks;
+  blocks.build(p.size(), nl.first, nl.second);
+  ASSERT_GT(blocks.blocks(), 10u);
+  double largest_block = 0;
+  for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
+    const double pairs =
+        blocks.row_begin(blocks.rows_end(b)) - blocks.row_begin(blocks.rows_begin(b));
+    largest_block = std::max(largest_block, pairs + (blocks.rows_end(b) - blocks.rows_begin(b)));
+  }
+  for (const std::vector<double>& speed :
+       {std::vector<double>{}, {1.0, 1.0}, {3.0, 1.0}, {1.0, 2.5}, {2.0, 1.0, 1.0}}) {
+    const int threads = speed.empty() ? 2 : static_cast<int>(speed.size());
+    blocks.plan(threads, speed);
+    double total = 0, speed_sum = 0;
+    for (int t = 0; t < threads; ++t) {
+      total += blocks.planned_work(t);
+      speed_sum += speed.empty() ? 1.0 : speed[static_cast<std::size_t>(t)];
+    }
+    std::uint32_t next = 0;
+    for (int t = 0; t < threads; ++t) {
+      const auto [b0, b1] = blocks.range(t, threads);
+      EXPECT_EQ(b0, next);
+      next = b1;
+      const double want =
+          total * (speed.empty() ? 1.0 : speed[static_cast<std::size_t>(t)]) / speed_sum;
+      EXPECT_NEAR(blocks.planned_work(t), want, largest_block) << "thread " << t;
+    }
+    EXPECT_EQ(next, blocks.blocks());
+  }
+}
