@@ -593,14 +593,17 @@ class Simulation {
     const auto [b0, b1] = my_blocks();
     const std::uint32_t shared_end = b0 < b1 ? blocks_.reach_before(b0) : 0;
     double m = 0.0;
-    const double start_s = wall_clock_s();
+    // Only a team has a split to balance: a single thread (small systems, whose step can be
+    // shorter than two clock reads) is not timed.
+    const bool timed = planned_threads_ > 1;
+    const double start_s = timed ? wall_clock_s() : 0.0;
     for (std::uint32_t b = b0; b < b1; ++b) {
       block_force(b);
       const std::uint32_t r0 = std::max(blocks_.rows_begin(b), shared_end);
       if (r0 < blocks_.rows_end(b))
         kick_drift_rows(b, r0, blocks_.rows_end(b), h, dt, and_drift, m);
     }
-    busy_s += wall_clock_s() - start_s;
+    if (timed) busy_s += wall_clock_s() - start_s;
 #pragma omp barrier
     for (std::uint32_t b = b0; b < b1 && blocks_.rows_begin(b) < shared_end; ++b)
       kick_drift_rows(b, blocks_.rows_begin(b), std::min(blocks_.rows_end(b), shared_end), h, dt,
