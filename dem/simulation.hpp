@@ -139,7 +139,7 @@ class Simulation {
       double& my_slot = displacement_slot();
       double busy_s = 0.0;
       drift(dt, h, !dirty, my_slot);
-#pragma omp barrier
+      team_barrier();
       for (std::int64_t s = 0; s < steps; ++s) {
         if ((s == 0 && dirty) || largest_displacement2() > limit2) {
 #pragma omp single
@@ -149,7 +149,7 @@ class Simulation {
           }
         }
         forces_kick_drift(h, dt, s + 1 < steps, my_slot, busy_s);
-#pragma omp barrier
+        team_barrier();
       }
       record_busy_time(busy_s);
     }
@@ -604,7 +604,7 @@ class Simulation {
         kick_drift_rows(b, r0, blocks_.rows_end(b), h, dt, and_drift, m);
     }
     if (timed) busy_s += wall_clock_s() - start_s;
-#pragma omp barrier
+    team_barrier();
     for (std::uint32_t b = b0; b < b1 && blocks_.rows_begin(b) < shared_end; ++b)
       kick_drift_rows(b, blocks_.rows_begin(b), std::min(blocks_.rows_end(b), shared_end), h, dt,
                       and_drift, m);
@@ -710,6 +710,17 @@ class Simulation {
       speed[static_cast<std::size_t>(t)] = work / busy;
     }
     thread_speed_ = std::move(speed);
+  }
+
+  // The runtime's barrier, skipped by a team of one: a step of a few thousand grains on one
+  // thread ran 5% faster without its two crossings (18.0 against 19.0 ns per particle-step
+  // on the poured pile).
+  static void team_barrier() {
+#ifdef _OPENMP
+    if (omp_get_num_threads() > 1) {
+#pragma omp barrier
+    }
+#endif
   }
 
   // This thread's run of blocks (ForceBlocks::plan); all of them outside a parallel region.
