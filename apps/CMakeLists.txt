@@ -3,6 +3,7 @@ add_executable(granflow
   app_util.cpp
   cmd_run.cpp
   cmd_bench.cpp
+  cpu_clock.cpp
   cmd_fit.cpp
   cmd_fit_pile.cpp
   cmd_fit_pile_exits.cpp

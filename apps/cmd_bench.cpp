@@ -18,6 +18,7 @@
 #include <string>
 
 #include "apps/app_util.hpp"
+#include "apps/cpu_clock.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
 #include "dem/channel.hpp"
@@ -358,6 +359,13 @@ int cmd_bench(int argc, char** argv) {
       "granflow bench: paper law (k_n = %.3g N m^-3/2, kappa_n = %.3g, kappa_t = %.3g, "
       "mu = %.2g), dt = %.4g s, %d threads available\n",
       paper.scene.k_n, paper.scene.kappa_n, paper.scene.kappa_t, paper.scene.mu, paper.dt, threads);
+  // The speed-up below means little without the CPUs' own speeds (cpu_clock.hpp).
+  if (const std::vector<CpuClock> clocks = measure_cpu_clocks(); !clocks.empty()) {
+    std::printf("CPU clocks (dependent adds, one CPU at a time):");
+    for (const CpuClock& c : clocks) std::printf(" cpu%d %.2f GHz", c.cpu, c.ghz);
+    std::printf("; %d threads cannot beat a speed-up of %.2f over the fastest\n", threads,
+                speed_up_bound(clocks, threads));
+  }
   // Shared machines are noisy: the 1-thread and all-thread timings alternate in kRepeats rounds
   // on the same two systems, and each reports its best round (noise only ever slows a round).
   constexpr int kRepeats = 5;

@@ -35,3 +35,5 @@ target_link_libraries(test_coarsegrain PRIVATE granflow_coarsegrain)
 granflow_test(test_stability unit)
 granflow_test(test_contact_stress scene)
 target_link_libraries(test_contact_stress PRIVATE granflow_coarsegrain)
+# The speed-up bound of `granflow bench` (apps/cpu_clock.cpp) checked on synthetic clocks.
+target_sources(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/apps/cpu_clock.cpp)

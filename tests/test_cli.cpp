@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "apps/cpu_clock.hpp"
 
 namespace {
 
@@ -121,6 +124,51 @@ TEST(Cli, BenchDefaultPackingIsThePouredPile) {
   all << in.rdbuf();
   EXPECT_NE(all.str().find("3000 atoms"), std::string::npos) << all.str().substr(0, 200);
   std::filesystem::remove(data);
+}
+
+// The bound takes the fastest CPUs, one per thread: 3.6, 2.4 and 1.8 GHz give (3.6 + 2.4) / 3.6
+// for 2 threads, (3.6 + 2.4 + 1.8) / 3.6 for 3 or more, 1 for one thread.
+TEST(Cli, SpeedUpBoundOfUnequalCpus) {
+  using granflow::app::CpuClock;
+  const std::vector<CpuClock> clocks = {{0, 1.8}, {1, 3.6}, {2, 2.4}};
+  EXPECT_DOUBLE_EQ(granflow::app::speed_up_bound(clocks, 1), 1.0);
+  EXPECT_DOUBLE_EQ(granflow::app::speed_up_bound(clocks, 2), 6.0 / 3.6);
+  EXPECT_DOUBLE_EQ(granflow::app::speed_up_bound(clocks, 3), 7.8 / 3.6);
+  EXPECT_DOUBLE_EQ(granflow::app::speed_up_bound(clocks, 8), 7.8 / 3.6);
+  EXPECT_EQ(granflow::app::speed_up_bound({}, 2), 0.0);
+}
+
+// bench prints each CPU's clock and the speed-up bound they allow: the bound is the sum of
+// the fastest clocks (one per thread) over the fastest, recomputed here from the printed
+// clocks (2 decimals each, so within 0.011), and the clocks are plausible for a CPU.
+TEST(Cli, BenchPrintsCpuClocksAndTheirSpeedUpBound) {
+  const Result r = run("bench --case dense --steps 10");
+  ASSERT_EQ(r.code, 0) << r.output;
+#if defined(__linux__) && defined(__x86_64__)
+  const auto line_at = r.output.find("CPU clocks");
+  ASSERT_NE(line_at, std::string::npos) << r.output;
+  const std::string line = r.output.substr(line_at, r.output.find('\n', line_at) - line_at);
+  std::vector<double> ghz;
+  for (std::size_t at = line.find(" cpu"); at != std::string::npos;
+       at = line.find(" cpu", at + 1)) {
+    const std::size_t value = line.find(' ', at + 1);
+    ghz.push_back(std::stod(line.substr(value + 1)));
+    EXPECT_GT(ghz.back(), 0.2) << line;
+    EXPECT_LT(ghz.back(), 10.0) << line;
+  }
+  ASSERT_FALSE(ghz.empty()) << line;
+  int threads = 0;
+  double bound = 0;
+  ASSERT_EQ(std::sscanf(line.substr(line.find("; ")).c_str(),
+                        "; %d threads cannot beat a speed-up of %lf", &threads, &bound),
+            2)
+      << line;
+  std::sort(ghz.rbegin(), ghz.rend());
+  double sum = 0;
+  for (std::size_t k = 0; k < ghz.size() && k < static_cast<std::size_t>(threads); ++k)
+    sum += ghz[k];
+  EXPECT_NEAR(bound, sum / ghz.front(), 0.011) << line;
+#endif
 }
 
 // A packing CSV (bench --pour's format) reaches the LAMMPS export grain for grain, with its
