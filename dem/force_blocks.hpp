@@ -71,13 +71,13 @@ class ForceBlocks {
     for (std::uint32_t b = 0; b < nb; ++b)
       reach_before_[b + 1] = std::max(reach_before_[b], lo_[b] + slice_size(b));
     // Until a force pass has counted the contacts, every listed pair counts as one.
-    touching_.assign(nb, BlockCount{});
+    touching_.assign(nb, 0);
     for (std::uint32_t b = 0; b < nb; ++b)
-      touching_[b].touching = row_begin_[rows_end(b)] - row_begin_[lo_[b]];
+      touching_[b] = row_begin_[rows_end(b)] - row_begin_[lo_[b]];
   }
 
   // The force pass records how many of a block's pairs touch (block b is written by one thread).
-  void set_touching(std::uint32_t b, std::uint32_t count) { touching_[b].touching = count; }
+  void set_touching(std::uint32_t b, std::uint32_t count) { touching_[b] = count; }
 
   // Splits the blocks into `threads` contiguous runs of about equal work for the coming steps:
   // each touching pair and each particle count 1 (the weights that balanced the dense packing
@@ -97,7 +97,7 @@ class ForceBlocks {
     prefix_.assign(nb + 1, 0.0);
     for (std::uint32_t b = 0; b < nb; ++b) {
       const double rows = rows_end(b) - lo_[b];
-      prefix_[b + 1] = prefix_[b] + touching_[b].touching + rows;
+      prefix_[b + 1] = prefix_[b] + touching_[b] + rows;
     }
     const double total = prefix_[nb];
     const bool weighted = speed.size() == static_cast<std::size_t>(threads);
@@ -174,16 +174,7 @@ class ForceBlocks {
 
  private:
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
-  // Each block's count on a cache line of its own: the threads write their blocks' counts in
-  // every force pass, and 16 to a line put the counts of both threads' blocks on shared lines.
-  // Measured side by side on the poured pile the padding was within the host's noise (2
-  // threads 11.1-11.8 ns per particle-step either way); it costs 64 bytes per block of at
-  // least 128 particles.
-  struct alignas(64) BlockCount {
-    std::uint32_t touching = 0;
-  };
-  std::vector<BlockCount> touching_;
-  std::vector<std::uint32_t> split_, reach_before_;
+  std::vector<std::uint32_t> touching_, split_, reach_before_;
   std::vector<double> prefix_;  // work before each block, as the last plan counted it
   std::uint32_t rows_ = kMinRowsPerBlock;
 };
