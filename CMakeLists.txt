@@ -58,6 +58,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
+add_subdirectory(io)
 add_subdirectory(dem)
 add_subdirectory(theory)
 add_subdirectory(coarsegrain)

@@ -1,6 +1,7 @@
 add_executable(granflow
   main.cpp
   app_util.cpp
+  stop_signals.cpp
   cmd_run.cpp
   cmd_bench.cpp
   cpu_clock.cpp

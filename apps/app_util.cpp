@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
+#include <iostream>
 
 namespace granflow::app {
 
@@ -21,6 +23,13 @@ std::string path_beside_executable(const std::string& name) {
 int run_script_beside_executable(const std::string& script, const std::string& args) {
   const std::string python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
   return std::system((python + " '" + path_beside_executable(script) + "' " + args).c_str());
+}
+
+int exit_after_output_failure() {
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+  std::_Exit(5);
 }
 
 }  // namespace granflow::app

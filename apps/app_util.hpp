@@ -40,4 +40,9 @@ std::string path_beside_executable(const std::string& name);
 // plotting scripts there) with Debian's python3; returns the exit status.
 int run_script_beside_executable(const std::string& script, const std::string& args);
 
+// Exit code 5, "output failed", without the library teardown at exit: HDF5 cannot close a file
+// whose writes failed, and its exit handler would try again (and crash, or loop) on the file
+// that was just reported. Standard streams are flushed first; the system closes the files.
+[[noreturn]] int exit_after_output_failure();
+
 }  // namespace granflow::app

@@ -13,6 +13,8 @@
 #include "apps/subcommands.hpp"
 #include "coarsegrain/field_writer.hpp"
 #include "coarsegrain/fields.hpp"
+#include "io/hdf5_errors.hpp"
+#include "io/output_file.hpp"
 
 namespace po = boost::program_options;
 using namespace granflow::cg;
@@ -77,7 +79,8 @@ int cmd_cg(int argc, char** argv) {
       "density", po::value<double>(&ro.density_kg_m3),
       "LAMMPS dumps without mass or radius: grain density, kg/m^3")(
       "output,o", po::value<std::string>(&out)->default_value("fields.h5"),
-      "output file (.xdmf written beside it)");
+      "output file (.xdmf written beside it)")(
+      "verbose", "also print HDF5's own error stack when a read or write fails");
   po::positional_options_description pos;
   pos.add("input", 1);
   po::variables_map vm;
@@ -86,10 +89,25 @@ int cmd_cg(int argc, char** argv) {
     std::cout << "usage: granflow cg TRAJECTORY [options]\n\n" << opts;
     return vm.count("help") ? 0 : 2;
   }
+  io::set_hdf5_diagnostics(vm.count("verbose") > 0);
   try {
     if (blocks < 2)
       throw std::invalid_argument("--blocks " + std::to_string(blocks) + " must be >= 2");
     const std::string input = vm["input"].as<std::string>();
+    {
+      // Every file this command may write, checked before any is: none may be an input.
+      const std::vector<std::string> inputs = {input, ro.contacts_path};
+      const std::string stem = out.size() > 3 && out.substr(out.size() - 3) == ".h5"
+                                   ? out.substr(0, out.size() - 3)
+                                   : out;
+      if (vm.count("window")) {
+        io::check_output_path(stem + "_0000.h5", inputs, "-o (first window)");
+        io::check_output_path(stem + "_series.xdmf", inputs, "-o (series)");
+      } else {
+        io::check_output_path(out, inputs, "-o");
+        io::check_output_path(xdmf_path_for(out), inputs, "-o (its .xdmf)");
+      }
+    }
     auto reader = open_trajectory(input, ro);
     Frame first;
     if (!reader->next(first)) throw TrajectoryError("'" + input + "' has no frames");
@@ -195,6 +213,12 @@ int cmd_cg(int argc, char** argv) {
   } catch (const TrajectoryError& e) {
     std::cerr << "granflow cg: " << e.what() << "\n";
     return 2;
+  } catch (const io::OutputPathError& e) {
+    std::cerr << "granflow cg: bad output path: " << e.what() << "\n";
+    return 2;
+  } catch (const io::OutputError& e) {
+    std::cerr << "granflow cg: output failed: " << e.what() << "\n";
+    return exit_after_output_failure();
   } catch (const std::invalid_argument& e) {
     std::cerr << "granflow cg: " << e.what() << "\n";
     return 2;

@@ -4,9 +4,12 @@
 #include <iostream>
 
 #include "apps/app_util.hpp"
+#include "apps/stop_signals.hpp"
 #include "apps/subcommands.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
+#include "io/hdf5_errors.hpp"
+#include "io/output_file.hpp"
 
 namespace po = boost::program_options;
 
@@ -20,7 +23,8 @@ int cmd_run(int argc, char** argv) {
       "set", po::value<std::vector<std::string>>()->composing(),
       "override a scene key: --set section.key=value (repeatable)")(
       "output,o", po::value<std::string>(), "output file (same as --set output.file=...)")(
-      "quiet,q", "no progress line");
+      "quiet,q", "no progress line")("verbose",
+                                     "also print HDF5's own error stack when a write fails");
   po::positional_options_description pos;
   pos.add("scene", 1);
   po::variables_map vm;
@@ -34,11 +38,15 @@ int cmd_run(int argc, char** argv) {
   std::vector<std::string> overrides;
   if (vm.count("set")) overrides = vm["set"].as<std::vector<std::string>>();
   if (vm.count("output")) overrides.push_back("output.file=" + vm["output"].as<std::string>());
+  io::set_hdf5_diagnostics(vm.count("verbose") > 0);
+  const std::string scene_path = vm.count("scene") ? vm["scene"].as<std::string>() : "";
   try {
-    Scene scene = load_scene(vm.count("scene") ? vm["scene"].as<std::string>() : "", overrides);
+    Scene scene = load_scene(scene_path, overrides);
+    io::check_output_path(scene.output_file, {scene_path}, "output.file");
     RunOptions ro;
     ro.log = &std::cerr;
     ro.progress = !vm.count("quiet");
+    ro.stop_request = &install_stop_signals();
     const RunSummary r = run_scene(scene, ro);
     std::printf("status: %s\n", r.status.c_str());
     std::printf(
@@ -50,7 +58,17 @@ int cmd_run(int argc, char** argv) {
     std::printf("outflow rate (second half of the run): %.1f grains/s\n", r.outflow_rate_per_s);
     std::printf("achieved inflow rate: %.1f grains/s; max overlap seen: %.3g R\n",
                 r.achieved_inflow_per_s, r.max_overlap_over_radius);
-    if (r.frames) std::printf("wrote %zu frames to %s\n", r.frames, scene.output_file.c_str());
+    if (r.frames) std::printf("wrote %zu frames to %s\n", r.frames, r.output_path.c_str());
+    if (r.interrupted) {
+      const int signal = ro.stop_request->load();
+      std::fprintf(stderr,
+                   "granflow run: interrupted by signal %d at t = %.6g s of %.6g s; the trajectory "
+                   "up to there is in '%s' (status 'interrupted'); '%s' was left as it was. Run "
+                   "the same command again to start over.\n",
+                   signal, r.sim_time_s, scene.duration_s, r.output_path.c_str(),
+                   scene.output_file.c_str());
+      return exit_code_for_signal(signal);
+    }
     if (r.stopped_by_guard) {
       std::fprintf(stderr, "granflow run: stopped by the stability guard: %s\n", r.status.c_str());
       return 3;
@@ -59,6 +77,12 @@ int cmd_run(int argc, char** argv) {
   } catch (const SceneError& e) {
     std::cerr << "granflow run: bad scene: " << e.what() << "\n";
     return 2;
+  } catch (const io::OutputPathError& e) {
+    std::cerr << "granflow run: bad output path: " << e.what() << "\n";
+    return 2;
+  } catch (const io::OutputError& e) {
+    std::cerr << "granflow run: output failed: " << e.what() << "\n";
+    return exit_after_output_failure();
   } catch (const std::exception& e) {
     std::cerr << "granflow run: " << e.what() << "\n";
     return 1;

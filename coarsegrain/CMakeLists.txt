@@ -9,5 +9,5 @@ add_library(granflow_coarsegrain
 )
 target_include_directories(granflow_coarsegrain PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_coarsegrain SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(granflow_coarsegrain PUBLIC ${HDF5_C_LIBRARIES} PkgConfig::FFTW3)
+target_link_libraries(granflow_coarsegrain PUBLIC granflow_io ${HDF5_C_LIBRARIES} PkgConfig::FFTW3)
 target_compile_definitions(granflow_coarsegrain PUBLIC GRANFLOW_VERSION="${PROJECT_VERSION}")

@@ -11,6 +11,9 @@
 
 namespace granflow::cg {
 
+// The XDMF file written beside a fields file: a trailing ".h5" replaced by ".xdmf".
+std::string xdmf_path_for(const std::string& h5_path);
+
 void write_fields(const std::string& path, const CgResult& r, const std::string& source);
 
 // The XDMF <Grid> element of one result (fields in `h5name`), with a <Time> at the window's

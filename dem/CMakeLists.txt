@@ -7,6 +7,6 @@ add_library(granflow_dem
 )
 target_include_directories(granflow_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_dem SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(granflow_dem PUBLIC GSL::gsl Eigen3::Eigen OpenMP::OpenMP_CXX Boost::program_options
+target_link_libraries(granflow_dem PUBLIC granflow_io GSL::gsl Eigen3::Eigen OpenMP::OpenMP_CXX Boost::program_options
                       ${HDF5_C_LIBRARIES})
 target_compile_definitions(granflow_dem PUBLIC GRANFLOW_VERSION="${PROJECT_VERSION}")

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
+
+#include "io/hdf5_errors.hpp"
+#include "io/output_file.hpp"
 
 namespace granflow {
 
@@ -11,25 +13,37 @@ namespace {
 
 constexpr hsize_t kChunkRows = 1024;
 
+// Every HDF5 call is checked: a failed write (a full disk, an I/O error) must stop the run with
+// the reason, never leave a file that claims to be complete. The reason is read at once: the
+// next HDF5 call (a close, say) clears the error stack.
+using Outcome = io::Hdf5Outcome;
+Outcome outcome(std::int64_t status) {
+  return io::hdf5_outcome(status);
+}
+void check(const Outcome& o, const char* what) {
+  io::throw_if_failed(o, what);
+}
 void check(herr_t status, const char* what) {
-  if (status < 0) throw std::runtime_error(std::string("HDF5 error: ") + what);
+  check(outcome(status), what);
 }
 hid_t checked(hid_t id, const char* what) {
-  if (id < 0) throw std::runtime_error(std::string("HDF5 error: ") + what);
+  check(outcome(id), what);
   return id;
 }
 
 // No modification times in object headers: the same run gives a bit-identical file.
 hid_t make_group(hid_t parent, const char* name) {
-  hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  hid_t gcpl = checked(H5Pcreate(H5P_GROUP_CREATE), "property list");
   H5Pset_obj_track_times(gcpl, false);
-  hid_t g = checked(H5Gcreate2(parent, name, H5P_DEFAULT, gcpl, H5P_DEFAULT), name);
+  hid_t g = H5Gcreate2(parent, name, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  const Outcome o = outcome(g);
   H5Pclose(gcpl);
+  check(o, "group creation");
   return g;
 }
 
 hid_t untimed_dcpl() {
-  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  hid_t dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), "property list");
   H5Pset_obj_track_times(dcpl, false);
   return dcpl;
 }
@@ -39,9 +53,10 @@ void attr_string(hid_t obj, const char* name, const std::string& value) {
   H5Tset_size(type, std::max<std::size_t>(value.size(), 1));
   H5Tset_strpad(type, H5T_STR_NULLTERM);
   hid_t space = H5Screate(H5S_SCALAR);
-  hid_t a = checked(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), name);
-  check(H5Awrite(a, type, value.c_str()), name);
-  H5Aclose(a);
+  hid_t a =
+      checked(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), "attribute creation");
+  check(H5Awrite(a, type, value.c_str()), "attribute write");
+  check(H5Aclose(a), "attribute close");
   H5Sclose(space);
   H5Tclose(type);
 }
@@ -56,9 +71,10 @@ void attr_string_array(hid_t obj, const char* name, const std::vector<std::strin
   H5Tset_size(type, len);
   hsize_t n = values.size();
   hid_t space = H5Screate_simple(1, &n, nullptr);
-  hid_t a = checked(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), name);
-  check(H5Awrite(a, type, buf.data()), name);
-  H5Aclose(a);
+  hid_t a =
+      checked(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), "attribute creation");
+  check(H5Awrite(a, type, buf.data()), "attribute write");
+  check(H5Aclose(a), "attribute close");
   H5Sclose(space);
   H5Tclose(type);
 }
@@ -66,9 +82,10 @@ void attr_string_array(hid_t obj, const char* name, const std::vector<std::strin
 void attr_ints(hid_t obj, const char* name, const std::vector<int>& values) {
   hsize_t n = values.size();
   hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr);
-  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_INT, space, H5P_DEFAULT, H5P_DEFAULT), name);
-  check(H5Awrite(a, H5T_NATIVE_INT, values.data()), name);
-  H5Aclose(a);
+  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_INT, space, H5P_DEFAULT, H5P_DEFAULT),
+                    "attribute creation");
+  check(H5Awrite(a, H5T_NATIVE_INT, values.data()), "attribute write");
+  check(H5Aclose(a), "attribute close");
   H5Sclose(space);
 }
 
@@ -77,41 +94,57 @@ void text_dataset(hid_t parent, const char* name, const std::string& text) {
   H5Tset_size(type, std::max<std::size_t>(text.size(), 1));
   hid_t space = H5Screate(H5S_SCALAR);
   hid_t dcpl = untimed_dcpl();
-  hid_t d = checked(H5Dcreate2(parent, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), name);
+  hid_t d = H5Dcreate2(parent, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  const Outcome o = outcome(d);
   H5Pclose(dcpl);
-  check(H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.c_str()), name);
-  H5Dclose(d);
+  check(o, "dataset creation");
+  check(H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.c_str()), "dataset write");
+  check(H5Dclose(d), "dataset close");
   H5Sclose(space);
   H5Tclose(type);
 }
 
+// Deflate for what is written once per chunk (a frame's slots, a frame's contacts); the short
+// series (step, time, observables, outflow events) stay plain: their last chunk is rewritten at
+// every flush, in place when plain, at a new place (the old one lost, see crash_safe_fapl)
+// when compressed.
+enum class Packing { plain, deflate };
+
 // An extensible dataset whose first dimension (and second, if rank > 1 and grow_second) is
 // unlimited; the remaining dimensions are fixed.
 hid_t extensible(hid_t parent, const char* name, hid_t type, std::vector<hsize_t> dims,
-                 std::vector<hsize_t> chunk, bool grow_second, const void* fill) {
+                 std::vector<hsize_t> chunk, bool grow_second, const void* fill,
+                 Packing packing = Packing::plain) {
   const int rank = static_cast<int>(dims.size());
   std::vector<hsize_t> maxdims = dims;
   maxdims[0] = H5S_UNLIMITED;
   if (grow_second && rank > 1) maxdims[1] = H5S_UNLIMITED;
   hid_t space = H5Screate_simple(rank, dims.data(), maxdims.data());
   hid_t dcpl = untimed_dcpl();
-  check(H5Pset_chunk(dcpl, rank, chunk.data()), name);
-  H5Pset_shuffle(dcpl);
-  H5Pset_deflate(dcpl, 4);
+  check(H5Pset_chunk(dcpl, rank, chunk.data()), "chunk layout");
+  if (packing == Packing::deflate) {
+    H5Pset_shuffle(dcpl);
+    H5Pset_deflate(dcpl, 4);
+  }
   if (fill) H5Pset_fill_value(dcpl, type, fill);
   H5Pset_fill_time(dcpl, H5D_FILL_TIME_IFSET);
-  hid_t d = checked(H5Dcreate2(parent, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), name);
+  hid_t d = H5Dcreate2(parent, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  const Outcome o = outcome(d);
   H5Pclose(dcpl);
   H5Sclose(space);
+  check(o, "dataset creation");
   return d;
 }
 
 std::vector<hsize_t> dims_of(hid_t d) {
-  hid_t space = H5Dget_space(d);
+  hid_t space = checked(H5Dget_space(d), "dataspace query");
   const int rank = H5Sget_simple_extent_ndims(space);
-  std::vector<hsize_t> dims(rank);
-  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  const Outcome o = outcome(rank);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(rank, 0)));
+  const Outcome got =
+      rank < 0 ? o : outcome(H5Sget_simple_extent_dims(space, dims.data(), nullptr));
   H5Sclose(space);
+  check(got, "dataspace query");
   return dims;
 }
 
@@ -126,17 +159,20 @@ void write_block(hid_t d, hid_t type, hsize_t first, hsize_t rows, hsize_t secon
     check(H5Dset_extent(d, dims.data()), "extend");
   }
   if (rows == 0) return;
-  hid_t fspace = H5Dget_space(d);
+  hid_t fspace = checked(H5Dget_space(d), "dataspace query");
   std::vector<hsize_t> start(dims.size(), 0), cnt = dims;
   start[0] = first;
   cnt[0] = rows;
   if (dims.size() > 1 && second > 0) cnt[1] = second;
-  check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr),
-        "select");
   hid_t mspace = H5Screate_simple(static_cast<int>(cnt.size()), cnt.data(), nullptr);
-  check(H5Dwrite(d, type, mspace, fspace, H5P_DEFAULT, data), "write");
+  Outcome o = outcome(mspace);
+  if (o.status >= 0)
+    o = outcome(
+        H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, cnt.data(), nullptr));
+  if (o.status >= 0) o = outcome(H5Dwrite(d, type, mspace, fspace, H5P_DEFAULT, data));
   H5Sclose(mspace);
   H5Sclose(fspace);
+  check(o, "dataset write");
 }
 
 // Frame `index` of a per-frame element: its first `count` slots (the rest keep the fill value).
@@ -162,11 +198,55 @@ void append_row(hid_t d, hid_t type, hsize_t index, const void* data) {
 H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_capacity,
                        const std::vector<double>& box_lo, const std::vector<double>& box_hi,
                        const std::string& scene_given, const std::string& scene_resolved)
-    : dim_(dim),
+    : path_(path),
+      dim_(dim),
       capacity_(std::max<std::size_t>(initial_capacity, 1)),
       spin_components_(dim == 2 ? 1 : 3) {
-  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (file_ < 0) throw std::runtime_error("cannot create output file '" + path + "'");
+  try {
+    create(path, box_lo, box_hi, scene_given, scene_resolved);
+  } catch (...) {
+    abandon();
+    throw;
+  }
+}
+
+// A file that a SIGKILL or a power loss can stop at any moment and that still opens and holds
+// every frame up to the last flush. HDF5 (without SWMR) keeps the file consistent on disk only
+// right after a flush; between flushes two things can break that: the metadata cache writing
+// some entries early (evictions), and freed space (a chunk rewritten at a new place, a grown
+// object header) being handed out again and overwritten while the flushed index still points
+// there. Evictions are turned off (the metadata of a trajectory is small: it stays in memory
+// until the flush) and freed space is never reused (strategy NONE: the file grows by what
+// rewritten chunks leave behind, a few per cent). SWMR would give the same guarantee but leaves
+// a killed file that most readers refuse until `h5clear -s` is run on it.
+hid_t H5mdWriter::crash_safe_fapl() {
+  hid_t fapl = checked(H5Pcreate(H5P_FILE_ACCESS), "property list");
+  // Objects still open at H5Fclose are closed with it (an abandoned file leaves nothing open).
+  H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  H5AC_cache_config_t mdc;
+  mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  check(H5Pget_mdc_config(fapl, &mdc), "metadata cache configuration");
+  mdc.evictions_enabled = false;
+  mdc.incr_mode = H5C_incr__off;
+  mdc.flash_incr_mode = H5C_flash_incr__off;
+  mdc.decr_mode = H5C_decr__off;
+  check(H5Pset_mdc_config(fapl, &mdc), "metadata cache configuration");
+  return fapl;
+}
+
+void H5mdWriter::create(const std::string& path, const std::vector<double>& box_lo,
+                        const std::vector<double>& box_hi, const std::string& scene_given,
+                        const std::string& scene_resolved) {
+  const int dim = dim_;
+  hid_t fcpl = checked(H5Pcreate(H5P_FILE_CREATE), "property list");
+  H5Pset_file_space_strategy(fcpl, H5F_FSPACE_STRATEGY_NONE, false, 1);
+  hid_t fapl = crash_safe_fapl();
+  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, fapl);
+  const Outcome o = outcome(file_);
+  H5Pclose(fapl);
+  H5Pclose(fcpl);
+  if (file_ < 0) throw io::OutputError("cannot create '" + path + "': " + o.reason);
 
   hid_t h5md = make_group(file_, "h5md");
   attr_ints(h5md, "version", {1, 1});
@@ -206,17 +286,22 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_cap
     hid_t space = H5Screate_simple(1, &n, nullptr);
     hid_t dcpl = untimed_dcpl();
     hid_t d = H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    const Outcome od = outcome(d);
     H5Pclose(dcpl);
-    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges.data());
-    attr_string(d, "unit", "m");
-    H5Dclose(d);
     H5Sclose(space);
+    check(od, "dataset creation");
+    check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges.data()),
+          "dataset write");
+    attr_string(d, "unit", "m");
+    check(H5Dclose(d), "dataset close");
     hid_t aspace = H5Screate_simple(1, &n, nullptr);
     hid_t a =
         H5Acreate2(box, "granflow_offset", H5T_NATIVE_DOUBLE, aspace, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_DOUBLE, box_lo.data());
-    H5Aclose(a);
+    const Outcome oa = outcome(a);
     H5Sclose(aspace);
+    check(oa, "attribute creation");
+    check(H5Awrite(a, H5T_NATIVE_DOUBLE, box_lo.data()), "attribute write");
+    check(H5Aclose(a), "attribute close");
   }
   H5Gclose(box);
 
@@ -235,7 +320,7 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_cap
       check(H5Lcreate_hard(all, "position/step", g, "step", H5P_DEFAULT, H5P_DEFAULT), "link");
       check(H5Lcreate_hard(all, "position/time", g, "time", H5P_DEFAULT, H5P_DEFAULT), "link");
     }
-    value_out = extensible(g, "value", type, dims, chunk, true, fill);
+    value_out = extensible(g, "value", type, dims, chunk, true, fill, Packing::deflate);
     if (unit[0]) attr_string(value_out, "unit", unit);
     H5Gclose(g);
   };
@@ -271,10 +356,7 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_cap
 }
 
 H5mdWriter::~H5mdWriter() {
-  try {
-    close();
-  } catch (...) {
-  }
+  abandon();
 }
 
 void H5mdWriter::grow_capacity(std::size_t needed) {
@@ -308,7 +390,7 @@ void H5mdWriter::append_observable(const std::string& name, const std::string& u
   auto it = series_.find(name);
   if (it == series_.end()) {
     Series s;
-    hid_t obs = H5Gopen2(file_, "observables", H5P_DEFAULT);
+    hid_t obs = checked(H5Gopen2(file_, "observables", H5P_DEFAULT), "group open");
     hid_t g = make_group(obs, name.c_str());
     s.step = extensible(g, "step", H5T_NATIVE_INT64, {0}, {512}, false, nullptr);
     s.time = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {512}, false, nullptr);
@@ -348,14 +430,18 @@ void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
     attr_string(c_time_, "unit", "s");
     c_offset_ = extensible(g, "offset", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
     c_count_ = extensible(g, "count", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
-    c_id_ = extensible(g, "id", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr);
-    c_other_ = extensible(g, "other", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr);
-    c_force_ = extensible(g, "force", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr);
+    c_id_ = extensible(g, "id", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr, Packing::deflate);
+    c_other_ =
+        extensible(g, "other", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr, Packing::deflate);
+    c_force_ = extensible(g, "force", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr,
+                          Packing::deflate);
     attr_string(c_force_, "unit", "N");
-    c_branch_ = extensible(g, "branch", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr);
+    c_branch_ = extensible(g, "branch", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr,
+                           Packing::deflate);
     attr_string(c_branch_, "unit", "m");
     H5Gclose(g);
   }
+  last_contacts_ = std::max<std::size_t>(last_contacts_, n);
   const std::int64_t offset = static_cast<std::int64_t>(contact_rows_),
                      count = static_cast<std::int64_t>(n);
   append_row(c_step_, H5T_NATIVE_INT64, contact_frames_, &step);
@@ -374,29 +460,68 @@ void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
 }
 
 void H5mdWriter::set_status(const std::string& status) {
-  hid_t h5md = H5Gopen2(file_, "h5md", H5P_DEFAULT);
-  H5Adelete(h5md, "granflow_status");
-  attr_string(h5md, "granflow_status", status);
+  hid_t h5md = checked(H5Gopen2(file_, "h5md", H5P_DEFAULT), "group open");
+  try {
+    check(H5Adelete(h5md, "granflow_status"), "attribute delete");
+    attr_string(h5md, "granflow_status", status);
+  } catch (...) {
+    H5Gclose(h5md);
+    throw;
+  }
   H5Gclose(h5md);
   flush();
 }
 
 void H5mdWriter::flush() {
-  if (file_ >= 0) H5Fflush(file_, H5F_SCOPE_GLOBAL);
+  if (file_ < 0) return;
+  check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flush");
+  // A flush that fails half-way leaves a file that no longer opens, so the room for everything
+  // up to the next flush is made sure of now, while the file on disk is whole: short of it, the
+  // run stops here and the file keeps every frame written so far.
+  const std::string shortfall = io::room_shortfall(path_, bytes_until_next_flush());
+  if (!shortfall.empty()) throw io::OutputError(shortfall);
+}
+
+// An upper bound of what the file grows by until the next flush: a frame's chunks uncompressed
+// (twice, for a capacity growth that rewrites them), a new chunk for each series and the
+// outflow log, a frame's contacts (twice) and their chunks, and the metadata.
+std::uint64_t H5mdWriter::bytes_until_next_flush() const {
+  constexpr std::uint64_t kMetadata = 256 * 1024, kSeriesChunk = 512 * 8;
+  const std::uint64_t per_slot = 8 * (2 * dim_ + spin_components_ + 3);
+  const std::uint64_t frame = 2 * capacity_ * per_slot;
+  const std::uint64_t series = (3 * series_.size() + 2 + dim_) * kSeriesChunk;
+  const std::uint64_t contact_row = 8 * (2 + 2 * dim_);
+  const std::uint64_t contacts =
+      c_id_ < 0 ? 0 : 2 * last_contacts_ * contact_row + 4096 * contact_row;
+  return frame + series + contacts + kMetadata;
 }
 
 void H5mdWriter::close() {
   if (file_ < 0) return;
-  for (auto& [name, s] : series_) {
-    H5Dclose(s.step);
-    H5Dclose(s.time);
-    H5Dclose(s.value);
-  }
+  Outcome first{0, {}};
+  auto keep = [&](herr_t status) {
+    if (status < 0 && first.status >= 0) first = outcome(status);
+  };
+  for (auto& [name, s] : series_)
+    for (hid_t d : {s.step, s.time, s.value}) keep(H5Dclose(d));
   series_.clear();
-  for (hid_t d : {step_, time_, pos_, vel_, ang_, rad_, mass_, id_, out_id_, out_time_, out_vel_,
-                  c_step_, c_time_, c_offset_, c_count_, c_id_, c_other_, c_force_, c_branch_})
-    if (d >= 0) H5Dclose(d);
-  H5Fclose(file_);
+  for (hid_t* d :
+       {&step_, &time_, &pos_, &vel_, &ang_, &rad_, &mass_, &id_, &out_id_, &out_time_, &out_vel_,
+        &c_step_, &c_time_, &c_offset_, &c_count_, &c_id_, &c_other_, &c_force_, &c_branch_}) {
+    if (*d >= 0) keep(H5Dclose(*d));
+    *d = -1;
+  }
+  keep(H5Fclose(file_));
+  file_ = -1;
+  check(first, "close");
+}
+
+void H5mdWriter::abandon() noexcept {
+  try {
+    close();
+  } catch (...) {
+  }
+  if (file_ >= 0) H5Fclose(file_);  // close() failed before reaching it
   file_ = -1;
 }
 

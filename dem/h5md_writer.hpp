@@ -1,7 +1,9 @@
 // H5MD 1.1 trajectory writer (https://www.nongnu.org/h5md/h5md.html) with a varying particle
 // count: each frame has `capacity` slots, empty ones carry id = -1 (the fill value of id/value),
 // and the capacity grows by doubling when needed. Chunked, shuffled and deflated; flushed after
-// every frame so a run stopped by the guard (or killed) keeps what it wrote.
+// every frame, and laid out so that a process killed at any moment leaves a file that opens and
+// holds every frame up to the last flush (see crash_safe_fapl). Every HDF5 call is checked: a
+// failure throws io::OutputError with the reason.
 //
 // Layout (granflow module, version 1, for what H5MD does not standardise):
 //   h5md/                 version, author, creator, modules/{units, granflow}
@@ -57,7 +59,10 @@ class H5mdWriter {
                       const std::int64_t* other, const double* force, const double* branch);
   void set_status(const std::string& status);
   void flush();
+  // Closes the file; throws io::OutputError when the last writes or the close failed.
   void close();
+  // Closes whatever is open and ignores errors: for a file that already failed.
+  void abandon() noexcept;
 
   std::size_t frames() const { return frames_; }
   std::size_t capacity() const { return capacity_; }
@@ -67,8 +72,14 @@ class H5mdWriter {
     hid_t step = -1, time = -1, value = -1;
     std::size_t n = 0;
   };
+  void create(const std::string& path, const std::vector<double>& box_lo,
+              const std::vector<double>& box_hi, const std::string& scene_given,
+              const std::string& scene_resolved);
+  static hid_t crash_safe_fapl();
+  std::uint64_t bytes_until_next_flush() const;
   void grow_capacity(std::size_t needed);
 
+  std::string path_;
   hid_t file_ = -1;
   int dim_;
   std::size_t capacity_;
@@ -82,6 +93,7 @@ class H5mdWriter {
         c_force_ = -1, c_branch_ = -1;
   std::size_t contact_frames_ = 0, contact_rows_ = 0;
   std::size_t outflow_rows_ = 0;
+  std::size_t last_contacts_ = 0;  // the most contacts of a frame so far
 };
 
 }  // namespace granflow

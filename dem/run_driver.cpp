@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -18,6 +19,7 @@
 #include "dem/inflow.hpp"
 #include "dem/progress.hpp"
 #include "dem/simulation.hpp"
+#include "io/output_file.hpp"
 
 namespace granflow {
 
@@ -87,12 +89,32 @@ class Runner {
       }
       lo[1] = -s_.removal_depth_m;
       const std::size_t cap = s_.capacity > 0 ? static_cast<std::size_t>(s_.capacity) : 1024;
-      writer = std::make_unique<H5mdWriter>(s_.output_file, D, cap, lo, hi, s_.given_text,
-                                            resolved_ini(s_));
+      partial_ = io::partial_path(s_.output_file);
+      try {
+        writer =
+            std::make_unique<H5mdWriter>(partial_, D, cap, lo, hi, s_.given_text, resolved_ini(s_));
+      } catch (const io::OutputError& e) {
+        std::remove(partial_.c_str());  // it holds nothing yet
+        throw io::OutputError("writing '" + partial_ + "': " + e.what() + " ('" + s_.output_file +
+                              "' is untouched)");
+      }
     }
     writer_ = writer.get();
-    Progress progress(s_.duration_s, opt_.progress ? s_.progress_interval_s : 0.0);
+    try {
+      return run_with(writer, out, wall_start);
+    } catch (const io::OutputError& e) {
+      if (writer) writer->abandon();
+      throw io::OutputError("writing '" + partial_ + "': " + e.what() +
+                            " (the run stopped at t = " + fmt(sim_.time()) +
+                            " s; what was written before is in '" + partial_ + "', and '" +
+                            s_.output_file + "' is untouched)");
+    }
+  }
 
+ private:
+  RunSummary run_with(std::unique_ptr<H5mdWriter>& writer, RunSummary& out,
+                      std::chrono::steady_clock::time_point wall_start) {
+    Progress progress(s_.duration_s, opt_.progress ? s_.progress_interval_s : 0.0);
     const double dt = s_.dt_s;
     const auto per = [&](double interval_s) {
       return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(interval_s / dt)));
@@ -120,8 +142,8 @@ class Runner {
       // The engine runs uninterrupted to the next step at which anything outside it happens
       // (boundary pass, guard, observer, frame, progress, the half-way mark).
       const std::int64_t guard_every = s_.guard_enabled ? s_.guard_interval_steps : 0;
-      const std::int64_t event_intervals[] = {boundary_every, guard_every,    outflow_every,
-                                              count_every,    energy_every,   contacts_every,
+      const std::int64_t event_intervals[] = {boundary_every, guard_every,   outflow_every,
+                                              count_every,    energy_every,  contacts_every,
                                               frame_every,    kProgressEvery};
       for (std::int64_t k = 0; k < total_steps;) {
         std::int64_t next = total_steps;
@@ -165,9 +187,18 @@ class Runner {
         if (contacts_every && k % contacts_every == 0) observe_contacts();
         if (k % frame_every == 0 || k == total_steps) write_frame();
         if (k == half) removed_at_half = removed_;
-        if (k % kProgressEvery == 0) progress.update(sim_.time(), sim_.particles().size(), outflow_rate);
+        if (k % kProgressEvery == 0) {
+          progress.update(sim_.time(), sim_.particles().size(), outflow_rate);
+          if (opt_.stop_request && opt_.stop_request->load() != 0 && k < total_steps) {
+            if (k % frame_every != 0) write_frame();
+            out.interrupted = true;
+            break;
+          }
+        }
       }
-      out.status = "complete";
+      out.status = out.interrupted ? "interrupted at t = " + fmt(sim_.time()) + " s (step " +
+                                         std::to_string(sim_.step_count()) + ")"
+                                   : "complete";
     } catch (const StabilityError& e) {
       out.status = e.what();
       out.stopped_by_guard = true;
@@ -199,11 +230,18 @@ class Runner {
              fmt(want) + " /s (" + fmt(out.queued) + " still queued, " +
              std::to_string(inflow_.failed_attempts()) + " failed placements)");
     }
-    if (writer) writer->close();
+    if (writer) {
+      writer->close();
+      if (out.interrupted) {
+        out.output_path = partial_;
+      } else {
+        io::commit_partial(partial_, s_.output_file);
+        out.output_path = s_.output_file;
+      }
+    }
     return out;
   }
 
- private:
   static SimulationConfig<D> sim_config(const Scene& s) {
     SimulationConfig<D> c;
     c.dt_s = s.dt_s;
@@ -434,6 +472,7 @@ class Runner {
   Simulation<D, Normal, Tangential> sim_;
   Inflow<D> inflow_;
   H5mdWriter* writer_ = nullptr;
+  std::string partial_;
   Vec<D> energy_ref_;
   double min_radius_ = 0;
   double energy_initial_ = 0, energy_in_ = 0, energy_out_ = 0;

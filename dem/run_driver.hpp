@@ -3,6 +3,7 @@
 // step > boundaries (removal, insertion) > guard > observers > output.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <iosfwd>
 #include <stdexcept>
@@ -35,11 +36,17 @@ struct RunOptions {
   bool write_output = true;
   std::ostream* log = nullptr;  // set-up lines and warnings; nullptr: silent
   bool progress = true;
+  // Set (to the signal number, say) by whoever wants the run to stop: the run checks it at least
+  // every 1024 steps, writes a last frame, marks the file "interrupted" and returns. The engine
+  // installs no signal handler itself; the command does.
+  const std::atomic<int>* stop_request = nullptr;
 };
 
 struct RunSummary {
-  std::string status;  // "complete" or the guard's message
+  std::string status;  // "complete", "interrupted at ...", or the guard's message
   bool stopped_by_guard = false;
+  bool interrupted = false;  // stopped on options.stop_request; the output stays at its partial
+  std::string output_path;   // where the trajectory is (the partial name when interrupted)
   std::int64_t steps = 0;
   double sim_time_s = 0, wall_time_s = 0, dt_s = 0;
   std::size_t particles = 0;
@@ -54,6 +61,10 @@ struct RunSummary {
   std::size_t frames = 0;
 };
 
+// Writes the trajectory to `<output.file>.partial` and renames it to output.file when the run
+// ends complete or stopped by the guard; an interrupted run leaves it at the partial name, so a
+// previous result under the final name survives. Throws io::OutputError when a write fails (the
+// partial then holds what was written before the failure).
 RunSummary run_scene(Scene scene, const RunOptions& options);
 
 }  // namespace granflow

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -119,12 +120,23 @@ std::string unknown_key_hint(const std::string& key) {
   throw SceneError(o.str());
 }
 
+// Whether an INI text has a line of the form key = value (comments start with #).
+bool sets_any_key(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::string t = trim(line.substr(0, line.find('#')));
+    if (!t.empty() && t.front() != '[' && t.find('=') != std::string::npos) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 Scene scene_from_text(const std::string& ini_text, const std::vector<std::string>& overrides,
                       const std::string& origin) {
   std::map<std::string, std::string> given;
-  // Overrides first, so --set beats the file; of repeated --set keys the last one wins.
+  // Overrides first, so --set beats the file; a key is set at most once by --set, as in a file.
   for (const auto& o : overrides) {
     const auto eq = o.find('=');
     if (eq == std::string::npos) throw SceneError("--set '" + o + "': expected section.key=value");
@@ -132,6 +144,9 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
     const KeySpec* k = find_key(key);
     if (!k) throw SceneError("--set: unknown key '" + key + "'" + unknown_key_hint(key));
     check_value(*k, value, "--set");
+    if (given.count(key))
+      throw SceneError("--set: key '" + key + "' given twice ('" + given[key] + "' and '" + value +
+                       "')");
     given[key] = value;
   }
 
@@ -269,11 +284,21 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   std::string text;
   if (!path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+      throw SceneError("scene file '" + path + "' is a directory");
     std::ifstream in(path);
     if (!in) throw SceneError("cannot open scene file '" + path + "'");
     std::ostringstream b;
     b << in.rdbuf();
+    if (in.bad()) throw SceneError("cannot read scene file '" + path + "'");
     text = b.str();
+    // A file that sets nothing is a mistake (an unsaved edit, a wrong name), not a wish for the
+    // defaults, which are hours of computing at the paper's stiffness; omit the file for those.
+    if (!sets_any_key(text))
+      throw SceneError("scene file '" + path +
+                       "' sets no key (empty, or comments only); to run the defaults give no "
+                       "scene file");
   }
   return scene_from_text(text, overrides, path.empty() ? "<defaults>" : path);
 }

@@ -6,7 +6,16 @@ function(granflow_test name)
   target_compile_definitions(${name} PRIVATE
     GRANFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     GRANFLOW_BINARY="$<TARGET_FILE:granflow>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARGN}")
+  # One thread per test: ctest -j runs tests side by side on the cores, and a team of threads on
+  # a core that another test keeps busy runs 5-40x slower. Tests of the thread team set their
+  # own count (run.threads), which overrides this.
+  # The long physics tests (minutes on one core) start first, so the rest run beside them.
+  set(cost 1)
+  if("physics" IN_LIST ARGN)
+    set(cost 1000)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS "${ARGN}" ENVIRONMENT "OMP_NUM_THREADS=1" COST ${cost})
 endfunction()
 
 granflow_test(test_contact_laws unit)
@@ -22,7 +31,10 @@ add_dependencies(test_cli granflow)
 add_test(NAME h5py_reads_trajectory
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_h5md.py $<TARGET_FILE:granflow>
                  ${CMAKE_CURRENT_BINARY_DIR}/h5py_check)
-set_tests_properties(h5py_reads_trajectory PROPERTIES LABELS scene)
+set_tests_properties(h5py_reads_trajectory PROPERTIES LABELS scene ENVIRONMENT "OMP_NUM_THREADS=1")
+granflow_test(test_faults scene)
+target_link_libraries(test_faults PRIVATE ${HDF5_C_LIBRARIES})
+add_dependencies(test_faults granflow)
 granflow_test(test_history unit)
 granflow_test(test_pour physics)
 granflow_test(test_theory unit)

@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+
 #include <hdf5.h>
+#include <algorithm>
 
 #include <cmath>
 #include <cstring>
@@ -53,9 +55,16 @@ std::string temp_path(const std::string& name) {
 }
 
 RunSummary quick_run(const std::string& file, std::vector<std::string> extra) {
-  std::vector<std::string> sets = {"contact.stiffness_scale=100", "output.file=" + file,
-                                   "output.frame_interval_s=0.02", "run.progress_interval_s=0"};
-  sets.insert(sets.end(), extra.begin(), extra.end());
+  // The defaults of these tests, each unless `extra` sets it (a key may be set once).
+  std::vector<std::string> sets = std::move(extra);
+  const auto given = [&](const std::string& key) {
+    return std::any_of(sets.begin(), sets.end(),
+                       [&](const std::string& s) { return s.rfind(key + "=", 0) == 0; });
+  };
+  for (const std::string d :
+       {"contact.stiffness_scale=100", "output.frame_interval_s=0.02", "run.progress_interval_s=0"})
+    if (!given(d.substr(0, d.find('=')))) sets.push_back(d);
+  sets.push_back("output.file=" + file);
   RunOptions ro;
   ro.progress = false;
   return run_scene(scene_from_text("", sets), ro);

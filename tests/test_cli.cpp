@@ -16,24 +16,14 @@
 #include <vector>
 
 #include "apps/cpu_clock.hpp"
+#include "tests/shell_command.hpp"
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
+using Result = granflow::testing::CommandResult;
 
 Result run(const std::string& args) {
-  const std::string cmd = std::string(GRANFLOW_BINARY) + " " + args + " 2>&1";
-  Result r{-1, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return granflow::testing::shell_command(std::string(GRANFLOW_BINARY) + " " + args);
 }
 
 std::string tmp(const std::string& name) {

@@ -1,7 +1,7 @@
 // Coarse-graining against analytic results: mass conservation of the kernel, the packing fraction
 // of a lattice, rigid translation (V exact, T = 0), a sampled Maxwellian gas (T and drift within
 // sampling error), 2D and 3D; the same trajectory as granflow H5MD and as a LAMMPS dump gives the
-// same fields; the real LAMMPS trajectory in shared/data reads with its known frame facts; bad
+// same fields; the real LAMMPS trajectory in tests/data reads with its known frame facts; bad
 // input gets a clear error.
 #include <gtest/gtest.h>
 
@@ -222,11 +222,11 @@ TEST(CoarseGrain, SameFieldsFromH5mdAndLammpsDump) {
 }
 
 TEST(CoarseGrain, RealLammpsTrajectory) {
-  // shared/data/lammps/README.md: 21 frames every 0.04 s from t = 0 to 0.8 s, 0 to 1952 grains,
-  // box 60 mm x [-50, 305] mm, dt = 7.003e-7 s, all at z = 0.
+  // tests/data/lammps_channel/README.md: 21 frames every 0.04 s from t = 0 to 0.8 s, 0 to 1952
+  // grains, box 60 mm x [-50, 305] mm, dt = 7.003e-7 s, all at z = 0.
   const std::string path =
-      std::string(GRANFLOW_SOURCE_DIR) + "/../shared/data/lammps/channel_D10_v0_f100.lammpstrj";
-  ASSERT_TRUE(std::filesystem::exists(path)) << path << " (shared/ must sit beside the repository)";
+      std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/lammps_channel/channel_D10_v0_f100.lammpstrj";
+  ASSERT_TRUE(std::filesystem::exists(path)) << path;
   ReaderOptions ro;
   ro.dump_dt_s = 7.003e-7;
   auto r = open_trajectory(path, ro);

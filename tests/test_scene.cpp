@@ -94,8 +94,14 @@ TEST(Scene, TimeStepAboveLimitIsRefused) {
   EXPECT_EQ(error_of("[run]\ndt_s = 1e-6\n[guard]\nenabled = false\n"), "");
 }
 
-TEST(Scene, LastSetWins) {
-  const Scene s =
-      scene_from_text("", {"contact.stiffness_scale=100", "contact.stiffness_scale=30"});
-  EXPECT_DOUBLE_EQ(s.stiffness_scale, 30);
+// A key set twice by --set is an error, as it is in a file: which value was meant is unknown.
+TEST(Scene, KeySetTwiceIsAnError) {
+  try {
+    scene_from_text("", {"contact.stiffness_scale=100", "contact.stiffness_scale=30"});
+    FAIL() << "accepted a key set twice";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("'contact.stiffness_scale' given twice"),
+              std::string::npos)
+        << e.what();
+  }
 }
