@@ -15,6 +15,7 @@
 #include "coarsegrain/fields.hpp"
 #include "io/hdf5_errors.hpp"
 #include "io/output_file.hpp"
+#include "io/system_memory.hpp"
 
 namespace po = boost::program_options;
 using namespace granflow::cg;
@@ -22,6 +23,10 @@ using namespace granflow::cg;
 namespace granflow::app {
 
 namespace {
+// Grid points per axis at most (--points and --spacing alike); the memory the grid needs is
+// checked against the machine's separately.
+constexpr double kMaxPointsPerAxis = 1e5;
+
 std::vector<double> parse_list(const std::string& s, const char* what) {
   std::vector<double> out;
   std::stringstream ss(s);
@@ -131,7 +136,7 @@ int cmd_cg(int argc, char** argv) {
       if (n.size() != static_cast<std::size_t>(dim))
         throw std::invalid_argument("--points needs " + std::to_string(dim) + " values");
       for (int a = 0; a < dim; ++a) {
-        if (!(n[a] >= 1 && n[a] <= 1e5))
+        if (!(n[a] >= 1 && n[a] <= kMaxPointsPerAxis))
           throw std::invalid_argument("--points: each count must be in [1, 1e5]");
         g.n[a] = static_cast<int>(n[a]);
       }
@@ -142,7 +147,16 @@ int cmd_cg(int argc, char** argv) {
         throw std::invalid_argument("--spacing needs 1 or " + std::to_string(dim) + " values");
       for (int a = 0; a < dim; ++a) {
         if (!(h[a] > 0)) throw std::invalid_argument("--spacing must be > 0 m");
-        g.n[a] = std::max(1, static_cast<int>(std::ceil((g.hi[a] - g.lo[a]) / h[a] - 1e-9)));
+        const double n = std::ceil((g.hi[a] - g.lo[a]) / h[a] - 1e-9);
+        if (!(n <= kMaxPointsPerAxis)) {
+          std::ostringstream o;
+          o << "the domain [" << g.lo[a] << ", " << g.hi[a] << "] m along "
+            << "xyz"[a] << " at a spacing of " << h[a] << " m needs " << n
+            << " points; allowed up to 1e5 per axis: give --lo/--hi, a larger --spacing or "
+               "--points";
+          throw std::invalid_argument(o.str());
+        }
+        g.n[a] = std::max(1, static_cast<int>(n));
       }
     }
     CgOptions o;
@@ -215,6 +229,9 @@ int cmd_cg(int argc, char** argv) {
     return 2;
   } catch (const io::OutputPathError& e) {
     std::cerr << "granflow cg: bad output path: " << e.what() << "\n";
+    return 2;
+  } catch (const io::MemoryRequestError& e) {
+    std::cerr << "granflow cg: " << e.what() << "\n";
     return 2;
   } catch (const io::OutputError& e) {
     std::cerr << "granflow cg: output failed: " << e.what() << "\n";

@@ -167,6 +167,7 @@ int cmd_fit(int argc, char** argv) {
   const bool json = vm.count("json");
   try {
     const Table t = read_csv(vm["table"].as<std::string>());
+    for (const auto& w : t.warnings) std::cerr << "granflow fit: warning: " << w << "\n";
     if (model == "hou") {
       std::vector<HouPoint> pts;
       const auto &e = t.column("D_m"), &d = t.column("d_m"), &w = t.column("W_m"),

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "apps/subcommands.hpp"
+#include "io/hdf5_errors.hpp"
 
 namespace {
 void usage(std::FILE* out) {
@@ -26,6 +27,9 @@ int main(int argc, char** argv) {
     usage(stderr);
     return 2;
   }
+  // HDF5 prints its error stack on every failed call; each command reports errors itself
+  // (run and cg show the stack with --verbose).
+  granflow::io::set_hdf5_diagnostics(false);
   const std::string cmd = argv[1];
   if (cmd == "-h" || cmd == "--help" || cmd == "help") {
     usage(stdout);

@@ -1,5 +1,7 @@
 #include "coarsegrain/fields.hpp"
 
+#include "io/system_memory.hpp"
+
 #include <memory>
 
 #include "coarsegrain/fft_accumulator.hpp"
@@ -223,6 +225,17 @@ void stderr_into(std::vector<double>& se, const std::vector<std::vector<double>>
 
 }  // namespace
 
+double memory_bytes(const Grid& g, std::size_t blocks, const CgOptions& o) {
+  const double d = g.dim, points = static_cast<double>(g.points());
+  // Additive fields (number, mass, volume, momentum, flux, contact, boundary) per block, for the
+  // running total and the frame; derived fields and their standard errors; the FFT path's
+  // finer deposition grid, real and complex, for one field at a time.
+  const double raw = 3 + d + d * d + d * d + d;
+  const double derived = 3 + 2 * d + 3 * d * d;
+  const double fine = o.path == "direct" ? 0.0 : 3.0 * std::pow(o.refine, d);
+  return 8.0 * points * (raw * (static_cast<double>(blocks) + 2) + 2 * derived + fine);
+}
+
 CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
                       const CgOptions& o) {
   const std::vector<double> times = reader.frame_times();
@@ -238,6 +251,10 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
   }
   const std::size_t nf = in_window.size();
   const std::size_t nb = std::max<std::size_t>(1, std::min<std::size_t>(o.blocks, nf));
+  io::require_memory(memory_bytes(g, nb, o),
+                     "coarse-graining onto " + std::to_string(g.n[0]) + " x " +
+                         std::to_string(g.n[1]) +
+                         (g.dim == 3 ? " x " + std::to_string(g.n[2]) : "") + " points");
   std::vector<RawFields> block(nb);
   std::vector<std::size_t> block_frames(nb, 0);
   for (auto& b : block) b.resize(g.points(), g.dim);

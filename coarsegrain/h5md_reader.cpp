@@ -2,85 +2,160 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+
+#include "io/hdf5_errors.hpp"
 
 namespace granflow::cg {
 
 namespace {
-std::vector<hsize_t> dims_of(hid_t d) {
-  hid_t s = H5Dget_space(d);
-  std::vector<hsize_t> dims(static_cast<std::size_t>(H5Sget_simple_extent_ndims(s)));
-  H5Sget_simple_extent_dims(s, dims.data(), nullptr);
+
+// Every HDF5 call is checked: a file damaged on disk (a flipped byte, a truncated copy) is an
+// error naming the dataset and HDF5's reason, never a frame of fill values.
+class Checked {
+ public:
+  explicit Checked(const std::string& path) : path_(path) {}
+  hid_t operator()(hid_t id, const std::string& what) const {
+    if (id < 0) fail(what);
+    return id;
+  }
+  const std::string& path() const { return path_; }
+  [[noreturn]] void fail(const std::string& what) const {
+    const std::string why = io::hdf5_error_reason();
+    throw TrajectoryError(path_ + ": " + what + (why.empty() ? "" : ": " + why));
+  }
+
+ private:
+  std::string path_;
+};
+
+std::vector<hsize_t> dims_of(hid_t d, const Checked& ok, const std::string& name) {
+  const hid_t s = ok(H5Dget_space(d), "reading the shape of '" + name + "'");
+  const int rank = H5Sget_simple_extent_ndims(s);
+  if (rank < 0 || rank > 8) {
+    H5Sclose(s);
+    ok.fail("reading the shape of '" + name + "'");
+  }
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  const int got = H5Sget_simple_extent_dims(s, dims.data(), nullptr);
   H5Sclose(s);
+  if (got < 0) ok.fail("reading the shape of '" + name + "'");
   return dims;
 }
+
+// A whole 1-D dataset of `n` values, checked to have that many.
+template <class T>
+std::vector<T> read_all(hid_t file, const char* name, hid_t type, const Checked& ok,
+                        std::size_t expect = SIZE_MAX) {
+  const hid_t d = ok(H5Dopen2(file, name, H5P_DEFAULT), std::string("opening '") + name + "'");
+  std::vector<hsize_t> dims;
+  try {
+    dims = dims_of(d, ok, name);
+  } catch (...) {
+    H5Dclose(d);
+    throw;
+  }
+  std::size_t n = 1;
+  for (hsize_t x : dims) n *= static_cast<std::size_t>(x);
+  if (dims.empty() || (expect != SIZE_MAX && n != expect)) {
+    H5Dclose(d);
+    throw TrajectoryError(ok.path() + ": '" + name + "' has " + std::to_string(n) +
+                          " values where " + std::to_string(expect) + " are expected");
+  }
+  std::vector<T> out(n);
+  const herr_t r = n ? H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) : 0;
+  if (r < 0) {
+    const std::string why = io::hdf5_error_reason();
+    H5Dclose(d);
+    throw TrajectoryError(ok.path() + ": reading '" + name + "': " + why);
+  }
+  H5Dclose(d);
+  return out;
+}
+
 }  // namespace
 
 H5mdReader::H5mdReader(const std::string& path) : path_(path) {
-  H5E_auto2_t func;
-  void* data;
-  H5Eget_auto2(H5E_DEFAULT, &func, &data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const Checked ok(path);
   file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const bool ok = file_ >= 0 && H5Lexists(file_, "h5md", H5P_DEFAULT) > 0 &&
-                  H5Lexists(file_, "particles", H5P_DEFAULT) > 0 &&
-                  H5Lexists(file_, "particles/all", H5P_DEFAULT) > 0 &&
-                  H5Lexists(file_, "particles/all/position", H5P_DEFAULT) > 0;
-  H5Eset_auto2(H5E_DEFAULT, func, data);
-  if (!ok) {
-    if (file_ >= 0) H5Fclose(file_);
+  if (file_ < 0) ok.fail("cannot open as HDF5");
+  try {
+    read_layout();
+  } catch (...) {
+    H5Fclose(file_);
     file_ = -1;
+    throw;
+  }
+}
+
+void H5mdReader::read_layout() {
+  const Checked ok(path_);
+  const std::string& path = path_;
+  const bool is_h5md = H5Lexists(file_, "h5md", H5P_DEFAULT) > 0 &&
+                       H5Lexists(file_, "particles", H5P_DEFAULT) > 0 &&
+                       H5Lexists(file_, "particles/all", H5P_DEFAULT) > 0 &&
+                       H5Lexists(file_, "particles/all/position", H5P_DEFAULT) > 0;
+  if (!is_h5md)
     throw TrajectoryError("'" + path +
                           "' is not an H5MD trajectory (no h5md/ and "
                           "particles/all/position)");
-  }
   for (const char* e : {"velocity", "radius", "mass", "id"}) {
-    const std::string p = std::string("particles/all/") + e + "/value";
     if (H5Lexists(file_, ("particles/all/" + std::string(e)).c_str(), H5P_DEFAULT) <= 0)
       throw TrajectoryError(path + ": trajectory has no particles/all/" + e +
                             " (needed for coarse-graining)");
   }
-  hid_t t = H5Dopen2(file_, "particles/all/position/time", H5P_DEFAULT);
-  times_.resize(dims_of(t)[0]);
-  H5Dread(t, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times_.data());
-  H5Dclose(t);
-  hid_t s = H5Dopen2(file_, "particles/all/position/step", H5P_DEFAULT);
-  steps_.resize(dims_of(s)[0]);
-  H5Dread(s, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, steps_.data());
-  H5Dclose(s);
-  hid_t p = H5Dopen2(file_, "particles/all/position/value", H5P_DEFAULT);
-  const auto d = dims_of(p);
+  times_ = read_all<double>(file_, "particles/all/position/time", H5T_NATIVE_DOUBLE, ok);
+  steps_ = read_all<long long>(file_, "particles/all/position/step", H5T_NATIVE_LLONG, ok,
+                               times_.size());
+  for (std::size_t k = 0; k < times_.size(); ++k) {
+    if (!std::isfinite(times_[k]) || (k > 0 && !(times_[k] >= times_[k - 1])))
+      throw TrajectoryError(path + ": frame " + std::to_string(k) + " has time " +
+                            std::to_string(times_[k]) +
+                            " s (times must be finite and never decrease)");
+  }
+  const hid_t p = ok(H5Dopen2(file_, "particles/all/position/value", H5P_DEFAULT),
+                     "opening 'particles/all/position/value'");
+  std::vector<hsize_t> d;
+  try {
+    d = dims_of(p, ok, "particles/all/position/value");
+  } catch (...) {
+    H5Dclose(p);
+    throw;
+  }
   H5Dclose(p);
-  if (d.size() != 3 || d[0] != times_.size())
+  if (d.size() != 3 || d[0] != times_.size() || (d[2] != 2 && d[2] != 3))
     throw TrajectoryError(path + ": particles/all/position/value has an unexpected shape");
   capacity_ = d[1];
   dim_ = static_cast<int>(d[2]);
-  hid_t box = H5Gopen2(file_, "particles/all/box", H5P_DEFAULT);
-  hid_t edges = H5Dopen2(box, "edges", H5P_DEFAULT);
-  std::vector<double> e(dim_);
-  H5Dread(edges, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, e.data());
-  H5Dclose(edges);
+  const auto e = read_all<double>(file_, "particles/all/box/edges", H5T_NATIVE_DOUBLE, ok,
+                                  static_cast<std::size_t>(dim_));
   lo_.assign(dim_, 0.0);
+  const hid_t box = ok(H5Gopen2(file_, "particles/all/box", H5P_DEFAULT), "opening the box");
   if (H5Aexists(box, "granflow_offset") > 0) {
-    hid_t a = H5Aopen(box, "granflow_offset", H5P_DEFAULT);
-    H5Aread(a, H5T_NATIVE_DOUBLE, lo_.data());
-    H5Aclose(a);
+    const hid_t a = H5Aopen(box, "granflow_offset", H5P_DEFAULT);
+    const herr_t r = a < 0 ? -1 : H5Aread(a, H5T_NATIVE_DOUBLE, lo_.data());
+    if (a >= 0) H5Aclose(a);
+    if (r < 0) {
+      H5Gclose(box);
+      ok.fail("reading the box offset");
+    }
   }
   H5Gclose(box);
+  hi_.resize(dim_);
+  for (int a = 0; a < dim_; ++a) {
+    hi_[a] = lo_[a] + e[a];
+    if (!std::isfinite(lo_[a]) || !std::isfinite(hi_[a]) || !(e[a] > 0))
+      throw TrajectoryError(path + ": the box edge " + std::to_string(e[a]) + " m along axis " +
+                            std::to_string(a) + " is not a positive finite length");
+  }
   if (H5Lexists(file_, "contacts", H5P_DEFAULT) > 0) {
     contacts_ = true;
-    for (auto [name, vec] :
-         {std::pair{"contacts/offset", &c_offset_}, std::pair{"contacts/count", &c_count_}}) {
-      hid_t ds = H5Dopen2(file_, name, H5P_DEFAULT);
-      vec->resize(dims_of(ds)[0]);
-      H5Dread(ds, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, vec->data());
-      H5Dclose(ds);
-    }
-    if (c_offset_.size() != times_.size())
+    c_offset_ = read_all<long long>(file_, "contacts/offset", H5T_NATIVE_LLONG, ok);
+    c_count_ = read_all<long long>(file_, "contacts/count", H5T_NATIVE_LLONG, ok);
+    if (c_offset_.size() != times_.size() || c_count_.size() != times_.size())
       throw TrajectoryError(path + ": contacts/ has " + std::to_string(c_offset_.size()) +
                             " frames, particles/ has " + std::to_string(times_.size()));
   }
-  hi_.resize(dim_);
-  for (int a = 0; a < dim_; ++a) hi_[a] = lo_[a] + e[a];
 }
 
 H5mdReader::~H5mdReader() {
@@ -89,22 +164,41 @@ H5mdReader::~H5mdReader() {
 
 std::vector<double> H5mdReader::read_row(const char* element, std::size_t frame,
                                          std::size_t per_slot) {
-  const std::string path = std::string("particles/all/") + element + "/value";
-  hid_t d = H5Dopen2(file_, path.c_str(), H5P_DEFAULT);
-  const auto dims = dims_of(d);
-  const std::size_t cap = dims[1];
+  const Checked ok(path_);
+  const std::string name = std::string("particles/all/") + element + "/value";
+  const hid_t d = ok(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), "opening '" + name + "'");
+  std::vector<hsize_t> dims;
+  try {
+    dims = dims_of(d, ok, name);
+  } catch (...) {
+    H5Dclose(d);
+    throw;
+  }
+  std::size_t slot_values = 1;
+  for (std::size_t a = 2; a < dims.size(); ++a) slot_values *= dims[a];
+  if (dims.size() < 2 || dims[0] != times_.size() || dims[1] != capacity_ ||
+      slot_values != per_slot) {
+    H5Dclose(d);
+    throw TrajectoryError(path_ + ": '" + name + "' has a shape that does not match position's");
+  }
   std::vector<hsize_t> start(dims.size(), 0), count = dims;
   start[0] = frame;
   count[0] = 1;
-  hid_t fs = H5Dget_space(d);
-  H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  const hsize_t n = cap * per_slot;
-  hid_t ms = H5Screate_simple(1, &n, nullptr);
+  const hsize_t n = capacity_ * per_slot;
   std::vector<double> out(n);
-  H5Dread(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, out.data());
-  H5Sclose(ms);
-  H5Sclose(fs);
+  const hid_t fs = H5Dget_space(d);
+  const hid_t ms = H5Screate_simple(1, &n, nullptr);
+  herr_t r = fs < 0 || ms < 0 ? -1 : 0;
+  if (r >= 0)
+    r = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  if (r >= 0 && n > 0) r = H5Dread(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, out.data());
+  const std::string why = r < 0 ? io::hdf5_error_reason() : "";
+  if (ms >= 0) H5Sclose(ms);
+  if (fs >= 0) H5Sclose(fs);
   H5Dclose(d);
+  if (r < 0)
+    throw TrajectoryError(path_ + ": reading frame " + std::to_string(frame) + " of '" + name +
+                          "': " + why);
   return out;
 }
 
@@ -139,21 +233,41 @@ bool H5mdReader::next(Frame& f) {
   f.contact_branch.clear();
   f.contact_centre.clear();
   f.contact_wall.clear();
+  if (contacts_ && (c_count_[k] < 0 || c_offset_[k] < 0))
+    throw TrajectoryError(path_ + ": frame " + std::to_string(k) +
+                          " has a negative contact count or offset");
   if (contacts_ && c_count_[k] > 0) {
     const hsize_t n = static_cast<hsize_t>(c_count_[k]), start = static_cast<hsize_t>(c_offset_[k]);
     std::vector<double> force(n * dim_), branch(n * dim_);
     std::vector<long long> cid(n), other(n);
+    const Checked ok(path_);
     auto read = [&](const char* name, hid_t type, void* out, hsize_t width) {
-      hid_t ds = H5Dopen2(file_, name, H5P_DEFAULT);
-      hid_t fs = H5Dget_space(ds);
+      const hid_t ds =
+          ok(H5Dopen2(file_, name, H5P_DEFAULT), std::string("opening '") + name + "'");
+      std::vector<hsize_t> dims;
+      try {
+        dims = dims_of(ds, ok, name);
+      } catch (...) {
+        H5Dclose(ds);
+        throw;
+      }
+      if (dims.empty() || start + n > dims[0] || (dims.size() > 1 && dims[1] != width)) {
+        H5Dclose(ds);
+        throw TrajectoryError(path_ + ": frame " + std::to_string(k) + "'s contacts lie outside '" +
+                              name + "'");
+      }
+      const hid_t fs = H5Dget_space(ds);
       const hsize_t st[2] = {start, 0}, ct[2] = {n, width};
-      H5Sselect_hyperslab(fs, H5S_SELECT_SET, st, nullptr, ct, nullptr);
       const hsize_t total = n * width;
-      hid_t ms = H5Screate_simple(1, &total, nullptr);
-      H5Dread(ds, type, ms, fs, H5P_DEFAULT, out);
-      H5Sclose(ms);
-      H5Sclose(fs);
+      const hid_t ms = H5Screate_simple(1, &total, nullptr);
+      herr_t r = fs < 0 || ms < 0 ? -1 : 0;
+      if (r >= 0) r = H5Sselect_hyperslab(fs, H5S_SELECT_SET, st, nullptr, ct, nullptr);
+      if (r >= 0) r = H5Dread(ds, type, ms, fs, H5P_DEFAULT, out);
+      const std::string why = r < 0 ? io::hdf5_error_reason() : "";
+      if (ms >= 0) H5Sclose(ms);
+      if (fs >= 0) H5Sclose(fs);
       H5Dclose(ds);
+      if (r < 0) throw TrajectoryError(path_ + ": reading '" + name + "': " + why);
     };
     read("contacts/id", H5T_NATIVE_LLONG, cid.data(), 1);
     read("contacts/other", H5T_NATIVE_LLONG, other.data(), 1);

@@ -17,6 +17,7 @@ class H5mdReader : public TrajectoryReader {
   void rewind() override { frame_ = 0; }
 
  private:
+  void read_layout();  // the frames' times, steps, shape, box and contact index
   std::vector<double> read_row(const char* element, std::size_t frame, std::size_t per_slot);
   std::string path_;
   hid_t file_ = -1;

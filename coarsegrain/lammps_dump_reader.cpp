@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace granflow::cg {
@@ -11,6 +13,9 @@ namespace granflow::cg {
 LammpsDumpReader::LammpsDumpReader(const std::string& path, const ReaderOptions& o)
     : path_(path), opt_(o), in_(path) {
   if (!in_) throw TrajectoryError("cannot open '" + path + "'");
+  std::error_code ec;
+  file_bytes_ = std::filesystem::file_size(path, ec);
+  if (ec) throw TrajectoryError("cannot read the size of '" + path + "': " + ec.message());
   if (!(o.dump_dt_s > 0))
     throw TrajectoryError(path +
                           ": a LAMMPS dump stores steps, not times: give the time step "
@@ -117,6 +122,7 @@ void LammpsDumpReader::rewind() {
   in_.clear();
   in_.seekg(0);
   line_no_ = 0;
+  have_step_ = false;
   if (contacts_.is_open()) {
     contacts_.clear();
     contacts_.seekg(0);
@@ -149,6 +155,11 @@ bool LammpsDumpReader::next(Frame& f) {
   char* end = nullptr;
   f.step = std::strtoll(line.c_str(), &end, 10);
   if (end == line.c_str()) fail("timestep '" + line + "' is not an integer");
+  if (have_step_ && f.step <= last_step_)
+    fail("timestep " + std::to_string(f.step) + " does not follow the previous frame's " +
+         std::to_string(last_step_) + " (frames must be in increasing time)");
+  last_step_ = f.step;
+  have_step_ = true;
   f.time_s = static_cast<double>(f.step) * opt_.dump_dt_s;
   if (!getline(line) || line.rfind("ITEM: NUMBER OF ATOMS", 0) != 0)
     fail("truncated frame at step " + std::to_string(f.step) +
@@ -156,6 +167,7 @@ bool LammpsDumpReader::next(Frame& f) {
   if (!getline(line)) fail("truncated frame: no atom count");
   const long long n = std::strtoll(line.c_str(), &end, 10);
   if (end == line.c_str() || n < 0) fail("atom count '" + line + "' is not a non-negative integer");
+  const std::size_t count_line = line_no_;
   if (!getline(line) || line.rfind("ITEM: BOX BOUNDS", 0) != 0)
     fail("truncated frame at step " + std::to_string(f.step) + ": expected 'ITEM: BOX BOUNDS'");
   double lo[3], hi[3];
@@ -163,16 +175,23 @@ bool LammpsDumpReader::next(Frame& f) {
     if (!getline(line)) fail("truncated box bounds");
     std::istringstream b(line);
     if (!(b >> lo[a] >> hi[a])) fail("box bounds line '" + line + "' is not two numbers");
+    if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]) || hi[a] < lo[a])
+      fail("box bounds '" + line + "' are not a finite interval lo <= hi");
   }
   if (!getline(line) || line.rfind("ITEM: ATOMS", 0) != 0)
     fail("truncated frame at step " + std::to_string(f.step) + ": expected 'ITEM: ATOMS ...'");
   std::map<std::string, int> col;
+  std::vector<std::string> names;
   {
     std::istringstream h(line.substr(11));
     std::string name;
-    int k = 0;
-    while (h >> name) col[name] = k++;
+    while (h >> name) {
+      if (col.count(name)) fail("column '" + name + "' appears twice in 'ITEM: ATOMS'");
+      col[name] = static_cast<int>(names.size());
+      names.push_back(name);
+    }
   }
+  std::set<std::int64_t> seen_ids;
   for (const char* need : {"id", "x", "y", "vx", "vy"})
     if (!col.count(need))
       fail(std::string("dump has no '") + need +
@@ -185,6 +204,16 @@ bool LammpsDumpReader::next(Frame& f) {
   int dim = opt_.dimension;
   if (dim == 0) dim = (col.count("z") && col.count("vz") && hi[2] - lo[2] > 0) ? 3 : 2;
   const int ncols = static_cast<int>(col.size());
+  // Each atom line holds at least a digit and a separator per column: a count beyond what the
+  // rest of the file can hold is a damaged header, refused before anything is allocated.
+  const auto here = in_.tellg();
+  const std::uint64_t left =
+      here < 0 ? file_bytes_ : file_bytes_ - static_cast<std::uint64_t>(here);
+  if (static_cast<std::uint64_t>(n) > left / (2 * static_cast<std::uint64_t>(ncols)))
+    throw TrajectoryError(path_ + ":" + std::to_string(count_line) + ": atom count " +
+                          std::to_string(n) + " is more than the rest of the file (" +
+                          std::to_string(left) + " bytes) can hold at " + std::to_string(ncols) +
+                          " columns a line (a truncated frame, or a damaged count)");
   f.dim = dim;
   f.box_lo.assign(lo, lo + dim);
   f.box_hi.assign(hi, hi + dim);
@@ -207,9 +236,18 @@ bool LammpsDumpReader::next(Frame& f) {
       char* e = nullptr;
       cells[c] = std::strtod(p, &e);
       if (e == p) fail("atom line has fewer than " + std::to_string(ncols) + " numbers");
+      if (!std::isfinite(cells[c]))
+        fail("column " + std::to_string(c + 1) + " ('" + names[c] + "') is '" +
+             std::string(p, static_cast<std::size_t>(e - p)) + "', not a finite number");
       p = e;
     }
-    f.id[i] = static_cast<std::int64_t>(cells[col["id"]]);
+    const double id = cells[col["id"]];
+    if (!(id >= 0 && id < 9.007199254740992e15 && id == std::floor(id)))
+      fail("atom id " + std::to_string(id) + " is not a non-negative integer");
+    f.id[i] = static_cast<std::int64_t>(id);
+    if (!seen_ids.insert(f.id[i]).second)
+      fail("atom id " + std::to_string(f.id[i]) + " appears twice in the frame at step " +
+           std::to_string(f.step));
     for (int a = 0; a < dim; ++a) {
       if (!col.count(xs[a]) || !col.count(vs[a]))
         fail(std::string("3D dump needs '") + xs[a] + "' and '" + vs[a] + "'");
@@ -222,6 +260,12 @@ bool LammpsDumpReader::next(Frame& f) {
       all_z_equal = all_z_equal && z == z0;
     }
     const double k = 4.0 / 3.0 * M_PI * opt_.density_kg_m3;
+    if (has_r && !(cells[col["radius"]] > 0))
+      fail("radius " + std::to_string(cells[col["radius"]]) + " of atom " +
+           std::to_string(f.id[i]) + " is not positive");
+    if (has_m && !(cells[col["mass"]] > 0))
+      fail("mass " + std::to_string(cells[col["mass"]]) + " of atom " + std::to_string(f.id[i]) +
+           " is not positive");
     f.radius[i] = has_r ? cells[col["radius"]] : std::cbrt(cells[col["mass"]] / k);
     f.mass[i] = has_m ? cells[col["mass"]] : k * std::pow(f.radius[i], 3);
   }

@@ -1,6 +1,7 @@
 // LAMMPS / LIGGGHTS `dump custom` text files, read frame by frame (memory: one frame).
 #pragma once
 
+#include <cstdint>
 #include <fstream>
 
 #include "coarsegrain/frame.hpp"
@@ -21,7 +22,10 @@ class LammpsDumpReader : public TrajectoryReader {
   std::string path_;
   ReaderOptions opt_;
   std::ifstream in_;
+  std::uint64_t file_bytes_ = 0;  // to refuse an atom count the file cannot hold
   std::size_t line_no_ = 0;
+  long long last_step_ = 0;
+  bool have_step_ = false;  // since the last rewind
   std::ifstream contacts_;
   std::size_t contact_line_ = 0;
   std::vector<std::string> contact_names_;

@@ -1,7 +1,9 @@
-# Output files and HDF5 error reporting, shared by the engine and coarse-graining (below both).
+# What the engine and coarse-graining share with the system (below both): output files, HDF5
+# error reporting, the memory the machine has.
 add_library(granflow_io
   output_file.cpp
   hdf5_errors.cpp
+  system_memory.cpp
 )
 target_include_directories(granflow_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -217,7 +217,7 @@ TEST(Cli, FitBeverlooFromTable) {
   }
   r = run("fit beverloo " + csv + " --number-density 2.6e5");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find("row 3, column 'Q'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("line 3, column 'Q'"), std::string::npos) << r.output;
   {
     std::ofstream o(csv);
     o << "D_m,Q\n0.01,100\n0.02,300\n";

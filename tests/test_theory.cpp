@@ -96,7 +96,7 @@ TEST(Beverloo, RefusesWhatItCannotDetermine) {
     fit_beverloo(setup2d(), x, q);
     FAIL();
   } catch (const FitRefused& e) {
-    EXPECT_NE(std::string(e.what()).find("row 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("data row 2"), std::string::npos) << e.what();
   }
   // A point below the dead zone k d = 3 mm that still flows (a small-orifice effect Beverloo
   // does not describe): the fit keeps k d above it and says so.
@@ -482,7 +482,7 @@ TEST(Table, ErrorsNameRowAndColumn) {
     parse_csv("D_m,Q\n0.01,100\n0.02,abc\n", "t.csv");
     FAIL();
   } catch (const TableError& e) {
-    EXPECT_NE(std::string(e.what()).find("row 3, column 'Q'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("line 3, column 'Q'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(parse_csv("D_m,Q\n0.01,nan\n"), TableError);
   EXPECT_THROW(parse_csv("D_m,Q\n0.01\n"), TableError);
@@ -582,4 +582,81 @@ TEST(PileExits, RefusesWhatItCannotCompare) {
     EXPECT_NE(std::string(e.what()).find("never passed the maximum"), std::string::npos)
         << e.what();
   }
+}
+
+namespace {
+
+// y = C (x - x0)^1.5 with Gaussian noise of standard deviation `noise` (GSL's generator, fixed
+// seed): a Beverloo-like form, nonlinear in x0.
+void noisy_beverloo(std::size_t n, double noise, std::vector<double>& x, std::vector<double>& y) {
+  gsl_rng* rng = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(rng, 11);
+  x.clear();
+  y.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    x.push_back(0.010 + 0.02 * static_cast<double>(i) / static_cast<double>(n - 1));
+    y.push_back(2e5 * std::pow(x.back() - 0.003, 1.5) + gsl_ran_gaussian(rng, noise));
+  }
+  gsl_rng_free(rng);
+}
+
+Model beverloo_like() {
+  Model m;
+  m.name = "beverloo_like";
+  m.parameter_names = {"C", "x0"};
+  m.value = [](double x, const std::vector<double>& p) { return p[0] * std::pow(x - p[1], 1.5); };
+  return m;
+}
+
+}  // namespace
+
+// The linearised leave-one-out error (one fit, leverages) against its definition (n refits):
+// equal for a straight line, within 3% for the Beverloo-like form on 12 noisy points.
+TEST(LeaveOneOut, LinearisedMatchesRefitting) {
+  Model line;
+  line.name = "line";
+  line.parameter_names = {"a", "b"};
+  line.value = [](double x, const std::vector<double>& p) { return p[0] + p[1] * x; };
+  std::vector<double> x, y;
+  noisy_beverloo(12, 40.0, x, y);
+  FitOptions refit, linearised;
+  refit.leave_one_out = LeaveOneOut::refit;
+  linearised.leave_one_out = LeaveOneOut::linearised;
+  const double a = fit(line, x, y, {}, {0, 1e4}, refit).loo_rms;
+  const double b = fit(line, x, y, {}, {0, 1e4}, linearised).loo_rms;
+  EXPECT_NEAR(b, a, 1e-9 * a);
+  const double c = fit(beverloo_like(), x, y, {}, {1.5e5, 0.002}, refit).loo_rms;
+  const double d = fit(beverloo_like(), x, y, {}, {1.5e5, 0.002}, linearised).loo_rms;
+  EXPECT_GT(c, 0);
+  EXPECT_NEAR(d, c, 0.03 * c);
+}
+
+// 1e5 rows take one fit (the refits took minutes for 1e4): the error is the noise's standard
+// deviation, inflated by sqrt(1 + p/n), within its sampling error (1/sqrt(2n) relative) x 4.
+TEST(LeaveOneOut, LargeTableCostsOneFit) {
+  std::vector<double> x, y;
+  const double noise = 25.0;
+  noisy_beverloo(100000, noise, x, y);
+  const FitResult r = fit(beverloo_like(), x, y, {}, {1.5e5, 0.002});
+  EXPECT_NEAR(r.loo_rms, noise, 4 * noise / std::sqrt(2e5));
+}
+
+// An empty table (a header only) is refused by every form, before any starting value reads it.
+TEST(LeaveOneOut, EmptyTablesAreRefused) {
+  const std::vector<double> none;
+  EXPECT_THROW(fit_beverloo(setup2d(), none, none), FitRefused);
+  EXPECT_THROW(fit_mankoc(setup2d(), none, none), FitRefused);
+  EXPECT_THROW(fit_janda(setup2d(), none, none), FitRefused);
+}
+
+// A byte order mark is skipped; an exactly repeated row is kept with a warning naming both lines.
+TEST(Table, ByteOrderMarkAndRepeatedRows) {
+  const Table t = parse_csv(
+      "\xEF\xBB\xBF"
+      "D_m,Q\n0.01,100\n0.02,200\n0.01,100\n",
+      "t.csv");
+  ASSERT_TRUE(t.has("D_m"));
+  EXPECT_EQ(t.rows(), 3u);
+  ASSERT_EQ(t.warnings.size(), 1u);
+  EXPECT_NE(t.warnings[0].find("line 4 repeats line 2"), std::string::npos) << t.warnings[0];
 }

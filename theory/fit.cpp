@@ -97,6 +97,25 @@ Core solve(const Model& m, const std::vector<double>& x, const std::vector<doubl
   return c;
 }
 
+// d value / d p at x: the model's own gradient, or central differences.
+void gradient_at(const Model& m, double x, const std::vector<double>& p, std::vector<double>& g) {
+  g.assign(p.size(), 0.0);
+  if (m.gradient) {
+    m.gradient(x, p, g);
+    return;
+  }
+  std::vector<double> q = p;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double h = 1e-6 * std::max(std::abs(p[k]), 1e-12);
+    q[k] = p[k] + h;
+    const double up = m.value(x, q);
+    q[k] = p[k] - h;
+    const double down = m.value(x, q);
+    q[k] = p[k];
+    g[k] = (up - down) / (2 * h);
+  }
+}
+
 }  // namespace
 
 FitResult fit(const Model& m, const std::vector<double>& x, const std::vector<double>& y,
@@ -136,7 +155,7 @@ FitResult fit(const Model& m, const std::vector<double>& x, const std::vector<do
   const double base = r.weighted ? r.chi2 : nn * std::log(std::max(rss, 1e-300) / nn);
   r.aic = base + 2 * k;
   r.bic = base + k * std::log(nn);
-  if (opt.leave_one_out && n > np + 1) {
+  if (opt.leave_one_out == LeaveOneOut::refit && n > np + 1) {
     double s2 = 0;
     for (std::size_t i = 0; i < n; ++i) {
       std::vector<double> xs, ys, ss;
@@ -148,6 +167,21 @@ FitResult fit(const Model& m, const std::vector<double>& x, const std::vector<do
       }
       const Core ci = solve(m, xs, ys, ss, r.values, opt.max_iterations);
       const double e = y[i] - m.value(x[i], ci.values);
+      s2 += e * e;
+    }
+    r.loo_rms = std::sqrt(s2 / nn);
+  } else if (opt.leave_one_out == LeaveOneOut::linearised && n > np + 1) {
+    double s2 = 0;
+    std::vector<double> g(np);
+    for (std::size_t i = 0; i < n; ++i) {
+      gradient_at(m, x[i], r.values, g);
+      const double w = sigma.empty() ? 1.0 : 1.0 / (sigma[i] * sigma[i]);
+      double h = 0;
+      for (std::size_t a = 0; a < np; ++a)
+        for (std::size_t b = 0; b < np; ++b) h += g[a] * c.covariance[a][b] * g[b];
+      h *= w;
+      // A point of leverage 1 fixes a parameter alone: without it the fit is undetermined.
+      const double e = r.residuals[i] / std::max(1.0 - h, 1e-12);
       s2 += e * e;
     }
     r.loo_rms = std::sqrt(s2 / nn);

@@ -34,12 +34,19 @@ struct FitResult {
   bool weighted = false;          // sigmas given: covariance not rescaled by chi^2/dof
   std::vector<double> residuals;  // y - model, in data units
   double aic = 0, bic = 0;        // from chi^2 (weighted) or n ln(RSS/n) (unweighted)
-  double loo_rms = 0;             // rms of leave-one-out prediction errors, data units
+  double loo_rms = 0;             // rms of leave-one-out prediction errors, data units (0: off)
   int iterations = 0;
 };
 
+// The leave-one-out prediction error of point i is y_i minus the model fitted without it.
+//   linearised: e_i / (1 - h_ii), h_ii = j_i^T (J^T J)^-1 j_i the leverage at the fit (j_i the
+//     weighted gradient of point i): one fit for all n, exact for a model linear in its
+//     parameters, within a few per cent here for Beverloo-type forms (tests/test_theory.cpp).
+//   refit: n more fits (the definition; 1e4 rows take minutes).
+enum class LeaveOneOut { off, linearised, refit };
+
 struct FitOptions {
-  bool leave_one_out = true;
+  LeaveOneOut leave_one_out = LeaveOneOut::linearised;
   int max_iterations = 500;
 };
 

@@ -300,7 +300,7 @@ PileCalibration calibrate_pile(const std::vector<PileSample>& samples, double ex
   std::vector<double> h;
   for (const PileSample& s : points) h.push_back(s.h_m);
   FitOptions opt;
-  opt.leave_one_out = false;
+  opt.leave_one_out = LeaveOneOut::off;
   FitResult* slots[] = {&out.density, &out.speed, &out.spread};
   const auto laws = exit_law_forms(exit_m, arrival_m_s, start, points);
   for (std::size_t k = 0; k < laws.size(); ++k) {

@@ -41,9 +41,11 @@ const std::vector<double>& Table::column(const std::string& name) const {
 Table parse_csv(const std::string& text, const std::string& origin) {
   Table t;
   t.origin = origin;
-  std::stringstream in(text);
+  const std::string bom = "\xEF\xBB\xBF";
+  std::stringstream in(text.rfind(bom, 0) == 0 ? text.substr(bom.size()) : text);
   std::string line;
   std::size_t row = 0;
+  std::map<std::vector<double>, std::size_t> first_line_of;
   while (std::getline(in, line)) {
     ++row;
     const std::string content = trim(line);
@@ -53,12 +55,12 @@ Table parse_csv(const std::string& text, const std::string& origin) {
       t.names = cells;
       for (const auto& n : t.names)
         if (n.empty())
-          throw TableError(origin + ": row " + std::to_string(row) + ": empty column name");
+          throw TableError(origin + ": line " + std::to_string(row) + ": empty column name");
       t.columns.assign(t.names.size(), {});
       continue;
     }
     if (cells.size() != t.names.size())
-      throw TableError(origin + ": row " + std::to_string(row) + " has " +
+      throw TableError(origin + ": line " + std::to_string(row) + " has " +
                        std::to_string(cells.size()) + " cells, the header has " +
                        std::to_string(t.names.size()));
     for (std::size_t c = 0; c < cells.size(); ++c) {
@@ -67,10 +69,17 @@ Table parse_csv(const std::string& text, const std::string& origin) {
       const double v = std::strtod(cells[c].c_str(), &end);
       if (cells[c].empty() || end != cells[c].c_str() + cells[c].size() || errno == ERANGE ||
           !std::isfinite(v))
-        throw TableError(origin + ": row " + std::to_string(row) + ", column '" + t.names[c] +
+        throw TableError(origin + ": line " + std::to_string(row) + ", column '" + t.names[c] +
                          "': '" + cells[c] + "' is not a finite number");
       t.columns[c].push_back(v);
     }
+    std::vector<double> values;
+    for (const auto& col : t.columns) values.push_back(col.back());
+    const auto [it, fresh] = first_line_of.emplace(values, row);
+    if (!fresh)
+      t.warnings.push_back(origin + ": line " + std::to_string(row) + " repeats line " +
+                           std::to_string(it->second) +
+                           " exactly (each copy counts as a measurement)");
   }
   if (t.names.empty()) throw TableError(origin + ": no header row");
   return t;

@@ -1,5 +1,6 @@
 // Numeric tables from CSV files: a header row of column names, then numbers. Errors name the
-// file, the row (1-based, header = row 1) and the column.
+// file, the line of the file (1-based, as an editor numbers it) and the column. A UTF-8 byte
+// order mark (spreadsheets write one) is skipped.
 #pragma once
 
 #include <map>
@@ -18,6 +19,9 @@ struct Table {
   std::vector<std::string> names;
   std::vector<std::vector<double>> columns;  // columns[c][row]
   std::string origin;
+  // What can still be used but deserves a look: rows repeated exactly (each copy counts as an
+  // independent measurement and shrinks the fitted errors by sqrt(copies)).
+  std::vector<std::string> warnings;
 
   std::size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
   bool has(const std::string& name) const;

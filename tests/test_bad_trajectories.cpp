@@ -1,0 +1,157 @@
+// Trajectories and requests that once crashed `granflow cg` or were accepted silently: each is
+// now an error (exit 2) naming the file, the line or dataset and the value, and none ends in a
+// signal. The LAMMPS cases are the column dump of tests/data with one thing changed.
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tests/shell_command.hpp"
+
+namespace fs = std::filesystem;
+using granflow::testing::shell_command;
+
+namespace {
+
+std::string scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("granflow_badtraj_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return (d / name).string();
+}
+
+std::vector<std::string> column_dump_lines() {
+  std::ifstream in(std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/lammps_column/atoms.dump");
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(line);
+  return lines;
+}
+
+// The first frame of the column dump (its header is lines 1-9, 1-based), changed by `edit`.
+std::string write_dump(const std::string& name,
+                       const std::function<void(std::vector<std::string>&)>& edit) {
+  std::vector<std::string> lines = column_dump_lines();
+  const std::size_t atoms = std::stoul(lines[3]);
+  lines.resize(9 + atoms);
+  edit(lines);
+  const std::string path = scratch(name);
+  std::ofstream out(path);
+  for (const auto& l : lines) out << l << "\n";
+  return path;
+}
+
+granflow::testing::CommandResult cg(const std::string& args) {
+  return shell_command(std::string(GRANFLOW_BINARY) + " cg " + args);
+}
+
+}  // namespace
+
+TEST(BadTrajectories, DamagedLammpsDumpsNameTheLineAndValue) {
+  // Line 10 is the first atom: id type x y z vx vy radius mass.
+  const struct {
+    std::string name;
+    std::function<void(std::vector<std::string>&)> edit;
+    std::string expect;
+  } cases[] = {
+      {"count31", [](auto& l) { l[3] = "2147483648"; }, ":4: atom count 2147483648"},
+      {"count17", [](auto& l) { l[3] = "100000000000000000"; }, "atom count"},
+      {"inf", [](auto& l) { l[9] = "1 1 inf 0.001 0 0 0 0.001 1.6e-05"; }, ":10: column 3 ('x')"},
+      {"huge", [](auto& l) { l[9] = "1 1 0.001 0.001 0 1e400 0 0.001 1.6e-05"; }, "not a finite"},
+      {"nan", [](auto& l) { l[9] = "1 1 nan 0.001 0 0 0 0.001 1.6e-05"; }, "not a finite"},
+      {"radius", [](auto& l) { l[9] = "1 1 0.001 0.001 0 0 0 -0.001 1.6e-05"; }, "not positive"},
+      {"mass", [](auto& l) { l[9] = "1 1 0.001 0.001 0 0 0 0.001 0"; }, "mass 0"},
+      {"dup", [](auto& l) { l[10] = "1 1 0.003 0.001 0 0 0 0.001 1.6e-05"; }, "appears twice"},
+      {"box", [](auto& l) { l[5] = "0 1e30"; }, "allowed up to 1e5 per axis"},
+  };
+  for (const auto& c : cases) {
+    const std::string dump = write_dump(c.name + ".dump", c.edit);
+    const auto r = cg(dump + " --dt 4e-7 -o " + scratch(c.name + ".h5"));
+    EXPECT_EQ(r.code, 2) << c.name << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.name << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(scratch(c.name + ".h5")));
+  }
+}
+
+TEST(BadTrajectories, TimestepsGoingBackwardsAreRefused) {
+  const std::string path = scratch("backwards.dump");
+  std::vector<std::string> lines = column_dump_lines();
+  const std::size_t atoms = std::stoul(lines[3]);
+  lines.resize(9 + atoms);
+  std::vector<std::string> second = lines;
+  second[1] = "1000";  // before the first frame's 1500000
+  std::ofstream out(path);
+  for (const auto& l : lines) out << l << "\n";
+  for (const auto& l : second) out << l << "\n";
+  out.close();
+  const auto r = cg(path + " --dt 4e-7 -o " + scratch("backwards.h5"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("timestep 1000 does not follow the previous frame's 1500000"),
+            std::string::npos)
+      << r.output;
+}
+
+// A grid larger than the machine's memory is refused before anything is allocated.
+TEST(BadTrajectories, GridsBeyondTheMachinesMemoryAreRefused) {
+  const auto r = cg(std::string(GRANFLOW_SOURCE_DIR) +
+                    "/tests/data/lammps_column/atoms.dump --dt 4e-7 --points 100000,100000 -o " +
+                    scratch("big.h5"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("GiB available"), std::string::npos) << r.output;
+}
+
+// Bytes flipped across a trajectory: every damaged copy is read (exit 0: the damage fell on
+// bytes the fields do not use) or refused with a message naming the file (exit 2); none
+// crashes or ends in a signal.
+TEST(BadTrajectories, FlippedBytesNeverCrashTheReader) {
+  const std::string traj = scratch("good.h5");
+  const auto run = shell_command(std::string(GRANFLOW_BINARY) + " run " + GRANFLOW_SOURCE_DIR +
+                                 "/data/scenes/huang2006.ini --set contact.stiffness_scale=100"
+                                 " --set run.duration_s=0.1 --set run.threads=1 -q -o " +
+                                 traj);
+  ASSERT_EQ(run.code, 0) << run.output;
+  std::string bytes;
+  {
+    std::ifstream in(traj, std::ios::binary);
+    std::stringstream b;
+    b << in.rdbuf();
+    bytes = b.str();
+  }
+  int refused = 0;
+  const int copies = 40;
+  for (int k = 0; k < copies; ++k) {
+    // Offsets spread over the whole file, the superblock and object headers included.
+    const std::size_t at = 48 + (bytes.size() - 64) * static_cast<std::size_t>(k) / copies;
+    std::string damaged = bytes;
+    damaged[at] = static_cast<char>(damaged[at] ^ 0x5a);
+    const std::string path = scratch("flip" + std::to_string(k) + ".h5");
+    std::ofstream(path, std::ios::binary) << damaged;
+    const auto r = cg(path + " -o " + scratch("flip_fields.h5"));
+    EXPECT_TRUE(r.code == 0 || r.code == 2) << "byte " << at << ": exit " << r.code << "\n"
+                                            << r.output;
+    if (r.code == 2) {
+      ++refused;
+      EXPECT_NE(r.output.find(path), std::string::npos) << r.output;
+      EXPECT_EQ(r.output.find("HDF5-DIAG"), std::string::npos) << r.output;
+    }
+  }
+  EXPECT_GT(refused, 0);  // the damage was seen at least once
+}
+
+// cg to a disk that fills (a file-size limit stands in for it): exit 5, no fields file and no
+// partial left, no crash at exit.
+TEST(BadTrajectories, CoarseGrainingToAFullDiskExitsFive) {
+  const std::string out = scratch("full_fields.h5");
+  const auto r = shell_command("bash -c \"trap '' XFSZ; ulimit -f 20; exec " +
+                               std::string(GRANFLOW_BINARY) + " cg " + GRANFLOW_SOURCE_DIR +
+                               "/tests/data/lammps_column/atoms.dump --dt 4e-7 -o " + out + "\"");
+  EXPECT_EQ(r.code, 5) << r.output;
+  EXPECT_NE(r.output.find("output failed"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+}
