@@ -29,47 +29,81 @@ class Checked {
   std::string path_;
 };
 
-std::vector<hsize_t> dims_of(hid_t d, const Checked& ok, const std::string& name) {
-  const hid_t s = ok(H5Dget_space(d), "reading the shape of '" + name + "'");
-  const int rank = H5Sget_simple_extent_ndims(s);
-  if (rank < 0 || rank > 8) {
-    H5Sclose(s);
-    ok.fail("reading the shape of '" + name + "'");
+// An open dataset and its shape, closed when it goes out of scope (also by an exception).
+class Dataset {
+ public:
+  Dataset(hid_t file, const std::string& name, const Checked& ok) : name_(name), ok_(ok) {
+    id_ = ok(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "opening '" + name + "'");
+    const hid_t s = H5Dget_space(id_);
+    const int rank = s < 0 ? -1 : H5Sget_simple_extent_ndims(s);
+    if (rank >= 0 && rank <= 8) {
+      dims_.resize(static_cast<std::size_t>(rank));
+      if (H5Sget_simple_extent_dims(s, dims_.data(), nullptr) < 0) dims_.clear();
+    }
+    const std::string why = rank < 0 || rank > 8 || dims_.size() != static_cast<std::size_t>(rank)
+                                ? io::hdf5_error_reason()
+                                : "";
+    if (s >= 0) H5Sclose(s);
+    if (rank < 0 || rank > 8 || dims_.size() != static_cast<std::size_t>(rank) || rank == 0) {
+      H5Dclose(id_);
+      throw TrajectoryError(ok.path() + ": reading the shape of '" + name + "'" +
+                            (why.empty() ? "" : ": " + why));
+    }
   }
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  const int got = H5Sget_simple_extent_dims(s, dims.data(), nullptr);
-  H5Sclose(s);
-  if (got < 0) ok.fail("reading the shape of '" + name + "'");
-  return dims;
-}
+  ~Dataset() { H5Dclose(id_); }
+  Dataset(const Dataset&) = delete;
+  Dataset& operator=(const Dataset&) = delete;
 
-// A whole 1-D dataset of `n` values, checked to have that many.
+  const std::vector<hsize_t>& dims() const { return dims_; }
+  std::size_t values() const {
+    std::size_t n = 1;
+    for (hsize_t x : dims_) n *= static_cast<std::size_t>(x);
+    return n;
+  }
+  [[noreturn]] void bad_shape(const std::string& why) const {
+    throw TrajectoryError(ok_.path() + ": '" + name_ + "' " + why);
+  }
+
+  // Rows [first, first + rows) along dimension 0, whole along the others, as `type`.
+  void read_rows(hsize_t first, hsize_t rows, hid_t type, void* out) const {
+    if (first + rows > dims_[0]) bad_shape("has fewer rows than its index says");
+    if (rows == 0) return;
+    std::vector<hsize_t> start(dims_.size(), 0), count = dims_;
+    start[0] = first;
+    count[0] = rows;
+    hsize_t n = 1;
+    for (hsize_t c : count) n *= c;
+    const hid_t fs = H5Dget_space(id_);
+    const hid_t ms = H5Screate_simple(1, &n, nullptr);
+    herr_t r = fs < 0 || ms < 0 ? -1 : 0;
+    if (r >= 0)
+      r = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+    if (r >= 0) r = H5Dread(id_, type, ms, fs, H5P_DEFAULT, out);
+    const std::string why = r < 0 ? io::hdf5_error_reason() : "";
+    if (ms >= 0) H5Sclose(ms);
+    if (fs >= 0) H5Sclose(fs);
+    if (r < 0)
+      throw TrajectoryError(ok_.path() + ": reading rows " + std::to_string(first) + " to " +
+                            std::to_string(first + rows - 1) + " of '" + name_ + "': " + why);
+  }
+
+ private:
+  hid_t id_ = -1;
+  std::vector<hsize_t> dims_;
+  std::string name_;
+  const Checked& ok_;
+};
+
+// A whole dataset, checked to hold `expect` values when given.
 template <class T>
 std::vector<T> read_all(hid_t file, const char* name, hid_t type, const Checked& ok,
                         std::size_t expect = SIZE_MAX) {
-  const hid_t d = ok(H5Dopen2(file, name, H5P_DEFAULT), std::string("opening '") + name + "'");
-  std::vector<hsize_t> dims;
-  try {
-    dims = dims_of(d, ok, name);
-  } catch (...) {
-    H5Dclose(d);
-    throw;
-  }
-  std::size_t n = 1;
-  for (hsize_t x : dims) n *= static_cast<std::size_t>(x);
-  if (dims.empty() || (expect != SIZE_MAX && n != expect)) {
-    H5Dclose(d);
-    throw TrajectoryError(ok.path() + ": '" + name + "' has " + std::to_string(n) +
-                          " values where " + std::to_string(expect) + " are expected");
-  }
-  std::vector<T> out(n);
-  const herr_t r = n ? H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) : 0;
-  if (r < 0) {
-    const std::string why = io::hdf5_error_reason();
-    H5Dclose(d);
-    throw TrajectoryError(ok.path() + ": reading '" + name + "': " + why);
-  }
-  H5Dclose(d);
+  const Dataset d(file, name, ok);
+  if (expect != SIZE_MAX && d.values() != expect)
+    d.bad_shape("has " + std::to_string(d.values()) + " values where " + std::to_string(expect) +
+                " are expected");
+  std::vector<T> out(d.values());
+  d.read_rows(0, d.dims()[0], type, out.data());
   return out;
 }
 
@@ -113,16 +147,7 @@ void H5mdReader::read_layout() {
                             std::to_string(times_[k]) +
                             " s (times must be finite and never decrease)");
   }
-  const hid_t p = ok(H5Dopen2(file_, "particles/all/position/value", H5P_DEFAULT),
-                     "opening 'particles/all/position/value'");
-  std::vector<hsize_t> d;
-  try {
-    d = dims_of(p, ok, "particles/all/position/value");
-  } catch (...) {
-    H5Dclose(p);
-    throw;
-  }
-  H5Dclose(p);
+  std::vector<hsize_t> d = Dataset(file_, "particles/all/position/value", ok).dims();
   if (d.size() != 3 || d[0] != times_.size() || (d[2] != 2 && d[2] != 3))
     throw TrajectoryError(path + ": particles/all/position/value has an unexpected shape");
   capacity_ = d[1];
@@ -166,39 +191,15 @@ std::vector<double> H5mdReader::read_row(const char* element, std::size_t frame,
                                          std::size_t per_slot) {
   const Checked ok(path_);
   const std::string name = std::string("particles/all/") + element + "/value";
-  const hid_t d = ok(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), "opening '" + name + "'");
-  std::vector<hsize_t> dims;
-  try {
-    dims = dims_of(d, ok, name);
-  } catch (...) {
-    H5Dclose(d);
-    throw;
-  }
+  const Dataset d(file_, name, ok);
+  const auto& dims = d.dims();
   std::size_t slot_values = 1;
   for (std::size_t a = 2; a < dims.size(); ++a) slot_values *= dims[a];
   if (dims.size() < 2 || dims[0] != times_.size() || dims[1] != capacity_ ||
-      slot_values != per_slot) {
-    H5Dclose(d);
-    throw TrajectoryError(path_ + ": '" + name + "' has a shape that does not match position's");
-  }
-  std::vector<hsize_t> start(dims.size(), 0), count = dims;
-  start[0] = frame;
-  count[0] = 1;
-  const hsize_t n = capacity_ * per_slot;
-  std::vector<double> out(n);
-  const hid_t fs = H5Dget_space(d);
-  const hid_t ms = H5Screate_simple(1, &n, nullptr);
-  herr_t r = fs < 0 || ms < 0 ? -1 : 0;
-  if (r >= 0)
-    r = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  if (r >= 0 && n > 0) r = H5Dread(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, out.data());
-  const std::string why = r < 0 ? io::hdf5_error_reason() : "";
-  if (ms >= 0) H5Sclose(ms);
-  if (fs >= 0) H5Sclose(fs);
-  H5Dclose(d);
-  if (r < 0)
-    throw TrajectoryError(path_ + ": reading frame " + std::to_string(frame) + " of '" + name +
-                          "': " + why);
+      slot_values != per_slot)
+    d.bad_shape("has a shape that does not match position's");
+  std::vector<double> out(capacity_ * per_slot);
+  d.read_rows(frame, 1, H5T_NATIVE_DOUBLE, out.data());
   return out;
 }
 
@@ -242,32 +243,10 @@ bool H5mdReader::next(Frame& f) {
     std::vector<long long> cid(n), other(n);
     const Checked ok(path_);
     auto read = [&](const char* name, hid_t type, void* out, hsize_t width) {
-      const hid_t ds =
-          ok(H5Dopen2(file_, name, H5P_DEFAULT), std::string("opening '") + name + "'");
-      std::vector<hsize_t> dims;
-      try {
-        dims = dims_of(ds, ok, name);
-      } catch (...) {
-        H5Dclose(ds);
-        throw;
-      }
-      if (dims.empty() || start + n > dims[0] || (dims.size() > 1 && dims[1] != width)) {
-        H5Dclose(ds);
-        throw TrajectoryError(path_ + ": frame " + std::to_string(k) + "'s contacts lie outside '" +
-                              name + "'");
-      }
-      const hid_t fs = H5Dget_space(ds);
-      const hsize_t st[2] = {start, 0}, ct[2] = {n, width};
-      const hsize_t total = n * width;
-      const hid_t ms = H5Screate_simple(1, &total, nullptr);
-      herr_t r = fs < 0 || ms < 0 ? -1 : 0;
-      if (r >= 0) r = H5Sselect_hyperslab(fs, H5S_SELECT_SET, st, nullptr, ct, nullptr);
-      if (r >= 0) r = H5Dread(ds, type, ms, fs, H5P_DEFAULT, out);
-      const std::string why = r < 0 ? io::hdf5_error_reason() : "";
-      if (ms >= 0) H5Sclose(ms);
-      if (fs >= 0) H5Sclose(fs);
-      H5Dclose(ds);
-      if (r < 0) throw TrajectoryError(path_ + ": reading '" + name + "': " + why);
+      const Dataset d(file_, name, ok);
+      if (d.dims().size() > 1 ? d.dims()[1] != width : width != 1)
+        d.bad_shape("has rows of another width than the frame's dimension");
+      d.read_rows(start, n, type, out);
     };
     read("contacts/id", H5T_NATIVE_LLONG, cid.data(), 1);
     read("contacts/other", H5T_NATIVE_LLONG, other.data(), 1);
