@@ -58,13 +58,12 @@ int cmd_check_stability(int argc, char** argv) {
     if (s.normal_law != "kuwabara_kono" && s.normal_law != "hertz" && s.normal_law != "linear")
       throw SceneError("unknown normal law");
     const double r = s.min_radius();
-    const double m =
-        (s.shape == "disc" ? M_PI * r * r * s.disc_thickness_m : 4.0 / 3.0 * M_PI * r * r * r) *
-        s.density_kg_m3;
+    const double m = grain_spec(s).mass(r);
     auto check_law = [&](const auto& law) {
       std::printf("binary collisions at dt = %.4g s (law %s):\n", t.dt_s, law.name);
-      std::printf("  %-12s %9s %9s %11s %11s %9s %10s\n", "contact", "v [m/s]", "dt/t_c",
-                  "e engine", "e ODE", "|error|", "overlap/R");
+      std::printf("  %-12s %9s %9s %11s %11s %9s %13s %13s %9s %10s\n", "contact", "v [m/s]",
+                  "dt/t_c", "e engine", "e ODE", "|error|", "t_c engine", "t_c ODE", "t_c err",
+                  "overlap/R");
       for (bool wall : {false, true})
         for (double factor : {1.0, 2.0}) {
           const double v = t.impact_speed_m_s * factor;
@@ -84,9 +83,12 @@ int cmd_check_stability(int argc, char** argv) {
           const bool good = o.finite && err <= tolerance && ov <= s.max_overlap_fraction &&
                             o.min_normal_force_N >= 0;
           ok = ok && good;
-          std::printf("  %-12s %9.3g %9.3g %11.6f %11.6f %9.2g %10.3g  %s\n",
+          // The contact time is reported beside the restitution; it is not a pass criterion
+          // (the engine resolves it to within a step, dt / t_c).
+          std::printf("  %-12s %9.3g %9.3g %11.6f %11.6f %9.2g %13.7g %13.7g %9.2g %10.3g  %s\n",
                       wall ? "grain-wall" : "grain-grain", v, t.dt_s / law.contact_time(m_eff, v),
-                      o.restitution, ref.restitution, err, ov, good ? "ok" : "FAIL");
+                      o.restitution, ref.restitution, err, o.duration_s, ref.duration_s,
+                      std::abs(o.duration_s / ref.duration_s - 1), ov, good ? "ok" : "FAIL");
         }
     };
     if (s.normal_law == "hertz")

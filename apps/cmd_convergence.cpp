@@ -52,12 +52,23 @@ std::vector<double> numbers(const std::string& s, const std::string& what) {
 }
 
 int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
-  const double v = vm["speed"].as<double>();
   const bool wall = vm.count("wall");
   const auto steps = numbers(vm["steps-per-contact"].as<std::string>(), "--steps-per-contact");
   const auto scales = numbers(vm["stiffness-scale"].as<std::string>(), "--stiffness-scale");
-  const Scene paper = scene_from_text("", {});
-  const double m = 4.0 / 3.0 * M_PI * std::pow(paper.radius_m, 3) * paper.density_kg_m3;
+  // The user's scene (its grains, law and softening), or the paper's when none is given.
+  std::vector<std::string> sets;
+  if (vm.count("set")) sets = vm["set"].as<std::vector<std::string>>();
+  Scene paper = load_scene(vm.count("scene") ? vm["scene"].as<std::string>() : "", sets);
+  if (paper.normal_law != "kuwabara_kono")
+    throw SceneError(
+        "convergence collision ladders the Kuwabara-Kono law (contact.normal_law = "
+        "kuwabara_kono, whose softening it varies); the scene has '" +
+        paper.normal_law + "'");
+  paper.guard_enabled = false;  // only the impact speed is wanted from the set-up check
+  // Default speed: the scene's largest expected impact speed (2.42 m/s for the paper's).
+  const double v =
+      vm["speed"].defaulted() ? check_time_step(paper).impact_speed_m_s : vm["speed"].as<double>();
+  const double m = grain_spec(paper).mass(paper.min_radius());
   const double m_eff = wall ? m : 0.5 * m;
   const KuwabaraKonoNormal law{paper.k_n, paper.kappa_n};
   auto reference = [&](const KuwabaraKonoNormal& l) {
@@ -72,7 +83,7 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
   csv << "knob,value,dt_s,dt_over_t_contact,wall_s,relative_cost,restitution,error_restitution,"
          "duration_s,error_duration,error_energy_elastic\n";
   std::printf(
-      "binary %s collision at %.3g m/s, paper law (reading A): reference e = %.6f, t_c = %.4g s "
+      "binary %s collision at %.3g m/s, the scene's law: reference e = %.6f, t_c = %.4g s "
       "(GSL ODE)\n",
       wall ? "grain-wall" : "grain-grain", v, ref.restitution, ref.duration_s);
   std::printf("%-16s %9s %11s %10s %10s %12s %12s %12s\n", "knob", "value", "dt/t_c", "rel. cost",
@@ -81,7 +92,7 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
                  double lambda = 1.0, Integrator integrator = Integrator::velocity_verlet) {
     CollisionSetup c;
     c.mass_kg = m;
-    c.radius_m = paper.radius_m;
+    c.radius_m = paper.min_radius();
     c.speed_m_s = v;
     c.wall = wall;
     c.dt_s = l.contact_time(m_eff, v) / per_contact;
@@ -126,7 +137,13 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   const std::string out = (std::filesystem::temp_directory_path() /
                            ("granflow_conv_" + std::to_string(::getpid()) + ".h5"))
                               .string();
-  // The knob goes last: of repeated --set keys the last one wins.
+  // The knob replaces the user's --set of the same key (a key may be set once), and the
+  // output is this ladder's own scratch file.
+  const auto sets_key = [](const std::string& key) {
+    return [key](const std::string& set) { return set.rfind(key + "=", 0) == 0; };
+  };
+  std::erase_if(sets, sets_key(knob));
+  std::erase_if(sets, sets_key("output.file"));
   sets.push_back(knob + "=" + value);
   sets.push_back("output.file=" + out);
   Scene s = load_scene(file, sets);
@@ -301,10 +318,11 @@ int cg_ladder(const po::variables_map& vm, std::ostream& csv) {
 int cmd_convergence(int argc, char** argv) {
   po::options_description opts("granflow convergence options");
   opts.add_options()("help,h", "this help")("mode", po::value<std::string>(), "collision | scene")(
-      "scene", po::value<std::string>(), "scene file (scene mode)")(
+      "scene", po::value<std::string>(),
+      "scene file (scene mode; collision mode: its grains and law, default the paper's)")(
       "speed", with_default(nullptr, 2.42),
-      "collision: impact speed, m/s (paper: sqrt(2 g L) = 2.42)")(
-      "wall", "collision: grain against a wall instead of two grains")(
+      "collision: impact speed, m/s (default: the scene's sqrt(v0^2 + 2 g L), 2.42 for the "
+      "paper's)")("wall", "collision: grain against a wall instead of two grains")(
       "steps-per-contact", po::value<std::string>()->default_value("200,100,50,20,10,5"),
       "collision: time steps per contact duration")(
       "stiffness-scale", po::value<std::string>()->default_value("1,10,100,1000"),
@@ -312,7 +330,7 @@ int cmd_convergence(int argc, char** argv) {
       "vary", po::value<std::vector<std::string>>()->composing(),
       "scene: key=v1,v2,... (most accurate first)")(
       "set", po::value<std::vector<std::string>>()->composing(),
-      "scene: fixed overrides key=value")(
+      "scene and collision: fixed overrides key=value")(
       "widths", po::value<std::string>()->default_value("0.0005,0.001,0.002,0.004"),
       "cg: Gaussian widths, m (first = reference)")(
       "windows", po::value<std::string>()->default_value("0.5,0.2,0.1,0.05"),
@@ -324,7 +342,8 @@ int cmd_convergence(int argc, char** argv) {
   po::variables_map vm;
   if (!parse_command_line(argc, argv, opts, pos, vm, "granflow convergence")) return 2;
   if (vm.count("help") || !vm.count("mode")) {
-    std::cout << "usage: granflow convergence collision [options]\n"
+    std::cout << "usage: granflow convergence collision [SCENE.ini] [--set key=value ...] "
+                 "[options]\n"
                  "       granflow convergence scene SCENE.ini --vary key=v1,v2,... [options]\n"
                  "       granflow convergence cg TRAJECTORY [--widths ...] [--windows ...]\n\n"
               << opts;

@@ -52,8 +52,21 @@ TangentialVariant make_tangential(const Scene& s) {
   return ViscousCoulombTangential{s.kappa_t, s.mu};
 }
 
-GrainSpec grain_spec(const Scene& s) {
-  return {s.min_radius(), s.max_radius(), s.density_kg_m3, s.shape == "disc", s.disc_thickness_m};
+// The largest expected impact speed, sqrt(v0^2 + 2 g L): a grain inserted at v0 falling the
+// channel's height (physics.md 1.6).
+double expected_impact_speed(const Scene& s) {
+  return std::max(std::sqrt(s.inflow_speed_m_s * s.inflow_speed_m_s + 2.0 * s.g_m_s2 * s.height_m),
+                  kMinImpactSpeed);
+}
+
+// x rounded down to 6 significant digits: an advised limit printed this way is itself accepted
+// (rounded to nearest, 1.02848e-06 could print as a value just above the limit).
+double round_down_6(double x) {
+  if (!(x > 0) || !std::isfinite(x)) return x;
+  const double unit = std::pow(10.0, std::floor(std::log10(x)) - 5);
+  double r = std::floor(x / unit) * unit;
+  while (r > x) r -= unit;
+  return r;
 }
 
 std::string fmt(double x) {
@@ -74,6 +87,7 @@ class Runner {
         inflow_(inflow_config(s, channel_), grain_spec(s), s.seed) {
     energy_ref_ = Vec<D>::Zero();
     min_radius_ = s.min_radius();
+    expected_impact_speed_ = expected_impact_speed(s);
   }
 
   RunSummary run() {
@@ -323,9 +337,8 @@ class Runner {
         o << "grain id " << p.id[i] << " crossed a wall: centre at (";
         for (int a = 0; a < D; ++a) o << (a ? ", " : "") << x[a];
         o << ") m at t = " << sim_.time() << " s, speed " << p.v[i].norm()
-          << " m/s; run.dt_s = " << s_.dt_s << " s is too large for this impact (largest safe "
-          << "dt at this speed: " << largest_safe_dt(p.v[i].norm())
-          << " s) or the contact too soft";
+          << " m/s; run.dt_s = " << s_.dt_s << " s is too large for this impact or the contact "
+          << "too soft (" << advice() << ")";
         throw StabilityError(o.str());
       }
     }
@@ -338,6 +351,18 @@ class Runner {
                     s_.max_step_travel_fraction * min_radius_ / v);
   }
 
+  // The speed the advice of the guard is computed at: the scene's largest expected impact
+  // speed, or the top speed of the last check that passed if it was higher. Not the speed of
+  // the check that failed: a run blowing up reaches hundreds of m/s, and a dt safe there
+  // says nothing about the scene.
+  double advice_speed() const { return std::max(expected_impact_speed_, top_speed_passed_); }
+  std::string advice() const {
+    std::ostringstream o;
+    o << "largest safe dt at the speed the run had reached before (" << advice_speed()
+      << " m/s): " << round_down_6(largest_safe_dt(advice_speed())) << " s";
+    return o.str();
+  }
+
   void guard() {
     const auto& p = sim_.particles();
     double vmax2 = 0.0;
@@ -346,29 +371,29 @@ class Runner {
         std::ostringstream o;
         o << "non-finite state of grain id " << p.id[i] << " at t = " << sim_.time() << " s (step "
           << sim_.step_count() << "); last frame written is still valid; "
-          << "reduce run.dt_s (now " << s_.dt_s << " s)";
+          << "reduce run.dt_s (now " << s_.dt_s << " s; " << advice() << ")";
         throw StabilityError(o.str());
       }
       vmax2 = std::max(vmax2, p.v[i].squaredNorm());
     }
     const double vmax = std::sqrt(vmax2);
+    // Overlaps first, so the summary reports the overlap of the check that failed.
+    const ContactStats cs = sim_.contact_stats();
+    max_overlap_seen_ = std::max(max_overlap_seen_, cs.max_overlap_over_radius);
     if (vmax * s_.dt_s > s_.max_step_travel_fraction * min_radius_) {
       std::ostringstream o;
       o << "a grain moves " << vmax * s_.dt_s / min_radius_ << " R per step (speed " << vmax
         << " m/s, dt " << s_.dt_s << " s) at t = " << sim_.time()
         << " s, above guard.max_step_travel_fraction = " << s_.max_step_travel_fraction
-        << "; largest safe dt at this speed: " << largest_safe_dt(vmax) << " s";
+        << "; largest overlap now " << cs.max_overlap_over_radius << " R; " << advice();
       throw StabilityError(o.str());
     }
-    const ContactStats cs = sim_.contact_stats();
-    max_overlap_seen_ = std::max(max_overlap_seen_, cs.max_overlap_over_radius);
     if (cs.max_overlap_over_radius > s_.max_overlap_fraction) {
       std::ostringstream o;
       o << "overlap " << cs.max_overlap_over_radius << " R at t = " << sim_.time()
         << " s exceeds guard.max_overlap_fraction = " << s_.max_overlap_fraction
         << " (largest approach speed " << cs.max_approach_speed_m_s << " m/s, dt " << s_.dt_s
-        << " s; largest safe dt at that speed: " << largest_safe_dt(cs.max_approach_speed_m_s)
-        << " s); stiffen the contact or reduce the impact speed";
+        << " s; " << advice() << "); stiffen the contact or reduce the impact speed";
       throw StabilityError(o.str());
     }
     const double e_now =
@@ -380,10 +405,10 @@ class Runner {
       o << "energy grew: mechanical + elastic energy " << e_now << " J exceeds what was put in ("
         << budget << " J) by " << 100 * excess << "% at t = " << sim_.time()
         << " s (guard.energy_growth_tolerance = " << s_.energy_growth_tolerance
-        << "); the integration is unstable at dt = " << s_.dt_s
-        << " s; largest safe dt at the current top speed: " << largest_safe_dt(vmax) << " s";
+        << "); the integration is unstable at dt = " << s_.dt_s << " s; " << advice();
       throw StabilityError(o.str());
     }
+    top_speed_passed_ = std::max(top_speed_passed_, vmax);
   }
 
   void observe(const char* name, const char* unit, double value) {
@@ -477,6 +502,7 @@ class Runner {
   double min_radius_ = 0;
   double energy_initial_ = 0, energy_in_ = 0, energy_out_ = 0;
   double max_overlap_seen_ = 0;
+  double expected_impact_speed_ = 0, top_speed_passed_ = 0;  // m/s, for the guard's advice
   double particle_steps_ = 0;
   std::int64_t removed_ = 0;
   std::vector<double> removal_times_;
@@ -484,11 +510,16 @@ class Runner {
 
 }  // namespace
 
+GrainSpec grain_spec(const Scene& s) {
+  return {s.min_radius(), s.max_radius(), s.density_kg_m3, s.shape == "disc", s.disc_thickness_m};
+}
+
 std::string TimeStepCheck::explain() const {
   std::ostringstream o;
   o << "dt = " << dt_s << " s; contact time " << contact_time_s << " s at the largest expected "
     << "impact speed " << impact_speed_m_s << " m/s; dt / t_contact = " << dt_s / contact_time_s
-    << " (limit " << dt_limit_s / contact_time_s << ", i.e. dt <= " << dt_limit_s << " s";
+    << " (limit " << dt_limit_s / contact_time_s << ", i.e. dt <= " << round_down_6(dt_limit_s)
+    << " s";
   if (dt_limit_s == damping_limit_s)
     o << ", set by the damping: m_eff / gamma = " << damping_limit_s << " s";
   o << ")";
@@ -497,9 +528,7 @@ std::string TimeStepCheck::explain() const {
 
 TimeStepCheck check_time_step(Scene& s) {
   TimeStepCheck c;
-  c.impact_speed_m_s =
-      std::max(std::sqrt(s.inflow_speed_m_s * s.inflow_speed_m_s + 2.0 * s.g_m_s2 * s.height_m),
-               kMinImpactSpeed);
+  c.impact_speed_m_s = expected_impact_speed(s);
   const double m_eff = 0.5 * grain_spec(s).mass(s.min_radius());
   const NormalVariant law = make_normal(s);
   c.contact_time_s =
@@ -518,7 +547,7 @@ TimeStepCheck check_time_step(Scene& s) {
   if (s.guard_enabled && c.dt_s > c.dt_limit_s * (1 + 1e-12)) {
     std::ostringstream o;
     o << "key 'run.dt_s' = " << s.dt_s << " s is above the stability limit: " << c.explain()
-      << "; allowed: (0, " << c.dt_limit_s << "] s (or guard.enabled = false)";
+      << "; allowed: (0, " << round_down_6(c.dt_limit_s) << "] s (or guard.enabled = false)";
     throw SceneError(o.str());
   }
   return c;

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "dem/inflow.hpp"
 #include "dem/scene.hpp"
 
 namespace granflow {
@@ -18,6 +19,9 @@ class StabilityError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// The scene's grains: radii, density, sphere or disc (mass and inertia from them).
+GrainSpec grain_spec(const Scene& s);
 
 struct TimeStepCheck {
   double impact_speed_m_s;  // largest expected impact speed, sqrt(v0^2 + 2 g L)

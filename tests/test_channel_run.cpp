@@ -190,6 +190,30 @@ TEST(ChannelRun, GuardStopsOnExcessiveOverlap) {
   std::filesystem::remove(file);
 }
 
+// A guard that trips gives advice computed at the speed the run had reached before the trip
+// (never below the scene's expected impact speed), not at the speed of the tripping check, and
+// the summary's largest overlap is at least the one of that check.
+TEST(ChannelRun, GuardAdviceUsesTheSpeedBeforeTheTrip) {
+  const std::string file = temp_path("advice.h5");
+  // A travel limit that grains falling from the inflow band exceed at about 1.5 m/s
+  // (1.5 m/s x dt 4.1e-7 s / R 1 mm = 6e-4), with checks every 20 steps.
+  const RunSummary r = quick_run(file, {"run.duration_s=0.4", "guard.max_step_travel_fraction=6e-4",
+                                        "guard.interval_steps=20"});
+  ASSERT_TRUE(r.stopped_by_guard) << r.status;
+  auto number_after = [&](const std::string& key) {
+    const auto at = r.status.find(key);
+    EXPECT_NE(at, std::string::npos) << key << " in " << r.status;
+    return at == std::string::npos ? 0.0 : std::stod(r.status.substr(at + key.size()));
+  };
+  const double trip_speed = number_after("(speed ");
+  const double advice_speed = number_after("reached before (");
+  const double expected = std::sqrt(2 * 9.8 * 0.3);  // v0 = 0, fall of the channel's height
+  EXPECT_GE(advice_speed, expected * (1 - 1e-5));
+  EXPECT_LE(advice_speed, std::max(expected, trip_speed) * (1 + 1e-5));
+  EXPECT_GE(r.max_overlap_over_radius, number_after("largest overlap now ") * (1 - 1e-5));
+  std::filesystem::remove(file);
+}
+
 TEST(ChannelRun, PolydisperseAndThreeDimensionalScenesRun) {
   // Radii uniform in [0.8, 1.2] mm (2D), and the 3D channel (depth 6 mm, slot exit): both run
   // to completion with the guard on, every grain inside the walls, radii as asked.

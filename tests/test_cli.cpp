@@ -453,6 +453,34 @@ TEST(Cli, ConvergenceCollisionLadder) {
   std::filesystem::remove(csv);
 }
 
+// The collision ladder on the user's scene: lighter grains (density 2500 instead of 3840 kg/m^3)
+// shorten the reference contact time as m^(2/5) (Hertz scaling, physics.md 1), and the default
+// speed is the scene's own sqrt(v0^2 + 2 g L) (v0 = 4 m/s, L = 0.3 m).
+TEST(Cli, ConvergenceCollisionOnTheUsersScene) {
+  auto reference = [&](const std::string& args, double& speed) {
+    const Result r =
+        run("convergence collision " + args + " --steps-per-contact 50 --stiffness-scale 1");
+    EXPECT_EQ(r.code, 0) << r.output;
+    const auto at = r.output.find("collision at ");
+    const auto tc = r.output.find("t_c = ");
+    EXPECT_NE(at, std::string::npos) << r.output;
+    EXPECT_NE(tc, std::string::npos) << r.output;
+    if (at == std::string::npos || tc == std::string::npos) return 0.0;
+    speed = std::stod(r.output.substr(at + 13));
+    return std::stod(r.output.substr(tc + 6));
+  };
+  double v_paper = 0, v_light = 0, v_fast = 0;
+  const double t_paper = reference("", v_paper);
+  const double t_light = reference("--set particles.density_kg_m3=2500", v_light);
+  EXPECT_NEAR(t_light / t_paper, std::pow(2500.0 / 3840.0, 0.4), 0.01 * t_light / t_paper);
+  EXPECT_NEAR(v_paper, std::sqrt(2 * 9.8 * 0.3), 0.01);
+  reference(
+      std::string(GRANFLOW_SOURCE_DIR) + "/data/scenes/huang2006.ini --set inflow.speed_m_s=4",
+      v_fast);
+  EXPECT_NEAR(v_fast, std::sqrt(16 + 2 * 9.8 * 0.3), 0.01);
+  EXPECT_EQ(run("convergence collision --set contact.normal_law=hertz").code, 2);
+}
+
 TEST(Cli, ConvergenceSceneLadder) {
   // A short channel (60 mm high, so grains reach the exit within the run): two skins. Each row
   // has every observable; the reference row has zero errors and the other's errors are the
@@ -465,7 +493,10 @@ TEST(Cli, ConvergenceSceneLadder) {
       " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.005"
       " --set channel.exit_width_m=0.008";
   const Result r =
-      run("convergence scene " + scene + common + " --vary run.skin_m=2e-4,4e-4 --csv " + csv);
+      // The varied key may also be given with --set (as the README's example does): the ladder's
+      // values replace it.
+      run("convergence scene " + scene + common + " --set run.skin_m=3e-4" +
+          " --vary run.skin_m=2e-4,4e-4 --csv " + csv);
   ASSERT_EQ(r.code, 0) << r.output;
   std::string header;
   const auto rows = read_ladder(csv, header);
@@ -488,6 +519,24 @@ TEST(Cli, CheckStability) {
   Result r = run("check-stability " + scene);
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("all checks passed"), std::string::npos) << r.output;
+  // The contact time beside the restitution: engine and ODE within 1% (50 steps per contact).
+  {
+    std::istringstream lines(r.output);
+    std::string line;
+    int rows = 0;
+    while (std::getline(lines, line)) {
+      if (line.find("grain-") == std::string::npos) continue;
+      std::istringstream cells(line);
+      std::string contact;
+      double v, dt_tc, e, e_ref, e_err, tc, tc_ref, tc_err;
+      cells >> contact >> v >> dt_tc >> e >> e_ref >> e_err >> tc >> tc_ref >> tc_err;
+      ASSERT_TRUE(cells) << line;
+      EXPECT_NEAR(tc / tc_ref - 1, 0, 0.01) << line;
+      EXPECT_NEAR(std::abs(tc / tc_ref - 1), tc_err, 0.05 * tc_err + 1e-6) << line;
+      ++rows;
+    }
+    EXPECT_EQ(rows, 4) << r.output;
+  }
   // Softened 100 times, v0 = 4 m/s, dt above its limit with the guard off: a head-on wall impact
   // at twice the arrival speed overlaps by more than the guard allows.
   r = run("check-stability " + scene +

@@ -149,3 +149,32 @@ TEST(Stability, TimeStepAroundItsLimit) {
     }
   }
 }
+
+// The largest dt the set-up check advises is itself accepted: it is printed rounded down (to
+// nearest, 6 digits, about half the limits printed a value just above themselves).
+TEST(Stability, AdvisedTimeStepLimitIsAccepted) {
+  for (const char* softening : {"1", "3", "10", "30", "100", "300", "1000", "7", "70", "700"}) {
+    const std::vector<std::string> base = {std::string("contact.stiffness_scale=") + softening};
+    auto with_dt = [&](const std::string& dt) {
+      auto sets = base;
+      sets.push_back("run.dt_s=" + dt);
+      return scene_from_text("", sets);
+    };
+    Scene too_large = with_dt("1e-4");
+    std::string message;
+    try {
+      check_time_step(too_large);
+      FAIL() << "dt = 1e-4 s accepted at softening " << softening;
+    } catch (const SceneError& e) {
+      message = e.what();
+    }
+    const std::string key = "allowed: (0, ";
+    const auto at = message.find(key);
+    ASSERT_NE(at, std::string::npos) << message;
+    const std::string advised =
+        message.substr(at + key.size(), message.find(']', at) - at - key.size());
+    Scene s = with_dt(advised);
+    EXPECT_NO_THROW(check_time_step(s))
+        << "advised dt " << advised << " s refused, softening " << softening;
+  }
+}
