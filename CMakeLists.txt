@@ -10,6 +10,15 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(GRANFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# libFuzzer targets of the input readers (tests/fuzz/, scripts/fuzz.sh); clang only.
+option(GRANFLOW_FUZZ "Build the libFuzzer targets (needs clang; implies GRANFLOW_SANITIZE)" OFF)
+if(GRANFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GRANFLOW_FUZZ needs clang: CC=clang CXX=clang++ cmake ...")
+  endif()
+  set(GRANFLOW_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 option(GRANFLOW_NATIVE "Tune for the build machine (-march=native); overrides GRANFLOW_ISA" OFF)
 # The instruction set. `auto` is x86-64-v3 (AVX2 and FMA: Intel Haswell, AMD Zen and later) when
 # the build machine runs it, else the x86-64 baseline: the README builds where it runs, and the

@@ -111,7 +111,11 @@ std::vector<T> read_all(hid_t file, const char* name, hid_t type, const Checked&
 
 H5mdReader::H5mdReader(const std::string& path) : path_(path) {
   const Checked ok(path);
-  file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  // Objects left open by a failed read close with the file.
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+  file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl);
+  H5Pclose(fapl);
   if (file_ < 0) ok.fail("cannot open as HDF5");
   try {
     read_layout();

@@ -12,6 +12,9 @@ namespace granflow {
 namespace {
 
 constexpr hsize_t kChunkRows = 1024;
+// Rows per chunk of the plain series (step, time, observables, outflow log): a chunk is stored
+// whole from its first row on, so a short run's file carries one such chunk per series.
+constexpr hsize_t kSeriesChunkRows = 128;
 
 // Every HDF5 call is checked: a failed write (a full disk, an I/O error) must stop the run with
 // the reason, never leave a file that claims to be complete. The reason is read at once: the
@@ -312,8 +315,8 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
                      std::vector<hsize_t> chunk, const void* fill, hid_t& value_out) {
     hid_t g = make_group(all, name);
     if (step_ < 0) {
-      step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
-      time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {256}, false, nullptr);
+      step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
+      time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
       attr_string(time_, "unit", "s");
     } else {
       // step and time are shared by all elements written together (H5MD hard links).
@@ -340,10 +343,12 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
 
   hid_t obs = make_group(file_, "observables");
   hid_t outflow = make_group(obs, "outflow_events");
-  out_id_ = extensible(outflow, "id", H5T_NATIVE_INT64, {0}, {1024}, false, nullptr);
-  out_time_ = extensible(outflow, "time", H5T_NATIVE_DOUBLE, {0}, {1024}, false, nullptr);
+  out_id_ = extensible(outflow, "id", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
+  out_time_ =
+      extensible(outflow, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
   attr_string(out_time_, "unit", "s");
-  out_vel_ = extensible(outflow, "velocity", H5T_NATIVE_DOUBLE, {0, d}, {1024, d}, false, nullptr);
+  out_vel_ = extensible(outflow, "velocity", H5T_NATIVE_DOUBLE, {0, d}, {kSeriesChunkRows, d},
+                        false, nullptr);
   attr_string(out_vel_, "unit", "m s-1");
   H5Gclose(outflow);
   H5Gclose(obs);
@@ -392,10 +397,10 @@ void H5mdWriter::append_observable(const std::string& name, const std::string& u
     Series s;
     hid_t obs = checked(H5Gopen2(file_, "observables", H5P_DEFAULT), "group open");
     hid_t g = make_group(obs, name.c_str());
-    s.step = extensible(g, "step", H5T_NATIVE_INT64, {0}, {512}, false, nullptr);
-    s.time = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {512}, false, nullptr);
+    s.step = extensible(g, "step", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
+    s.time = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
     attr_string(s.time, "unit", "s");
-    s.value = extensible(g, "value", H5T_NATIVE_DOUBLE, {0}, {512}, false, nullptr);
+    s.value = extensible(g, "value", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
     if (!unit.empty()) attr_string(s.value, "unit", unit);
     H5Gclose(g);
     H5Gclose(obs);
@@ -425,11 +430,11 @@ void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
                 "granflow module: rows offset[k] .. offset[k] + count[k] - 1 are the contacts of "
                 "frame k; force on grain `id` from `other` (other < 0: wall -1 - other), branch "
                 "= centre of id minus centre of other (or minus the wall contact point)");
-    c_step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
-    c_time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {256}, false, nullptr);
+    c_step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
+    c_time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
     attr_string(c_time_, "unit", "s");
-    c_offset_ = extensible(g, "offset", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
-    c_count_ = extensible(g, "count", H5T_NATIVE_INT64, {0}, {256}, false, nullptr);
+    c_offset_ = extensible(g, "offset", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
+    c_count_ = extensible(g, "count", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
     c_id_ = extensible(g, "id", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr, Packing::deflate);
     c_other_ =
         extensible(g, "other", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr, Packing::deflate);
@@ -486,7 +491,7 @@ void H5mdWriter::flush() {
 // (twice, for a capacity growth that rewrites them), a new chunk for each series and the
 // outflow log, a frame's contacts (twice) and their chunks, and the metadata.
 std::uint64_t H5mdWriter::bytes_until_next_flush() const {
-  constexpr std::uint64_t kMetadata = 256 * 1024, kSeriesChunk = 512 * 8;
+  constexpr std::uint64_t kMetadata = 256 * 1024, kSeriesChunk = kSeriesChunkRows * 8;
   const std::uint64_t per_slot = 8 * (2 * dim_ + spin_components_ + 3);
   const std::uint64_t frame = 2 * capacity_ * per_slot;
   const std::uint64_t series = (3 * series_.size() + 2 + dim_) * kSeriesChunk;

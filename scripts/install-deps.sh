@@ -8,6 +8,8 @@ packages=(
   libeigen3-dev libfftw3-dev libgsl-dev libhdf5-dev hdf5-tools zlib1g-dev
   libboost-program-options-dev libgtest-dev libbenchmark-dev
   python3 python3-h5py python3-numpy
+  # clang's libFuzzer and OpenMP runtime, for the fuzz targets (scripts/fuzz.sh)
+  clang libclang-rt-14-dev libomp-dev
 )
 # LAMMPS is only needed for the side-by-side benchmark (scripts/bench_lammps.sh).
 if [[ "${GRANFLOW_WITH_LAMMPS:-0}" == "1" ]]; then packages+=(lammps); fi

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds (Release), runs the whole CTest suite, then builds with
-# AddressSanitizer + UndefinedBehaviorSanitizer and runs the unit tests under them.
+# AddressSanitizer + UndefinedBehaviorSanitizer and runs the unit tests under them, then fuzzes
+# the input readers for a fixed number of inputs each (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -14,3 +15,5 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRANFLOW_SANITIZE=O
 cmake --build build-asan -j"$jobs"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir build-asan --output-on-failure -j"$jobs" -L unit
+
+bash scripts/fuzz.sh 20000

@@ -51,3 +51,5 @@ granflow_test(test_contact_stress scene)
 target_link_libraries(test_contact_stress PRIVATE granflow_coarsegrain)
 # The speed-up bound of `granflow bench` (apps/cpu_clock.cpp) checked on synthetic clocks.
 target_sources(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/apps/cpu_clock.cpp)
+
+add_subdirectory(fuzz)

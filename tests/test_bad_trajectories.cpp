@@ -131,7 +131,10 @@ TEST(BadTrajectories, FlippedBytesNeverCrashTheReader) {
     damaged[at] = static_cast<char>(damaged[at] ^ 0x5a);
     const std::string path = scratch("flip" + std::to_string(k) + ".h5");
     std::ofstream(path, std::ios::binary) << damaged;
-    const auto r = cg(path + " -o " + scratch("flip_fields.h5"));
+    // No leak report from a sanitizer build: libhdf5 1.10.8 itself leaks about 100 bytes on
+    // some damaged files (scripts/fuzz.sh found it), which would change the exit code.
+    const auto r = shell_command("ASAN_OPTIONS=detect_leaks=0 " + std::string(GRANFLOW_BINARY) +
+                                 " cg " + path + " -o " + scratch("flip_fields.h5"));
     EXPECT_TRUE(r.code == 0 || r.code == 2) << "byte " << at << ": exit " << r.code << "\n"
                                             << r.output;
     if (r.code == 2) {
