@@ -81,6 +81,9 @@ int cmd_cg(int argc, char** argv) {
       "path", po::value<std::string>(&path)->default_value("auto"),
       "accumulation: direct | fft (cloud-in-cell on a 3x finer grid, FFTW convolution) | auto")(
       "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s (time = TIMESTEP * dt)")(
+      "dimension", po::value<int>(&ro.dimension)->default_value(0),
+      "LAMMPS dumps: 2 or 3 forces the dimension; 0 decides from the data (z constant and vz "
+      "zero in every frame: 2D, as a LAMMPS 'dimension 2' run writes them)")(
       "density", po::value<double>(&ro.density_kg_m3),
       "LAMMPS dumps without mass or radius: grain density, kg/m^3")(
       "output,o", po::value<std::string>(&out)->default_value("fields.h5"),
@@ -113,11 +116,18 @@ int cmd_cg(int argc, char** argv) {
         io::check_output_path(xdmf_path_for(out), inputs, "-o (its .xdmf)");
       }
     }
+    if (ro.dimension != 0 && ro.dimension != 2 && ro.dimension != 3)
+      throw std::invalid_argument("--dimension " + std::to_string(ro.dimension) +
+                                  ": allowed 0 (from the data), 2 or 3");
     auto reader = open_trajectory(input, ro);
     Frame first;
     if (!reader->next(first)) throw TrajectoryError("'" + input + "' has no frames");
     reader->rewind();
     const int dim = first.dim;
+    if (!reader->dimension_note().empty())
+      std::printf("dimension: %s\n", reader->dimension_note().c_str());
+    if (!reader->dimension_warning().empty())
+      std::cerr << "granflow cg: warning: " << reader->dimension_warning() << "\n";
     const Kernel k = Kernel::make(kernel, width, dim);
     Grid g;
     g.dim = dim;

@@ -40,6 +40,11 @@ class TrajectoryReader {
   // Times of all frames (a cheap scan), for choosing time windows and blocks.
   virtual std::vector<double> frame_times() = 0;
   virtual void rewind() = 0;
+  // How the dimension was decided, for the user ("2D: z = 0 and vz = 0 in every frame");
+  // empty when the file states it.
+  virtual std::string dimension_note() const { return {}; }
+  // Non-empty when the data leave the dimension in doubt.
+  virtual std::string dimension_warning() const { return {}; }
 };
 
 // Frames held in memory (tests, and programs that coarse-grain their own simulation on line).
@@ -66,7 +71,7 @@ class MemoryTrajectory : public TrajectoryReader {
 struct ReaderOptions {
   double dump_dt_s = 0;      // LAMMPS: time = TIMESTEP * dt (required for dumps)
   double density_kg_m3 = 0;  // LAMMPS without a mass (or radius) column: sphere mass from it
-  int dimension = 0;         // 0: from the file
+  int dimension = 0;         // 0: from the data (LAMMPS: z constant and vz zero: 2D); 2 or 3
   // LAMMPS contact forces (`compute property/local patom1 patom2` + `compute pair/local fx fy
   // [fz]` written by `dump local` at the same steps as the atom dump): the file and the ENTRIES
   // column names of id1, id2, fx, fy[, fz], comma-separated. fx.. is the force on id1 from id2;

@@ -1,5 +1,6 @@
 #include "coarsegrain/lammps_dump_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -130,7 +131,85 @@ void LammpsDumpReader::rewind() {
   }
 }
 
+void LammpsDumpReader::decide_dimension() {
+  if (opt_.dimension == 2 || opt_.dimension == 3) {
+    dim_ = opt_.dimension;
+    dim_note_ = std::to_string(dim_) + "D, as asked (--dimension)";
+    return;
+  }
+  // A 2D LAMMPS run (dimension 2, enforce2d) still writes z, vz and a z extent: the dimension is
+  // what the data say over every frame, not what the columns or the box suggest.
+  rewind();
+  bool has_z = false, has_vz = false, vz_zero = true, first_z = true;
+  double z_lo = 0, z_hi = 0, box_depth = 0, r_max = 0;
+  std::string line;
+  int iz = -1, ivz = -1, ir = -1, last = -1;  // columns of the frame being read; -1: none
+  while (getline(line)) {
+    if (line.rfind("ITEM:", 0) == 0) {
+      last = -1;  // a header line: not an atom line
+      if (line.rfind("ITEM: BOX BOUNDS", 0) == 0) {
+        for (int a = 0; a < 3 && getline(line); ++a) {
+          std::istringstream b(line);
+          double lo = 0, hi = 0;
+          if (a == 2 && (b >> lo >> hi)) box_depth = std::max(box_depth, hi - lo);
+        }
+      } else if (line.rfind("ITEM: ATOMS", 0) == 0) {
+        std::istringstream h(line.substr(11));
+        std::string name;
+        iz = ivz = ir = -1;
+        for (int k = 0; h >> name; ++k) {
+          if (name == "z") iz = k;
+          if (name == "vz") ivz = k;
+          if (name == "radius") ir = k;
+        }
+        has_z = has_z || iz >= 0;
+        has_vz = has_vz || ivz >= 0;
+        last = std::max({iz, ivz, ir});
+      }
+      continue;
+    }
+    if (last < 0) continue;  // the lines of TIMESTEP and NUMBER OF ATOMS, or no column wanted
+    const char* p = line.c_str();
+    for (int c = 0; c <= last; ++c) {
+      char* e = nullptr;
+      const double v = std::strtod(p, &e);
+      if (e == p) break;  // a short line: next() names it
+      if (c == iz) {
+        z_lo = first_z ? v : std::min(z_lo, v);
+        z_hi = first_z ? v : std::max(z_hi, v);
+        first_z = false;
+      }
+      if (c == ivz && v != 0) vz_zero = false;
+      if (c == ir && v > r_max) r_max = v;
+      p = e;
+    }
+  }
+  rewind();
+  const bool flat = !has_z || (z_hi == z_lo && (!has_vz || vz_zero));
+  dim_ = flat ? 2 : 3;
+  if (!has_z) {
+    dim_note_ = "2D: the dump has no z column";
+  } else if (flat) {
+    std::ostringstream o;
+    o << "2D: z = " << z_lo << " m and " << (has_vz ? "vz = 0" : "no vz column")
+      << " in every frame (as a LAMMPS 'dimension 2' run writes them); --dimension 3 to keep z";
+    dim_note_ = o.str();
+  } else {
+    std::ostringstream o;
+    o << "3D: z spans [" << z_lo << ", " << z_hi << "] m" << (vz_zero ? "" : " and vz is not zero");
+    dim_note_ = o.str();
+    // A box barely deeper than a grain with z not constant: maybe a 2D run whose grains drifted
+    // off the plane, maybe a thin 3D slab; the data cannot tell, so say so.
+    if (r_max > 0 && box_depth < 4 * r_max)
+      dim_warning_ = "the box is only " + std::to_string(box_depth) + " m deep (" +
+                     std::to_string(box_depth / r_max) +
+                     " radii) but z is not constant: read as 3D; --dimension 2 projects onto the "
+                     "x-y plane";
+  }
+}
+
 std::vector<double> LammpsDumpReader::frame_times() {
+  if (dim_ == 0) decide_dimension();
   rewind();
   std::vector<double> t;
   std::string line;
@@ -145,6 +224,7 @@ std::vector<double> LammpsDumpReader::frame_times() {
 }
 
 bool LammpsDumpReader::next(Frame& f) {
+  if (dim_ == 0) decide_dimension();
   std::string line;
   // Skip to the next frame.
   do {
@@ -201,8 +281,7 @@ bool LammpsDumpReader::next(Frame& f) {
   if ((!has_r || !has_m) && !(opt_.density_kg_m3 > 0))
     fail("dump lacks a '" + std::string(has_r ? "mass" : "radius") +
          "' column: give the material density (--density, kg/m^3) to derive it for spheres");
-  int dim = opt_.dimension;
-  if (dim == 0) dim = (col.count("z") && col.count("vz") && hi[2] - lo[2] > 0) ? 3 : 2;
+  const int dim = dim_;
   const int ncols = static_cast<int>(col.size());
   // Each atom line holds at least a digit and a separator per column: a count beyond what the
   // rest of the file can hold is a damaged header, refused before anything is allocated.
@@ -225,8 +304,6 @@ bool LammpsDumpReader::next(Frame& f) {
   std::vector<double> cells(ncols);
   const char* xs[3] = {"x", "y", "z"};
   const char* vs[3] = {"vx", "vy", "vz"};
-  bool all_z_equal = true;
-  double z0 = 0;
   for (long long i = 0; i < n; ++i) {
     if (!getline(line))
       fail("truncated frame at step " + std::to_string(f.step) + ": " + std::to_string(i) + " of " +
@@ -254,11 +331,6 @@ bool LammpsDumpReader::next(Frame& f) {
       f.x[i * dim + a] = cells[col[xs[a]]];
       f.v[i * dim + a] = cells[col[vs[a]]];
     }
-    if (dim == 2 && col.count("z")) {
-      const double z = cells[col["z"]];
-      if (i == 0) z0 = z;
-      all_z_equal = all_z_equal && z == z0;
-    }
     const double k = 4.0 / 3.0 * M_PI * opt_.density_kg_m3;
     if (has_r && !(cells[col["radius"]] > 0))
       fail("radius " + std::to_string(cells[col["radius"]]) + " of atom " +
@@ -269,10 +341,6 @@ bool LammpsDumpReader::next(Frame& f) {
     f.radius[i] = has_r ? cells[col["radius"]] : std::cbrt(cells[col["mass"]] / k);
     f.mass[i] = has_m ? cells[col["mass"]] : k * std::pow(f.radius[i], 3);
   }
-  if (dim == 2 && !all_z_equal)
-    fail(
-        "grains of a 2D frame have different z: a 2D analysis would project them onto one plane "
-        "(set the dimension to 3 to keep z)");
   if (contacts_.is_open()) read_contacts(f);
   return true;
 }

@@ -14,9 +14,13 @@ class LammpsDumpReader : public TrajectoryReader {
   bool next(Frame& f) override;
   std::vector<double> frame_times() override;
   void rewind() override;
+  std::string dimension_note() const override { return dim_note_; }
+  std::string dimension_warning() const override { return dim_warning_; }
 
  private:
   [[noreturn]] void fail(const std::string& what) const;
+  // The dimension from the data of every frame (z constant and vz zero: 2D) unless forced.
+  void decide_dimension();
   bool getline(std::string& line);
   void read_contacts(Frame& f);
   std::string path_;
@@ -26,6 +30,8 @@ class LammpsDumpReader : public TrajectoryReader {
   std::size_t line_no_ = 0;
   long long last_step_ = 0;
   bool have_step_ = false;  // since the last rewind
+  int dim_ = 0;             // 0 until decided
+  std::string dim_note_, dim_warning_;
   std::ifstream contacts_;
   std::size_t contact_line_ = 0;
   std::vector<std::string> contact_names_;

@@ -10,7 +10,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
+#include <sstream>
 
 #include "coarsegrain/exit_sampler.hpp"
 #include "coarsegrain/field_writer.hpp"
@@ -270,6 +272,105 @@ TEST(CoarseGrain, RealLammpsTrajectory) {
   row /= 56;
   const double expected = 3000 * M_PI * 1e-6 / (0.06 * std::sqrt(2 * 9.8 * (0.29 - 0.15)));
   EXPECT_NEAR(row / expected, 1.0, 0.3) << row;
+}
+
+namespace {
+
+// The real channel dump rewritten with a vz column (zeros, after vy), as LAMMPS writes a
+// 'dimension 2' run with `dump custom ... vx vy vz`; `z_of(k)` sets the z of atom line k.
+std::string channel_dump_with_vz(const std::string& name, const std::function<double(int)>& z_of) {
+  std::ifstream in(std::string(GRANFLOW_SOURCE_DIR) +
+                   "/tests/data/lammps_channel/channel_D10_v0_f100.lammpstrj");
+  const std::string out_path =
+      (std::filesystem::temp_directory_path() / ("granflow_cg_" + name)).string();
+  std::ofstream out(out_path);
+  std::string line;
+  bool atoms = false;
+  int k = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("ITEM:", 0) == 0) {
+      atoms = line.rfind("ITEM: ATOMS", 0) == 0;
+      if (atoms) line = "ITEM: ATOMS id type x y z vx vy vz omegaz radius mass";
+      out << line << "\n";
+      continue;
+    }
+    if (!atoms) {
+      out << line << "\n";
+      continue;
+    }
+    std::istringstream cells(line);
+    std::vector<std::string> c;
+    for (std::string cell; cells >> cell;) c.push_back(cell);
+    c[4] = std::to_string(z_of(k++));
+    c.insert(c.begin() + 7, "0");
+    for (std::size_t i = 0; i < c.size(); ++i) out << (i ? " " : "") << c[i];
+    out << "\n";
+  }
+  return out_path;
+}
+
+CgResult coarse_grain_channel(const std::string& path, int dimension = 0) {
+  ReaderOptions ro;
+  ro.dump_dt_s = 7.003e-7;
+  ro.dimension = dimension;
+  auto r = open_trajectory(path, ro);
+  Grid g = grid_for(2, 0.0, 0.06, 30);
+  g.hi[1] = 0.3;
+  g.n[1] = 150;
+  CgOptions o;
+  o.t_from = 0.6;
+  return coarse_grain(*r, g, Kernel::make("gaussian", 1e-3, 2), o);
+}
+
+}  // namespace
+
+// A 2D LAMMPS run writes z (constant), vz (zero) and a z extent (+-1 mm here): it is read as
+// 2D, and gives the same fields, to rounding, as the dump without vz (once read as 3D: a
+// density in m^-3, half the area fraction, 2/3 of the temperature).
+TEST(CoarseGrain, TwoDimensionalLammpsDumpWithZAndVzIsTwoDimensional) {
+  const std::string plain =
+      std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/lammps_channel/channel_D10_v0_f100.lammpstrj";
+  const std::string with_vz = channel_dump_with_vz("vz.dump", [](int) { return 0.0; });
+  ReaderOptions ro;
+  ro.dump_dt_s = 7.003e-7;
+  auto r = open_trajectory(with_vz, ro);
+  Frame f;
+  ASSERT_TRUE(r->next(f));
+  EXPECT_EQ(f.dim, 2);
+  EXPECT_NE(r->dimension_note().find("vz = 0 in every frame"), std::string::npos)
+      << r->dimension_note();
+  EXPECT_TRUE(r->dimension_warning().empty());
+  const CgResult a = coarse_grain_channel(plain), b = coarse_grain_channel(with_vz);
+  ASSERT_EQ(a.mean.volume_fraction.size(), b.mean.volume_fraction.size());
+  for (std::size_t q = 0; q < a.mean.volume_fraction.size(); ++q) {
+    EXPECT_NEAR(a.mean.number_density[q], b.mean.number_density[q],
+                1e-9 * (1 + a.mean.number_density[q]));
+    EXPECT_NEAR(a.mean.volume_fraction[q], b.mean.volume_fraction[q], 1e-12);
+    if (a.mean.mass_density[q] > 0) {
+      EXPECT_NEAR(a.mean.temperature[q], b.mean.temperature[q],
+                  1e-9 * (1 + std::abs(a.mean.temperature[q])));
+    }
+  }
+  std::filesystem::remove(with_vz);
+}
+
+// Grains off one plane: 3D. In a box barely deeper than a grain (+-1 mm, R = 1 mm) that is
+// stated as a doubt; --dimension 2 projects onto the plane.
+TEST(CoarseGrain, LammpsDumpOffThePlaneIsThreeDimensionalWithAWarning) {
+  const std::string off = channel_dump_with_vz("off.dump", [](int k) { return k % 2 ? 1e-4 : 0; });
+  ReaderOptions ro;
+  ro.dump_dt_s = 7.003e-7;
+  auto r = open_trajectory(off, ro);
+  Frame f;
+  ASSERT_TRUE(r->next(f));
+  EXPECT_EQ(f.dim, 3);
+  EXPECT_NE(r->dimension_warning().find("--dimension 2"), std::string::npos)
+      << r->dimension_warning();
+  ro.dimension = 2;
+  auto forced = open_trajectory(off, ro);
+  ASSERT_TRUE(forced->next(f));
+  EXPECT_EQ(f.dim, 2);
+  std::filesystem::remove(off);
 }
 
 TEST(CoarseGrain, BadInputIsReported) {
