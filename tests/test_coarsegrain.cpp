@@ -354,6 +354,31 @@ TEST(CoarseGrain, TwoDimensionalLammpsDumpWithZAndVzIsTwoDimensional) {
   std::filesystem::remove(with_vz);
 }
 
+// A dump that LAMMPS itself wrote from a 'dimension 2' run (tests/data/lammps_2d): read as 2D,
+// and its number density, on a grid reaching 3 kernel widths past the box so no kernel mass is
+// cut, integrates to the 147 grains (in m^-2: the integral over the area), within 1%.
+TEST(CoarseGrain, DumpOfALammpsTwoDimensionalRunIsTwoDimensional) {
+  ReaderOptions ro;
+  ro.dump_dt_s = 4e-7;
+  auto r =
+      open_trajectory(std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/lammps_2d/falling.dump", ro);
+  const auto times = r->frame_times();
+  ASSERT_EQ(times.size(), 5u);
+  Frame f;
+  ASSERT_TRUE(r->next(f));
+  EXPECT_EQ(f.dim, 2);
+  EXPECT_EQ(f.size(), 147u);
+  EXPECT_NE(r->dimension_note().find("vz = 0"), std::string::npos) << r->dimension_note();
+  Grid g = grid_for(2, -0.003, 0.033, 72);
+  g.lo[1] = -0.003;
+  g.hi[1] = 0.063;
+  g.n[1] = 132;
+  const CgResult c = coarse_grain(*r, g, Kernel::make("gaussian", 1e-3, 2), CgOptions{});
+  double grains = 0;
+  for (double n : c.mean.number_density) grains += n * g.h(0) * g.h(1);
+  EXPECT_NEAR(grains, 147, 0.01 * 147);
+}
+
 // Grains off one plane: 3D. In a box barely deeper than a grain (+-1 mm, R = 1 mm) that is
 // stated as a doubt; --dimension 2 projects onto the plane.
 TEST(CoarseGrain, LammpsDumpOffThePlaneIsThreeDimensionalWithAWarning) {
