@@ -26,6 +26,8 @@ namespace {
 
 void print_fit(const FitResult& r, bool json, std::ostream& out) {
   if (json) {
+    // Full precision: JSON is for scripts, which must get the numbers back bit for bit.
+    const auto saved = out.precision(17);
     out << "{\"model\": \"" << r.model << "\", \"parameters\": {";
     for (std::size_t k = 0; k < r.values.size(); ++k)
       out << (k ? ", " : "") << "\"" << r.names[k] << "\": {\"value\": " << r.values[k]
@@ -43,6 +45,7 @@ void print_fit(const FitResult& r, bool json, std::ostream& out) {
         << ", \"bic\": " << r.bic << ", \"loo_rms\": " << r.loo_rms << ", \"residuals\": [";
     for (std::size_t i = 0; i < r.residuals.size(); ++i) out << (i ? ", " : "") << r.residuals[i];
     out << "]}\n";
+    out.precision(saved);
     return;
   }
   out << "model: " << r.model
@@ -305,11 +308,19 @@ int cmd_predict(int argc, char** argv) {
   pos.add("what", 1);
   po::variables_map vm;
   if (!parse_command_line(argc, argv, opts, pos, vm, "granflow predict")) return 2;
-  if (vm.count("help") || !vm.count("what") || vm["what"].as<std::string>() != "critical" ||
-      !vm.count("speed")) {
+  if (vm.count("help")) {
     std::cout << "usage: granflow predict critical --inflow Q --speed V [model parameters]\n\n"
               << opts;
-    return vm.count("help") ? 0 : 2;
+    return 0;
+  }
+  if (!vm.count("what") || vm["what"].as<std::string>() != "critical") {
+    std::cerr << "granflow predict: say what to predict: 'critical' (granflow predict --help)\n";
+    return 2;
+  }
+  if (!vm.count("speed")) {
+    std::cerr << "granflow predict: --speed (the arrival speed at the exit, m/s; the paper's "
+                 "sqrt(v0^2 + 2 g L)) is required\n";
+    return 2;
   }
   if (!(inflow > 0) || !(speed >= 0) || !(d_lo > 0 && d_hi > d_lo)) {
     std::cerr << "granflow predict: need --inflow > 0, --speed >= 0 and 0 < --d-min < --d-max\n";
@@ -320,8 +331,8 @@ int cmd_predict(int argc, char** argv) {
     const FluxMaximum m = max_dilute_flux(p, dc, speed);
     if (vm.count("json")) {
       std::printf(
-          "{\"inflow_per_s\": %.10g, \"arrival_speed_m_s\": %.10g, \"critical_exit_m\": %.10g, "
-          "\"pile_height_at_max_m\": %.10g}\n",
+          "{\"inflow_per_s\": %.17g, \"arrival_speed_m_s\": %.17g, \"critical_exit_m\": %.17g, "
+          "\"pile_height_at_max_m\": %.17g}\n",
           inflow, speed, dc, m.h_at_max_m);
     } else {
       std::printf(

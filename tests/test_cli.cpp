@@ -272,6 +272,17 @@ TEST(Cli, PredictCritical) {
   };
   EXPECT_LT(dc(fast.output), dc(slow.output));  // faster grains, smaller d_c
   EXPECT_EQ(run("predict critical --inflow -1 --speed 2").code, 2);
+  // JSON carries every digit: 2.42 comes back as the double it was (17 significant digits).
+  const auto at = slow.output.find("\"arrival_speed_m_s\": ");
+  ASSERT_NE(at, std::string::npos) << slow.output;
+  EXPECT_EQ(std::stod(slow.output.substr(at + 21)), 2.42) << slow.output;
+  const std::string digits = slow.output.substr(slow.output.find("\"critical_exit_m\": ") + 19);
+  EXPECT_GE(digits.find_first_of(",}"), 17u) << slow.output;  // "0.0141..." to 17 digits
+  // Without --speed: a message naming it (on stderr), not the usage on stdout.
+  const Result missing = run("predict critical --json");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.output.find("--speed"), std::string::npos) << missing.output;
+  EXPECT_EQ(missing.output.find("usage:"), std::string::npos) << missing.output;
 }
 
 TEST(Cli, FitPileRecoversLawsFromADump) {
