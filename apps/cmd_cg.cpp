@@ -126,8 +126,8 @@ int cmd_cg(int argc, char** argv) {
     const int dim = first.dim;
     if (!reader->dimension_note().empty())
       std::printf("dimension: %s\n", reader->dimension_note().c_str());
-    if (!reader->dimension_warning().empty())
-      std::cerr << "granflow cg: warning: " << reader->dimension_warning() << "\n";
+    if (!reader->warning().empty())
+      std::cerr << "granflow cg: warning: " << reader->warning() << "\n";
     const Kernel k = Kernel::make(kernel, width, dim);
     Grid g;
     g.dim = dim;

@@ -1,11 +1,13 @@
 // granflow run SCENE.ini [--set section.key=value ...] [-o FILE]
 #include <boost/program_options.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "apps/app_util.hpp"
 #include "apps/stop_signals.hpp"
 #include "apps/subcommands.hpp"
+#include "dem/checkpoint.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 #include "io/hdf5_errors.hpp"
@@ -24,7 +26,11 @@ int cmd_run(int argc, char** argv) {
       "override a scene key: --set section.key=value (repeatable)")(
       "output,o", po::value<std::string>(), "output file (same as --set output.file=...)")(
       "quiet,q", "no progress line")("verbose",
-                                     "also print HDF5's own error stack when a write fails");
+                                     "also print HDF5's own error stack when a write fails")(
+      "restart", po::value<std::string>(),
+      "continue the run a checkpoint saved (OUTPUT.checkpoint, written every "
+      "run.checkpoint_interval_s and on SIGINT/SIGTERM); its scene and output are the "
+      "checkpoint's own");
   po::positional_options_description pos;
   pos.add("scene", 1);
   po::variables_map vm;
@@ -40,10 +46,28 @@ int cmd_run(int argc, char** argv) {
   if (vm.count("output")) overrides.push_back("output.file=" + vm["output"].as<std::string>());
   io::set_hdf5_diagnostics(vm.count("verbose") > 0);
   const std::string scene_path = vm.count("scene") ? vm["scene"].as<std::string>() : "";
+  const bool restart = vm.count("restart") > 0;
+  if (restart && (vm.count("scene") || !overrides.empty())) {
+    std::cerr << "granflow run: --restart continues the checkpoint's own scene and output; give "
+                 "no scene, --set or -o with it\n";
+    return 2;
+  }
   try {
-    Scene scene = load_scene(scene_path, overrides);
-    io::check_output_path(scene.output_file, {scene_path}, "output.file");
     RunOptions ro;
+    Scene scene;
+    if (restart) {
+      ro.restart_from = vm["restart"].as<std::string>();
+      const Checkpoint ck = read_checkpoint(ro.restart_from);
+      scene = scene_from_text(ck.scene_text, ck.overrides, ck.scene_origin);
+      if (!std::filesystem::exists(ck.trajectory))
+        throw CheckpointError("the trajectory '" + ck.trajectory + "' that '" + ro.restart_from +
+                              "' continues is gone");
+      std::cerr << "granflow run: continuing '" << ck.trajectory << "' from t = " << ck.sim_time_s
+                << " s\n";
+    } else {
+      scene = load_scene(scene_path, overrides);
+      io::check_output_path(scene.output_file, {scene_path}, "output.file");
+    }
     ro.log = &std::cerr;
     ro.progress = !vm.count("quiet");
     ro.stop_request = &install_stop_signals();
@@ -63,10 +87,10 @@ int cmd_run(int argc, char** argv) {
       const int signal = ro.stop_request->load();
       std::fprintf(stderr,
                    "granflow run: interrupted by signal %d at t = %.6g s of %.6g s; the trajectory "
-                   "up to there is in '%s' (status 'interrupted'); '%s' was left as it was. Run "
-                   "the same command again to start over.\n",
+                   "up to there is in '%s' (status 'interrupted'); '%s' was left as it was. "
+                   "Continue with: granflow run --restart %s\n",
                    signal, r.sim_time_s, scene.duration_s, r.output_path.c_str(),
-                   scene.output_file.c_str());
+                   scene.output_file.c_str(), r.checkpoint.c_str());
       return exit_code_for_signal(signal);
     }
     if (r.stopped_by_guard) {
@@ -79,6 +103,9 @@ int cmd_run(int argc, char** argv) {
     return 2;
   } catch (const io::OutputPathError& e) {
     std::cerr << "granflow run: bad output path: " << e.what() << "\n";
+    return 2;
+  } catch (const CheckpointError& e) {
+    std::cerr << "granflow run: cannot restart: " << e.what() << "\n";
     return 2;
   } catch (const io::OutputError& e) {
     std::cerr << "granflow run: output failed: " << e.what() << "\n";

@@ -43,8 +43,9 @@ class TrajectoryReader {
   // How the dimension was decided, for the user ("2D: z = 0 and vz = 0 in every frame");
   // empty when the file states it.
   virtual std::string dimension_note() const { return {}; }
-  // Non-empty when the data leave the dimension in doubt.
-  virtual std::string dimension_warning() const { return {}; }
+  // Non-empty when the data can be used but deserve a look (a dimension in doubt, a damaged
+  // last frame left out).
+  virtual std::string warning() const { return {}; }
 };
 
 // Frames held in memory (tests, and programs that coarse-grain their own simulation on line).

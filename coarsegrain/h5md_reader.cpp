@@ -156,6 +156,27 @@ void H5mdReader::read_layout() {
     throw TrajectoryError(path + ": particles/all/position/value has an unexpected shape");
   capacity_ = d[1];
   dim_ = static_cast<int>(d[2]);
+  // A writer killed while flushing (HDF5 writes the superblock last) can leave its last frame
+  // pointing past the file's recorded end: that frame is left out, the ones before it are
+  // whole. Damage anywhere else is an error.
+  if (!times_.empty()) {
+    const std::size_t last = times_.size() - 1;
+    try {
+      for (const auto& [element, per_slot] :
+           {std::pair{"id", std::size_t{1}}, std::pair{"position", std::size_t(dim_)},
+            std::pair{"velocity", std::size_t(dim_)}, std::pair{"radius", std::size_t{1}},
+            std::pair{"mass", std::size_t{1}}})
+        (void)read_row(element, last, per_slot);
+    } catch (const TrajectoryError& e) {
+      warning_ = "the last frame (" + std::to_string(last) + ", t = " +
+                 std::to_string(times_[last]) +
+                 " s) is damaged, as a writer killed while writing it leaves it, and is left "
+                 "out; the " +
+                 std::to_string(last) + " frames before it are read (" + e.what() + ")";
+      times_.pop_back();
+      steps_.pop_back();
+    }
+  }
   const auto e = read_all<double>(file_, "particles/all/box/edges", H5T_NATIVE_DOUBLE, ok,
                                   static_cast<std::size_t>(dim_));
   lo_.assign(dim_, 0.0);
@@ -181,6 +202,11 @@ void H5mdReader::read_layout() {
     contacts_ = true;
     c_offset_ = read_all<long long>(file_, "contacts/offset", H5T_NATIVE_LLONG, ok);
     c_count_ = read_all<long long>(file_, "contacts/count", H5T_NATIVE_LLONG, ok);
+    if (!warning_.empty() && c_offset_.size() == times_.size() + 1 &&
+        c_count_.size() == times_.size() + 1) {
+      c_offset_.pop_back();  // the damaged last frame's contacts
+      c_count_.pop_back();
+    }
     if (c_offset_.size() != times_.size() || c_count_.size() != times_.size())
       throw TrajectoryError(path + ": contacts/ has " + std::to_string(c_offset_.size()) +
                             " frames, particles/ has " + std::to_string(times_.size()));
@@ -199,7 +225,7 @@ std::vector<double> H5mdReader::read_row(const char* element, std::size_t frame,
   const auto& dims = d.dims();
   std::size_t slot_values = 1;
   for (std::size_t a = 2; a < dims.size(); ++a) slot_values *= dims[a];
-  if (dims.size() < 2 || dims[0] != times_.size() || dims[1] != capacity_ ||
+  if (dims.size() < 2 || dims[0] < times_.size() || dims[1] != capacity_ ||
       slot_values != per_slot)
     d.bad_shape("has a shape that does not match position's");
   std::vector<double> out(capacity_ * per_slot);

@@ -15,11 +15,13 @@ class H5mdReader : public TrajectoryReader {
   bool next(Frame& f) override;
   std::vector<double> frame_times() override { return times_; }
   void rewind() override { frame_ = 0; }
+  std::string warning() const override { return warning_; }
 
  private:
   void read_layout();  // the frames' times, steps, shape, box and contact index
   std::vector<double> read_row(const char* element, std::size_t frame, std::size_t per_slot);
   std::string path_;
+  std::string warning_;
   hid_t file_ = -1;
   std::vector<double> times_;
   std::vector<long long> steps_;

@@ -15,7 +15,7 @@ class LammpsDumpReader : public TrajectoryReader {
   std::vector<double> frame_times() override;
   void rewind() override;
   std::string dimension_note() const override { return dim_note_; }
-  std::string dimension_warning() const override { return dim_warning_; }
+  std::string warning() const override { return dim_warning_; }
 
  private:
   [[noreturn]] void fail(const std::string& what) const;

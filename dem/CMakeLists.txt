@@ -9,6 +9,7 @@ target_link_libraries(granflow_scene PUBLIC Boost::program_options)
 
 add_library(granflow_dem
   h5md_writer.cpp
+  checkpoint.cpp
   run_driver.cpp
   progress.cpp
 )

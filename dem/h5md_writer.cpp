@@ -213,6 +213,98 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_cap
   }
 }
 
+H5mdWriter::H5mdWriter(const std::string& path, int dim, const Counts& c)
+    : path_(path), dim_(dim), capacity_(1), spin_components_(dim == 2 ? 1 : 3) {
+  try {
+    resume(c);
+  } catch (...) {
+    abandon();
+    throw;
+  }
+}
+
+H5mdWriter::Counts H5mdWriter::counts() const {
+  Counts c;
+  c.frames = frames_;
+  c.outflow_rows = outflow_rows_;
+  c.contact_frames = contact_frames_;
+  c.contact_rows = contact_rows_;
+  c.last_contacts = last_contacts_;
+  for (const auto& [name, s] : series_) {
+    c.series.push_back(name);
+    c.series_rows.push_back(s.n);
+  }
+  return c;
+}
+
+void H5mdWriter::resume(const Counts& c) {
+  hid_t fapl = crash_safe_fapl();
+  file_ = H5Fopen(path_.c_str(), H5F_ACC_RDWR, fapl);
+  const Outcome o = outcome(file_);
+  H5Pclose(fapl);
+  if (file_ < 0) throw io::OutputError("cannot reopen '" + path_ + "': " + o.reason);
+  auto open = [&](const std::string& name, hsize_t rows) {
+    const hid_t d = checked(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), "dataset open");
+    std::vector<hsize_t> dims = dims_of(d);
+    if (dims.empty() || dims[0] < rows)
+      throw io::OutputError("'" + name + "' holds fewer rows than the checkpoint recorded");
+    dims[0] = rows;
+    check(H5Dset_extent(d, dims.data()), "cut back to the checkpoint");
+    return d;
+  };
+  const struct {
+    hid_t* id;
+    const char* path;
+    std::uint64_t rows;
+  } datasets[] = {
+      {&step_, "particles/all/position/step", c.frames},
+      {&time_, "particles/all/position/time", c.frames},
+      {&pos_, "particles/all/position/value", c.frames},
+      {&vel_, "particles/all/velocity/value", c.frames},
+      {&ang_, "particles/all/angular_velocity/value", c.frames},
+      {&rad_, "particles/all/radius/value", c.frames},
+      {&mass_, "particles/all/mass/value", c.frames},
+      {&id_, "particles/all/id/value", c.frames},
+      {&out_id_, "observables/outflow_events/id", c.outflow_rows},
+      {&out_time_, "observables/outflow_events/time", c.outflow_rows},
+      {&out_vel_, "observables/outflow_events/velocity", c.outflow_rows},
+  };
+  for (const auto& d : datasets) *d.id = open(d.path, d.rows);
+  capacity_ = dims_of(pos_)[1];
+  for (std::size_t k = 0; k < c.series.size(); ++k) {
+    const std::string g = "observables/" + c.series[k] + "/";
+    Series s;
+    s.step = open(g + "step", c.series_rows[k]);
+    s.time = open(g + "time", c.series_rows[k]);
+    s.value = open(g + "value", c.series_rows[k]);
+    s.n = c.series_rows[k];
+    series_.emplace(c.series[k], s);
+  }
+  if (H5Lexists(file_, "contacts", H5P_DEFAULT) > 0) {
+    const struct {
+      hid_t* id;
+      const char* path;
+      std::uint64_t rows;
+    } contacts[] = {
+        {&c_step_, "contacts/step", c.contact_frames},
+        {&c_time_, "contacts/time", c.contact_frames},
+        {&c_offset_, "contacts/offset", c.contact_frames},
+        {&c_count_, "contacts/count", c.contact_frames},
+        {&c_id_, "contacts/id", c.contact_rows},
+        {&c_other_, "contacts/other", c.contact_rows},
+        {&c_force_, "contacts/force", c.contact_rows},
+        {&c_branch_, "contacts/branch", c.contact_rows},
+    };
+    for (const auto& d : contacts) *d.id = open(d.path, d.rows);
+  }
+  frames_ = c.frames;
+  outflow_rows_ = c.outflow_rows;
+  contact_frames_ = c.contact_frames;
+  contact_rows_ = c.contact_rows;
+  last_contacts_ = c.last_contacts;
+  set_status("running");
+}
+
 // A file that a SIGKILL or a power loss can stop at any moment and that still opens and holds
 // every frame up to the last flush. HDF5 (without SWMR) keeps the file consistent on disk only
 // right after a flush; between flushes two things can break that: the metadata cache writing
@@ -220,8 +312,11 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_cap
 // object header) being handed out again and overwritten while the flushed index still points
 // there. Evictions are turned off (the metadata of a trajectory is small: it stays in memory
 // until the flush) and freed space is never reused (strategy NONE: the file grows by what
-// rewritten chunks leave behind, a few per cent). SWMR would give the same guarantee but leaves
-// a killed file that most readers refuse until `h5clear -s` is run on it.
+// rewritten chunks leave behind, a few per cent). What remains is a kill during the flush
+// itself: HDF5 writes the superblock (the file's end address) last, so the frame being flushed
+// can point past it; the readers leave such a last frame out (coarsegrain/h5md_reader.cpp).
+// SWMR would close that window too, but leaves a killed file that most readers refuse until
+// `h5clear -s` is run on it.
 hid_t H5mdWriter::crash_safe_fapl() {
   hid_t fapl = checked(H5Pcreate(H5P_FILE_ACCESS), "property list");
   // Objects still open at H5Fclose are closed with it (an abandoned file leaves nothing open).
@@ -393,6 +488,20 @@ void H5mdWriter::write_frame(const FrameData& f) {
 void H5mdWriter::append_observable(const std::string& name, const std::string& unit,
                                    std::int64_t step, double time_s, double value) {
   auto it = series_.find(name);
+  if (it == series_.end() && H5Lexists(file_, ("observables/" + name).c_str(), H5P_DEFAULT) > 0) {
+    // Begun after the checkpoint this run resumes from: written again from its first row.
+    Series s;
+    const std::string g = "observables/" + name + "/";
+    hid_t* ids[] = {&s.step, &s.time, &s.value};
+    const char* parts[] = {"step", "time", "value"};
+    for (int k = 0; k < 3; ++k) {
+      *ids[k] = checked(H5Dopen2(file_, (g + parts[k]).c_str(), H5P_DEFAULT), "dataset open");
+      std::vector<hsize_t> dims = dims_of(*ids[k]);
+      dims[0] = 0;
+      check(H5Dset_extent(*ids[k], dims.data()), "cut back to the checkpoint");
+    }
+    it = series_.emplace(name, s).first;
+  }
   if (it == series_.end()) {
     Series s;
     hid_t obs = checked(H5Gopen2(file_, "observables", H5P_DEFAULT), "group open");

@@ -64,6 +64,18 @@ class H5mdWriter {
   // Closes whatever is open and ignores errors: for a file that already failed.
   void abandon() noexcept;
 
+  // How much of each series is written: what a checkpoint records, and what a resumed writer
+  // cuts the file back to (rows written after the checkpoint are written again).
+  struct Counts {
+    std::uint64_t frames = 0, outflow_rows = 0, contact_frames = 0, contact_rows = 0,
+                  last_contacts = 0;
+    std::vector<std::string> series;         // observable names
+    std::vector<std::uint64_t> series_rows;  // rows of each
+  };
+  Counts counts() const;
+  // Reopens the trajectory a checkpointed run was writing, cut back to `c`.
+  H5mdWriter(const std::string& path, int dim, const Counts& c);
+
   std::size_t frames() const { return frames_; }
   std::size_t capacity() const { return capacity_; }
 
@@ -76,6 +88,7 @@ class H5mdWriter {
               const std::vector<double>& box_hi, const std::string& scene_given,
               const std::string& scene_resolved);
   static hid_t crash_safe_fapl();
+  void resume(const Counts& c);
   std::uint64_t bytes_until_next_flush() const;
   void grow_capacity(std::size_t needed);
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dem/rng.hpp"
+#include "dem/state_archive.hpp"
 #include "dem/vec.hpp"
 
 namespace granflow {
@@ -46,6 +47,20 @@ class Inflow {
   bool fixed_mode() const { return fixed_mode_; }
   double fixed_mode_since_s() const { return fixed_since_s_; }
   std::int64_t failed_attempts() const { return failed_attempts_; }
+
+  // Saves or restores everything that changes during a run (checkpoints).
+  void visit_state(StateArchive& a) {
+    a.value("inflow.rng", rng_.state());
+    a.value("inflow.owed", owed_);
+    a.value("inflow.last_t", last_t_);
+    a.value("inflow.fixed_since_s", fixed_since_s_);
+    a.value("inflow.fixed_mode", fixed_mode_);
+    a.value("inflow.inserted", inserted_);
+    a.value("inflow.inserted_by_rate", inserted_by_rate_);
+    a.value("inflow.failed_attempts", failed_attempts_);
+    a.value("inflow.next_id", next_id_);
+    a.items("inflow.near", near_);
+  }
 
   // One boundary pass at time t; `removed_since_last` grains left since the previous pass.
   // `add(x, v, r, m, I, id)` inserts a grain; `energy_in` accumulates kinetic + potential energy

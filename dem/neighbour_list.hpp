@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "dem/particles.hpp"
+#include "dem/state_archive.hpp"
 #include "dem/walls.hpp"
 
 namespace granflow {
@@ -160,6 +161,17 @@ class NeighbourList {
     }
     x_at_build_ = p.x;
     return order;
+  }
+
+  // The lists as built and the positions they were built at (checkpoints).
+  void visit_state(StateArchive& a) {
+    a.items("lists.first", first);
+    a.items("lists.second", second);
+    a.items("lists.wall_begin", wall_begin);
+    a.items("lists.wall_entry", wall_entry);
+    a.items("lists.x_at_build", x_at_build_);
+    a.value("lists.builds", builds_);
+    a.value("lists.skin", skin_);
   }
 
   // Largest displacement since the last build exceeds half the skin (or the count changed).

@@ -18,6 +18,8 @@ class SplitMix64 {
   // Uniform in [0, 1) with 53 random bits.
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  // The whole state, for checkpoints.
+  std::uint64_t& state() { return state_; }
 
  private:
   std::uint64_t state_;

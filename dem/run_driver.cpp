@@ -14,6 +14,7 @@
 #include <variant>
 
 #include "dem/channel.hpp"
+#include "dem/checkpoint.hpp"
 #include "dem/contact_laws.hpp"
 #include "dem/h5md_writer.hpp"
 #include "dem/inflow.hpp"
@@ -105,10 +106,15 @@ class Runner {
       const std::size_t cap = s_.capacity > 0 ? static_cast<std::size_t>(s_.capacity) : 1024;
       partial_ = io::partial_path(s_.output_file);
       try {
-        writer =
-            std::make_unique<H5mdWriter>(partial_, D, cap, lo, hi, s_.given_text, resolved_ini(s_));
+        if (!opt_.restart_from.empty()) {
+          restore(opt_.restart_from, writer);
+        } else {
+          writer = std::make_unique<H5mdWriter>(partial_, D, cap, lo, hi, s_.given_text,
+                                                resolved_ini(s_));
+        }
       } catch (const io::OutputError& e) {
-        std::remove(partial_.c_str());  // it holds nothing yet
+        if (!opt_.restart_from.empty()) throw;  // the partial is the run's own: keep it
+        std::remove(partial_.c_str());          // it holds nothing yet
         throw io::OutputError("writing '" + partial_ + "': " + e.what() + " ('" + s_.output_file +
                               "' is untouched)");
       }
@@ -145,13 +151,13 @@ class Runner {
     const std::int64_t energy_every = every_or_never(s_.energy_interval_s);
     const std::int64_t contacts_every = every_or_never(s_.contacts_interval_s);
 
-    sim_.prime();
-    write_frame();
-    std::int64_t removed_since_pass = 0, removed_since_outflow = 0;
-    double outflow_rate = 0.0;
+    if (!restored_) {
+      sim_.prime();
+      write_frame();
+    }
+    std::int64_t removed_since_pass = 0;
     const std::int64_t half = total_steps / 2;
-    std::int64_t removed_at_half = 0;
-    bool warned_queue = false;
+    auto last_checkpoint = std::chrono::steady_clock::now();
     try {
       // The engine runs uninterrupted to the next step at which anything outside it happens
       // (boundary pass, guard, observer, frame, progress, the half-way mark).
@@ -159,7 +165,7 @@ class Runner {
       const std::int64_t event_intervals[] = {boundary_every, guard_every,   outflow_every,
                                               count_every,    energy_every,  contacts_every,
                                               frame_every,    kProgressEvery};
-      for (std::int64_t k = 0; k < total_steps;) {
+      for (std::int64_t k = sim_.step_count(); k < total_steps;) {
         std::int64_t next = total_steps;
         for (const std::int64_t every : event_intervals)
           if (every > 0) next = std::min(next, (k / every + 1) * every);
@@ -171,13 +177,13 @@ class Runner {
         if (k % boundary_every == 0) {
           const std::int64_t r = remove_outflow();
           removed_since_pass += r;
-          removed_since_outflow += r;
+          removed_since_outflow_ += r;
           check_lost();
           inflow_.pass(sim_, sim_.time(), removed_since_pass, energy_in_, energy_ref_);
           removed_since_pass = 0;
-          if (!warned_queue &&
+          if (!warned_queue_ &&
               inflow_.queued() > std::max(10.0, 0.05 * s_.inflow_rate_per_s * sim_.time())) {
-            warned_queue = true;
+            warned_queue_ = true;
             warn("inflow cannot keep up: " + fmt(inflow_.queued()) +
                  " grains queued at t = " + fmt(sim_.time()) +
                  " s (the insertion band is crowded; raise inflow.band_height_m or lower "
@@ -186,9 +192,9 @@ class Runner {
         }
         if (s_.guard_enabled && k % s_.guard_interval_steps == 0) guard();
         if (outflow_every && k % outflow_every == 0) {
-          outflow_rate = static_cast<double>(removed_since_outflow) / (outflow_every * dt);
-          removed_since_outflow = 0;
-          observe("outflow_rate", "s-1", outflow_rate);
+          outflow_rate_ = static_cast<double>(removed_since_outflow_) / (outflow_every * dt);
+          removed_since_outflow_ = 0;
+          observe("outflow_rate", "s-1", outflow_rate_);
         }
         if (count_every && k % count_every == 0) {
           observe("particle_count", "", static_cast<double>(sim_.particles().size()));
@@ -200,12 +206,26 @@ class Runner {
         if (energy_every && k % energy_every == 0) observe_energy();
         if (contacts_every && k % contacts_every == 0) observe_contacts();
         if (k % frame_every == 0 || k == total_steps) write_frame();
-        if (k == half) removed_at_half = removed_;
+        if (k == half) removed_at_half_ = removed_;
         if (k % kProgressEvery == 0) {
-          progress.update(sim_.time(), sim_.particles().size(), outflow_rate);
-          if (opt_.stop_request && opt_.stop_request->load() != 0 && k < total_steps) {
+          progress.update(sim_.time(), sim_.particles().size(), outflow_rate_);
+          const bool stop = opt_.stop_request && opt_.stop_request->load() != 0 && k < total_steps;
+          const auto now = std::chrono::steady_clock::now();
+          const bool due = s_.checkpoint_interval_s > 0 && k < total_steps &&
+                           std::chrono::duration<double>(now - last_checkpoint).count() >=
+                               s_.checkpoint_interval_s;
+          // The checkpoint holds the state after every event of step k; taking it changes
+          // nothing, so a run with checkpoints is the run without them.
+          if (writer_ && (stop || due)) {
+            write_checkpoint_now();
+            last_checkpoint = now;
+          }
+          if (stop) {
+            // A last frame off the frame grid: the restarted run cuts it off again (the
+            // checkpoint recorded the frames before it).
             if (k % frame_every != 0) write_frame();
             out.interrupted = true;
+            if (writer_) out.checkpoint = checkpoint_path(s_.output_file);
             break;
           }
         }
@@ -217,7 +237,7 @@ class Runner {
       out.status = e.what();
       out.stopped_by_guard = true;
     }
-    progress.finish(sim_.time(), sim_.particles().size(), outflow_rate);
+    progress.finish(sim_.time(), sim_.particles().size(), outflow_rate_);
     if (writer_) writer_->set_status(out.status);
 
     out.steps = sim_.step_count();
@@ -229,7 +249,7 @@ class Runner {
     out.removed = removed_;
     const double t_half = out.sim_time_s - half * dt;
     out.outflow_rate_per_s =
-        t_half > 0 ? static_cast<double>(removed_ - removed_at_half) / t_half : 0.0;
+        t_half > 0 ? static_cast<double>(removed_ - removed_at_half_) / t_half : 0.0;
     out.outflow_rate_stderr_per_s = block_stderr(half * dt, out.sim_time_s, 8);
     out.achieved_inflow_per_s = achieved_rate();
     out.queued = inflow_.queued();
@@ -251,9 +271,72 @@ class Runner {
       } else {
         io::commit_partial(partial_, s_.output_file);
         out.output_path = s_.output_file;
+        std::remove(checkpoint_path(s_.output_file).c_str());  // the run it could continue is done
       }
     }
     return out;
+  }
+
+  // Everything of the run that a checkpoint saves: the engine, the inflow, this driver's
+  // counters and accumulators, and how far each series of the trajectory is written.
+  void visit_state(StateArchive& a, H5mdWriter::Counts& c) {
+    sim_.visit_state(a);
+    inflow_.visit_state(a);
+    a.value("run.energy_initial", energy_initial_);
+    a.value("run.energy_in", energy_in_);
+    a.value("run.energy_out", energy_out_);
+    a.value("run.max_overlap_seen", max_overlap_seen_);
+    a.value("run.top_speed_passed", top_speed_passed_);
+    a.value("run.particle_steps", particle_steps_);
+    a.value("run.removed", removed_);
+    a.items("run.removal_times", removal_times_);
+    a.value("run.removed_since_outflow", removed_since_outflow_);
+    a.value("run.removed_at_half", removed_at_half_);
+    a.value("run.outflow_rate", outflow_rate_);
+    a.value("run.warned_queue", warned_queue_);
+    a.value("writer.frames", c.frames);
+    a.value("writer.outflow_rows", c.outflow_rows);
+    a.value("writer.contact_frames", c.contact_frames);
+    a.value("writer.contact_rows", c.contact_rows);
+    a.value("writer.last_contacts", c.last_contacts);
+    a.items("writer.series_rows", c.series_rows);
+    std::string names;
+    for (const auto& n : c.series) names += n + "\n";
+    std::vector<char> bytes(names.begin(), names.end());
+    a.items("writer.series_names", bytes);
+    if (a.restoring()) {
+      c.series.clear();
+      std::string n;
+      for (char ch : bytes) {
+        if (ch != '\n') {
+          n += ch;
+        } else {
+          c.series.push_back(n);
+          n.clear();
+        }
+      }
+      if (c.series.size() != c.series_rows.size())
+        throw CheckpointError("checkpoint: the series names and their row counts disagree");
+    }
+  }
+
+  void write_checkpoint_now() {
+    writer_->flush();  // the trajectory on disk holds every row the checkpoint counts
+    StateArchive a(StateArchive::Mode::save);
+    H5mdWriter::Counts c = writer_->counts();
+    visit_state(a, c);
+    write_checkpoint(checkpoint_path(s_.output_file), s_, partial_, sim_.time(), a);
+  }
+
+  void restore(const std::string& path, std::unique_ptr<H5mdWriter>& writer) {
+    Checkpoint ck = read_checkpoint(path);
+    if (ck.trajectory != partial_)
+      throw CheckpointError("checkpoint '" + path + "' continues '" + ck.trajectory +
+                            "', but this run writes '" + partial_ + "'");
+    H5mdWriter::Counts c;
+    visit_state(ck.state, c);
+    writer = std::make_unique<H5mdWriter>(partial_, D, c);
+    restored_ = true;
   }
 
   static SimulationConfig<D> sim_config(const Scene& s) {
@@ -498,6 +581,11 @@ class Runner {
   Inflow<D> inflow_;
   H5mdWriter* writer_ = nullptr;
   std::string partial_;
+  bool restored_ = false;  // continued from a checkpoint
+  // The run loop's own state between event steps (a checkpoint saves it).
+  std::int64_t removed_since_outflow_ = 0, removed_at_half_ = 0;
+  double outflow_rate_ = 0.0;
+  bool warned_queue_ = false;
   Vec<D> energy_ref_;
   double min_radius_ = 0;
   double energy_initial_ = 0, energy_in_ = 0, energy_out_ = 0;

@@ -44,6 +44,9 @@ struct RunOptions {
   // every 1024 steps, writes a last frame, marks the file "interrupted" and returns. The engine
   // installs no signal handler itself; the command does.
   const std::atomic<int>* stop_request = nullptr;
+  // A checkpoint (OUTPUT.checkpoint) to continue from; the scene must be the one made again
+  // from the checkpoint's own inputs (read_checkpoint, scene_from_text).
+  std::string restart_from;
 };
 
 struct RunSummary {
@@ -51,6 +54,7 @@ struct RunSummary {
   bool stopped_by_guard = false;
   bool interrupted = false;  // stopped on options.stop_request; the output stays at its partial
   std::string output_path;   // where the trajectory is (the partial name when interrupted)
+  std::string checkpoint;    // the checkpoint an interrupted run wrote, to restart from
   std::int64_t steps = 0;
   double sim_time_s = 0, wall_time_s = 0, dt_s = 0;
   std::size_t particles = 0;

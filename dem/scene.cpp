@@ -222,6 +222,7 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   s.integrator = str("run.integrator");
   s.boundary_interval_s = real("run.boundary_interval_s");
   s.progress_interval_s = real("run.progress_interval_s");
+  s.checkpoint_interval_s = real("run.checkpoint_interval_s");
   s.output_file = str("output.file");
   s.frame_interval_s = real("output.frame_interval_s");
   s.capacity = integer("output.capacity");
@@ -278,6 +279,9 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
     for (const auto& o : overrides) g << "# " << o << "\n";
   }
   s.given_text = g.str();
+  s.source_text = ini_text;
+  s.source_origin = origin;
+  s.overrides = overrides;
   return s;
 }
 

@@ -41,6 +41,7 @@ struct Scene {
   std::uint64_t seed = 0;
   int threads = 0;
   double skin_m = 0, boundary_interval_s = 0, progress_interval_s = 0;
+  double checkpoint_interval_s = 0;  // wall-clock seconds; 0: only on a stop request
   double velocity_prediction = 1;
   std::string integrator = "velocity_verlet";  // or "gear5"
   // output
@@ -63,6 +64,10 @@ struct Scene {
   // Every key with its final value (text), in table order; the record written to the output.
   std::map<std::string, std::string> values;
   std::string given_text;  // the file as read plus the overrides
+  // The inputs themselves, from which scene_from_text makes this scene again bit for bit (a
+  // restart from a checkpoint does).
+  std::string source_text, source_origin;
+  std::vector<std::string> overrides;
 };
 
 // Reads `path` (may be empty: all defaults) and applies overrides "section.key=value".

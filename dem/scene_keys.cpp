@@ -161,6 +161,12 @@ std::vector<KeySpec> make_table() {
            "interval between insertion/removal passes"),
       real("run.progress_interval_s", "s", "1", "own choice: one line per wall-clock second", 0,
            1e6, true, true, "wall-clock interval between progress reports (0: silent)"),
+      real("run.checkpoint_interval_s", "s", "300",
+           "own choice: a kill loses at most 5 minutes of computing; writing a checkpoint of "
+           "1e4 grains takes milliseconds",
+           0, 1e9, true, true,
+           "wall-clock interval between checkpoints (OUTPUT.checkpoint; 0: only on SIGINT or "
+           "SIGTERM); granflow run --restart OUTPUT.checkpoint continues the run"),
       text("output.file", "run.h5", "own choice", "H5MD trajectory file"),
       real("output.frame_interval_s", "s", "0.01", "own choice: 100 frames per simulated second", 0,
            1e7, true, true, "interval between trajectory frames (0: first and last only)"),

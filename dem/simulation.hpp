@@ -24,6 +24,7 @@
 #include "dem/force_blocks.hpp"
 #include "dem/neighbour_list.hpp"
 #include "dem/particles.hpp"
+#include "dem/state_archive.hpp"
 #include "dem/walls.hpp"
 
 namespace granflow {
@@ -156,6 +157,40 @@ class Simulation {
     update_thread_speeds();
     step_ += steps;
     time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;  // no drift from summing dt
+  }
+
+  // Saves or restores everything that changes during a run (checkpoints): the particles, the
+  // neighbour lists as built (so the restored run sums its forces in the same order), contact
+  // history, Gear's derivatives, the predicted velocities and the clock. The block split is
+  // rebuilt from the lists; it never changes a result (ForceBlocks::plan).
+  void visit_state(StateArchive& a) {
+    a.items("sim.x", p_.x);
+    a.items("sim.v", p_.v);
+    a.items("sim.f", p_.f);
+    a.items("sim.w", p_.w);
+    a.items("sim.tau", p_.tau);
+    a.items("sim.radius", p_.radius);
+    a.items("sim.inv_mass", p_.inv_mass);
+    a.items("sim.inv_inertia", p_.inv_inertia);
+    a.items("sim.id", p_.id);
+    nl_.visit_state(a);
+    a.value("sim.time", time_s_);
+    a.value("sim.time0", time0_s_);
+    a.value("sim.step", step_);
+    a.value("sim.step0", step0_);
+    a.value("sim.lists_dirty", lists_dirty_);
+    a.items("sim.vp", vp_);
+    a.items("sim.wp", wp_);
+    a.items("sim.gear", gear_);
+    a.items("sim.pair_hist", pair_hist_);
+    a.items("sim.wall_hist", wall_hist_);
+    a.items("sim.p_id_at_build", p_id_at_build_);
+    if (a.restoring()) {
+      blocks_.build(p_.size(), nl_.first, nl_.second);
+      thread_speed_.clear();
+      blocks_.plan(planned_threads_, thread_speed_);
+      accumulator_.assign(blocks_.buffer_size(), Accumulator{});
+    }
   }
 
   void set_time(double t_s, std::int64_t step) {

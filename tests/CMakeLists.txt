@@ -35,6 +35,8 @@ set_tests_properties(h5py_reads_trajectory PROPERTIES LABELS scene ENVIRONMENT "
 granflow_test(test_faults scene)
 target_link_libraries(test_faults PRIVATE ${HDF5_C_LIBRARIES})
 add_dependencies(test_faults granflow)
+granflow_test(test_restart scene)
+add_dependencies(test_restart granflow)
 granflow_test(test_bad_trajectories unit)
 add_dependencies(test_bad_trajectories granflow)
 granflow_test(test_history unit)

@@ -1,10 +1,14 @@
-// Runs a shell command for a test and collects what it printed (stdout and stderr together)
-// and its exit code (-1 when it did not exit normally).
+// Commands for tests: run one and collect what it printed (stdout and stderr together) and its
+// exit code (-1 when it did not exit normally), or start one in the background to signal it;
+// scratch files of the test process's own (ctest runs tests side by side).
 #pragma once
 
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 namespace granflow::testing {
@@ -23,6 +27,28 @@ inline CommandResult shell_command(const std::string& cmd) {
   const int status = pclose(p);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// Starts `/bin/sh -c "exec COMMAND"` with its output in `log`; returns its process id.
+inline pid_t spawn_command(const std::string& command, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    const std::string cmd = "exec " + command;
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// A path in a directory of this process's own: TMP/granflow_<suite>_<pid>/<name>.
+inline std::string scratch_path(const std::string& suite, const std::string& name) {
+  const std::filesystem::path d = std::filesystem::temp_directory_path() /
+                                  ("granflow_" + suite + "_" + std::to_string(getpid()));
+  std::filesystem::create_directories(d);
+  return (d / name).string();
 }
 
 }  // namespace granflow::testing

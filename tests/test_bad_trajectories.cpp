@@ -20,9 +20,7 @@ using granflow::testing::shell_command;
 namespace {
 
 std::string scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granflow_badtraj_" + std::to_string(getpid()));
-  fs::create_directories(d);
-  return (d / name).string();
+  return granflow::testing::scratch_path("badtraj", name);
 }
 
 std::vector<std::string> column_dump_lines() {

@@ -339,7 +339,7 @@ TEST(CoarseGrain, TwoDimensionalLammpsDumpWithZAndVzIsTwoDimensional) {
   EXPECT_EQ(f.dim, 2);
   EXPECT_NE(r->dimension_note().find("vz = 0 in every frame"), std::string::npos)
       << r->dimension_note();
-  EXPECT_TRUE(r->dimension_warning().empty());
+  EXPECT_TRUE(r->warning().empty());
   const CgResult a = coarse_grain_channel(plain), b = coarse_grain_channel(with_vz);
   ASSERT_EQ(a.mean.volume_fraction.size(), b.mean.volume_fraction.size());
   for (std::size_t q = 0; q < a.mean.volume_fraction.size(); ++q) {
@@ -389,8 +389,8 @@ TEST(CoarseGrain, LammpsDumpOffThePlaneIsThreeDimensionalWithAWarning) {
   Frame f;
   ASSERT_TRUE(r->next(f));
   EXPECT_EQ(f.dim, 3);
-  EXPECT_NE(r->dimension_warning().find("--dimension 2"), std::string::npos)
-      << r->dimension_warning();
+  EXPECT_NE(r->warning().find("--dimension 2"), std::string::npos)
+      << r->warning();
   ro.dimension = 2;
   auto forced = open_trajectory(off, ro);
   ASSERT_TRUE(forced->next(f));

@@ -34,11 +34,8 @@ Result run_granflow(const std::string& args) {
   return shell_command(std::string(GRANFLOW_BINARY) + " " + args);
 }
 
-// A directory of this test process's own (ctest runs tests side by side).
 std::string scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granflow_faults_" + std::to_string(getpid()));
-  fs::create_directories(d);
-  return (d / name).string();
+  return granflow::testing::scratch_path("faults", name);
 }
 
 // The paper's scene, softened by 100 (README's short run) and shortened.
@@ -127,18 +124,8 @@ std::string status_attribute(const std::string& path) {
   return s.c_str();
 }
 
-// Starts `args` in the background with its output in `log`; returns the child's pid.
 pid_t spawn(const std::string& args, const std::string& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    const std::string cmd = "exec " + std::string(GRANFLOW_BINARY) + " " + args;
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
+  return granflow::testing::spawn_command(std::string(GRANFLOW_BINARY) + " " + args, log);
 }
 
 int wait_for(pid_t pid, int* signal_out = nullptr) {
@@ -304,7 +291,9 @@ TEST(Faults, SigtermAndSigintStopCleanly) {
 }
 
 // SIGKILL cannot be caught: at 20 moments spread over a run's start, its writes and its
-// frames, the file left behind opens, every dataset in it decodes, and it holds frames.
+// frames, the file left behind opens and every dataset in it decodes, or (a kill during the
+// flush of a frame: HDF5 writes the file's end address last) the last frame points past that
+// end and granflow's reader leaves it out with a warning, reading every frame before it.
 TEST(Faults, SigkillAtAnyMomentLeavesAReadableFile) {
   granflow::SplitMix64 rng(2026);
   int readable = 0;
@@ -322,10 +311,28 @@ TEST(Faults, SigkillAtAnyMomentLeavesAReadableFile) {
     const std::string partial = out + ".partial";
     if (!fs::exists(partial)) continue;  // killed before the file was created
     std::string why;
-    const long long frames = frames_if_intact(partial, why);
-    EXPECT_GE(frames, 0) << "kill after " << wait_ms << " ms: " << partial << " " << why;
+    long long frames = frames_if_intact(partial, why);
+    if (frames < 0) {
+      const Result cg = run_granflow("cg " + partial + " -o " + scratch("kill_fields.h5"));
+      EXPECT_EQ(cg.code, 0) << "kill after " << wait_ms << " ms: " << partial << " " << why << "\n"
+                            << cg.output;
+      EXPECT_NE(cg.output.find("the last frame"), std::string::npos) << cg.output;
+      frames = cg.code == 0 ? 1 : -1;
+    }
     readable += frames >= 1;
   }
   // Most kills land after the first frame (the set-up takes well under 150 ms).
   EXPECT_GE(readable, 15);
+}
+
+// A trajectory whose writer was killed while flushing its last frame (kept from a run of the
+// test above): its 25th frame's chunk lies past the file's recorded end. The reader leaves
+// that frame out, says so, and reads the 24 before it.
+TEST(Faults, FileOfAWriterKilledWhileFlushingReadsUpToItsLastWholeFrame) {
+  const Result r =
+      run_granflow("cg " + std::string(GRANFLOW_SOURCE_DIR) +
+                   "/tests/data/killed_while_flushing.h5 -o " + scratch("flushing_fields.h5"));
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("the last frame (24, t = 0.12"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("coarse-grained 24 frames"), std::string::npos) << r.output;
 }

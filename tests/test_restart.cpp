@@ -1,0 +1,130 @@
+// Checkpoint and restart: a run stopped part-way (SIGTERM, or SIGKILL after a periodic
+// checkpoint) and continued with `granflow run --restart` writes the same trajectory, bit for
+// bit (h5diff of every dataset but the scene record, which names the output file), as the run
+// that was never stopped; on 1 and 2 threads and with both integrators.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "tests/shell_command.hpp"
+
+namespace fs = std::filesystem;
+using granflow::testing::shell_command;
+
+namespace {
+
+std::string scratch(const std::string& name) {
+  return granflow::testing::scratch_path("restart", name);
+}
+
+// More than 1024 grains (so two threads share the work) within 0.12 s: the inflow of
+// tests/test_channel_run.cpp's determinism test.
+std::string scene(int threads, const std::string& integrator, const std::string& extra) {
+  return std::string(GRANFLOW_SOURCE_DIR) +
+         "/data/scenes/huang2006.ini --set contact.stiffness_scale=100"
+         " --set run.duration_s=0.12 --set inflow.rate_per_s=20000 --set inflow.band_height_m=0.08"
+         " --set inflow.fixed_n=0 --set output.frame_interval_s=0.01 --set run.threads=" +
+         std::to_string(threads) + " --set run.integrator=" + integrator + " " + extra + " -q";
+}
+
+pid_t spawn(const std::string& args, const std::string& log) {
+  return granflow::testing::spawn_command(std::string(GRANFLOW_BINARY) + " " + args, log);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream b;
+  b << in.rdbuf();
+  return b.str();
+}
+
+// Waits until `path` exists (a checkpoint written), at most `seconds`.
+bool wait_for_file(const std::string& path, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (fs::exists(path)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+// The uninterrupted run, then the stopped and continued one; their trajectories compared.
+void check_restart(int threads, const std::string& integrator, int signal,
+                   const std::string& extra = "") {
+  const std::string tag =
+      std::to_string(threads) + integrator + std::to_string(signal) + std::to_string(extra.size());
+  const std::string a = scratch("a" + tag + ".h5"), b = scratch("b" + tag + ".h5");
+  const auto whole = shell_command(std::string(GRANFLOW_BINARY) + " run " +
+                                   scene(threads, integrator, extra) + " -o " + a);
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  // The run checkpoints every 0.3 s of wall time and is stopped 150 ms after its first
+  // checkpoint, part-way (the whole run is 4.5e8 particle-steps, seconds on any core).
+  // SIGTERM: it writes a checkpoint as it stops; SIGKILL: nothing more is written, and the
+  // restart continues from the periodic checkpoint, repeating what came after it.
+  const std::string args =
+      "run " + scene(threads, integrator, extra) + " --set run.checkpoint_interval_s=0.3 -o " + b;
+  const pid_t pid = spawn(args, b + ".log");
+  const std::string checkpoint = b + ".checkpoint";
+  ASSERT_TRUE(wait_for_file(checkpoint, 120)) << read_text(b + ".log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  kill(pid, signal);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "the run finished before it could be stopped: lengthen run.duration_s";
+  if (signal == SIGTERM) {
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 128 + SIGTERM) << read_text(b + ".log");
+    EXPECT_NE(read_text(b + ".log").find("--restart " + checkpoint), std::string::npos)
+        << read_text(b + ".log");
+  }
+  ASSERT_FALSE(fs::exists(b)) << "the stopped run wrote its final name";
+  const auto resumed = shell_command(std::string(GRANFLOW_BINARY) + " run --restart " + checkpoint);
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("continuing"), std::string::npos) << resumed.output;
+  EXPECT_FALSE(fs::exists(checkpoint)) << "a finished run leaves no checkpoint";
+  const auto diff = shell_command("h5diff --exclude-path /parameters " + a + " " + b);
+  EXPECT_EQ(diff.code, 0) << threads << " threads, " << integrator << ", signal " << signal << ":\n"
+                          << diff.output.substr(0, 2000);
+}
+
+}  // namespace
+
+TEST(Restart, SigtermThenRestartIsBitIdenticalOnOneThread) {
+  check_restart(1, "velocity_verlet", SIGTERM);
+}
+TEST(Restart, SigtermThenRestartIsBitIdenticalOnTwoThreads) {
+  check_restart(2, "velocity_verlet", SIGTERM);
+}
+TEST(Restart, SigkillAfterAPeriodicCheckpointThenRestartIsBitIdentical) {
+  check_restart(1, "velocity_verlet", SIGKILL);
+}
+TEST(Restart, GearIntegratorRestartsBitIdentically) {
+  check_restart(1, "gear5", SIGTERM);
+}
+// Contact history (the Cundall-Strack spring of every touching pair) carries over.
+TEST(Restart, HistoryOfTheTangentialSpringCarriesOver) {
+  check_restart(1, "velocity_verlet", SIGTERM, "--set contact.tangential_law=cundall_strack");
+}
+
+// A checkpoint is refused clearly when it is not one, or when its trajectory is gone.
+TEST(Restart, BadCheckpointsAreRefused) {
+  const std::string not_one = scratch("not.checkpoint");
+  std::ofstream(not_one) << "hello";
+  auto r = shell_command(std::string(GRANFLOW_BINARY) + " run --restart " + not_one);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot restart"), std::string::npos) << r.output;
+  r = shell_command(std::string(GRANFLOW_BINARY) + " run --restart " + not_one +
+                    " --set run.seed=2");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("give no scene, --set or -o"), std::string::npos) << r.output;
+}
