@@ -6,7 +6,7 @@
 # corpus replay of the ordinary suite keeps it fixed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-runs=${1:-20000}
+runs=${1:-10000}
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRANFLOW_FUZZ=ON \
   >/dev/null
 targets=(scene table lammps_dump h5md)

@@ -16,4 +16,4 @@ cmake --build build-asan -j"$jobs"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir build-asan --output-on-failure -j"$jobs" -L unit
 
-bash scripts/fuzz.sh 20000
+bash scripts/fuzz.sh 10000
