@@ -64,6 +64,23 @@ void attr_string(hid_t obj, const char* name, const std::string& value) {
   H5Tclose(type);
 }
 
+// The H5MD units module's `unit` attribute: a variable-length string (a fixed-length one is
+// refused by readers that follow the module, MDAnalysis among them).
+void attr_unit(hid_t obj, const std::string& unit) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  hid_t space = H5Screate(H5S_SCALAR);
+  const char* text = unit.c_str();
+  hid_t a = H5Acreate2(obj, "unit", type, space, H5P_DEFAULT, H5P_DEFAULT);
+  Outcome o = outcome(a);
+  if (a >= 0) o = outcome(H5Awrite(a, type, &text));
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+  check(o, "attribute write");
+}
+
 void attr_string_array(hid_t obj, const char* name, const std::vector<std::string>& values) {
   std::size_t len = 1;
   for (const auto& v : values) len = std::max(len, v.size() + 1);
@@ -390,7 +407,7 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
     check(od, "dataset creation");
     check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges.data()),
           "dataset write");
-    attr_string(d, "unit", "m");
+    attr_unit(d, "m");
     check(H5Dclose(d), "dataset close");
     hid_t aspace = H5Screate_simple(1, &n, nullptr);
     hid_t a =
@@ -412,14 +429,14 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
     if (step_ < 0) {
       step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
       time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
-      attr_string(time_, "unit", "s");
+      attr_unit(time_, "s");
     } else {
       // step and time are shared by all elements written together (H5MD hard links).
       check(H5Lcreate_hard(all, "position/step", g, "step", H5P_DEFAULT, H5P_DEFAULT), "link");
       check(H5Lcreate_hard(all, "position/time", g, "time", H5P_DEFAULT, H5P_DEFAULT), "link");
     }
     value_out = extensible(g, "value", type, dims, chunk, true, fill, Packing::deflate);
-    if (unit[0]) attr_string(value_out, "unit", unit);
+    if (unit[0]) attr_unit(value_out, unit);
     H5Gclose(g);
   };
   element("position", "m", H5T_NATIVE_DOUBLE, {0, cap, d}, {1, chunk_rows, d}, &nan, pos_);
@@ -441,10 +458,10 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
   out_id_ = extensible(outflow, "id", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
   out_time_ =
       extensible(outflow, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
-  attr_string(out_time_, "unit", "s");
+  attr_unit(out_time_, "s");
   out_vel_ = extensible(outflow, "velocity", H5T_NATIVE_DOUBLE, {0, d}, {kSeriesChunkRows, d},
                         false, nullptr);
-  attr_string(out_vel_, "unit", "m s-1");
+  attr_unit(out_vel_, "m s-1");
   H5Gclose(outflow);
   H5Gclose(obs);
 
@@ -541,7 +558,7 @@ void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
                 "= centre of id minus centre of other (or minus the wall contact point)");
     c_step_ = extensible(g, "step", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
     c_time_ = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
-    attr_string(c_time_, "unit", "s");
+    attr_unit(c_time_, "s");
     c_offset_ = extensible(g, "offset", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
     c_count_ = extensible(g, "count", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
     c_id_ = extensible(g, "id", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr, Packing::deflate);
@@ -549,10 +566,10 @@ void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
         extensible(g, "other", H5T_NATIVE_INT64, {0}, {4096}, false, nullptr, Packing::deflate);
     c_force_ = extensible(g, "force", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr,
                           Packing::deflate);
-    attr_string(c_force_, "unit", "N");
+    attr_unit(c_force_, "N");
     c_branch_ = extensible(g, "branch", H5T_NATIVE_DOUBLE, {0, d}, {4096, d}, false, nullptr,
                            Packing::deflate);
-    attr_string(c_branch_, "unit", "m");
+    attr_unit(c_branch_, "m");
     H5Gclose(g);
   }
   last_contacts_ = std::max<std::size_t>(last_contacts_, n);

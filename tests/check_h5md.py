@@ -33,8 +33,12 @@ with h5py.File(out, "r") as f:
     pos = f["particles/all/position"]
     nframes = pos["value"].shape[0]
     check(nframes == 8, f"8 frames (0, 0.05, ..., 0.35), got {nframes}")
-    check(pos["value"].attrs["unit"] == b"m", "position unit")
-    check(f["particles/all/velocity/value"].attrs["unit"] == b"m s-1", "velocity unit")
+    # The units module: variable-length strings (h5py returns them as str).
+    check(pos["value"].attrs["unit"] == "m", "position unit")
+    check(f["particles/all/velocity/value"].attrs["unit"] == "m s-1", "velocity unit")
+    check(f["particles/all/position/time"].attrs["unit"] == "s", "time unit")
+    check(h5py.check_string_dtype(pos["value"].attrs.get_id("unit").dtype).length is None,
+          "unit is a variable-length string")
     check(np.allclose(pos["time"][:], np.arange(nframes) * 0.05, atol=1e-9), "frame times")
     # step/time are hard links shared by all elements
     for name in ("velocity", "angular_velocity", "radius", "mass", "id"):
