@@ -102,12 +102,12 @@ int cmd_cg(int argc, char** argv) {
     if (blocks < 2)
       throw std::invalid_argument("--blocks " + std::to_string(blocks) + " must be >= 2");
     const std::string input = vm["input"].as<std::string>();
+    // Running windows write STEM_0000.h5 ... and STEM_series.xdmf.
+    const std::string stem =
+        out.size() > 3 && out.substr(out.size() - 3) == ".h5" ? out.substr(0, out.size() - 3) : out;
     {
       // Every file this command may write, checked before any is: none may be an input.
       const std::vector<std::string> inputs = {input, ro.contacts_path};
-      const std::string stem = out.size() > 3 && out.substr(out.size() - 3) == ".h5"
-                                   ? out.substr(0, out.size() - 3)
-                                   : out;
       if (vm.count("window")) {
         io::check_output_path(stem + "_0000.h5", inputs, "-o (first window)");
         io::check_output_path(stem + "_series.xdmf", inputs, "-o (series)");
@@ -184,9 +184,6 @@ int cmd_cg(int argc, char** argv) {
       const auto times = reader->frame_times();
       double start = std::max(t_from, times.empty() ? 0.0 : times.front());
       const double end = std::min(t_to, times.empty() ? 0.0 : times.back());
-      const std::string stem = out.size() > 3 && out.substr(out.size() - 3) == ".h5"
-                                   ? out.substr(0, out.size() - 3)
-                                   : out;
       std::vector<std::pair<std::string, CgResult>> series;
       for (int w = 0; start + win <= end + 1e-6 * win; ++w, start += stride) {
         CgOptions ow = o;

@@ -131,15 +131,12 @@ void LammpsDumpReader::rewind() {
   }
 }
 
-void LammpsDumpReader::decide_dimension() {
-  if (opt_.dimension == 2 || opt_.dimension == 3) {
-    dim_ = opt_.dimension;
-    dim_note_ = std::to_string(dim_) + "D, as asked (--dimension)";
-    return;
-  }
-  // A 2D LAMMPS run (dimension 2, enforce2d) still writes z, vz and a z extent: the dimension is
-  // what the data say over every frame, not what the columns or the box suggest.
+void LammpsDumpReader::scan() {
+  // One pass over the file for the frames' times and the dimension. A 2D LAMMPS run (dimension
+  // 2, enforce2d) still writes z, vz and a z extent: the dimension is what the data say over
+  // every frame, not what the columns or the box suggest.
   rewind();
+  times_.clear();
   bool has_z = false, has_vz = false, vz_zero = true, first_z = true;
   double z_lo = 0, z_hi = 0, box_depth = 0, r_max = 0;
   std::string line;
@@ -147,7 +144,10 @@ void LammpsDumpReader::decide_dimension() {
   while (getline(line)) {
     if (line.rfind("ITEM:", 0) == 0) {
       last = -1;  // a header line: not an atom line
-      if (line.rfind("ITEM: BOX BOUNDS", 0) == 0) {
+      if (line.rfind("ITEM: TIMESTEP", 0) == 0) {
+        if (!getline(line)) fail("file ends inside a TIMESTEP item");
+        times_.push_back(std::strtod(line.c_str(), nullptr) * opt_.dump_dt_s);
+      } else if (line.rfind("ITEM: BOX BOUNDS", 0) == 0) {
         for (int a = 0; a < 3 && getline(line); ++a) {
           std::istringstream b(line);
           double lo = 0, hi = 0;
@@ -185,6 +185,11 @@ void LammpsDumpReader::decide_dimension() {
     }
   }
   rewind();
+  if (opt_.dimension == 2 || opt_.dimension == 3) {
+    dim_ = opt_.dimension;
+    dim_note_ = std::to_string(dim_) + "D, as asked (--dimension)";
+    return;
+  }
   const bool flat = !has_z || (z_hi == z_lo && (!has_vz || vz_zero));
   dim_ = flat ? 2 : 3;
   if (!has_z) {
@@ -209,22 +214,16 @@ void LammpsDumpReader::decide_dimension() {
 }
 
 std::vector<double> LammpsDumpReader::frame_times() {
-  if (dim_ == 0) decide_dimension();
+  if (dim_ == 0) scan();
   rewind();
-  std::vector<double> t;
-  std::string line;
-  while (getline(line)) {
-    if (line.rfind("ITEM: TIMESTEP", 0) == 0) {
-      if (!getline(line)) fail("file ends inside a TIMESTEP item");
-      t.push_back(std::strtod(line.c_str(), nullptr) * opt_.dump_dt_s);
-    }
-  }
-  rewind();
-  return t;
+  return times_;
 }
 
 bool LammpsDumpReader::next(Frame& f) {
-  if (dim_ == 0) decide_dimension();
+  if (dim_ == 0) {
+    // The first frame: the scan rewinds, so it must come before anything is read.
+    scan();
+  }
   std::string line;
   // Skip to the next frame.
   do {

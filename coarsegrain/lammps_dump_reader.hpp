@@ -19,8 +19,9 @@ class LammpsDumpReader : public TrajectoryReader {
 
  private:
   [[noreturn]] void fail(const std::string& what) const;
-  // The dimension from the data of every frame (z constant and vz zero: 2D) unless forced.
-  void decide_dimension();
+  // One pass over the file: the frames' times, and the dimension from the data of every frame
+  // (z constant and vz zero: 2D) unless forced.
+  void scan();
   bool getline(std::string& line);
   void read_contacts(Frame& f);
   std::string path_;
@@ -30,7 +31,8 @@ class LammpsDumpReader : public TrajectoryReader {
   std::size_t line_no_ = 0;
   long long last_step_ = 0;
   bool have_step_ = false;  // since the last rewind
-  int dim_ = 0;             // 0 until decided
+  int dim_ = 0;             // 0 until scanned
+  std::vector<double> times_;
   std::string dim_note_, dim_warning_;
   std::ifstream contacts_;
   std::size_t contact_line_ = 0;

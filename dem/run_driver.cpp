@@ -109,7 +109,7 @@ class Runner {
         if (!opt_.restart_from.empty()) {
           restore(opt_.restart_from, writer);
         } else {
-          writer = std::make_unique<H5mdWriter>(partial_, D, cap, lo, hi, s_.given_text,
+          writer = std::make_unique<H5mdWriter>(partial_, D, cap, lo, hi, given_ini(s_),
                                                 resolved_ini(s_));
         }
       } catch (const io::OutputError& e) {

@@ -272,13 +272,6 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   if (s.shape == "disc" && s.dimension == 3)
     throw SceneError("key 'particles.shape' = disc needs 'scene.dimension' = 2");
 
-  std::ostringstream g;
-  g << ini_text;
-  if (!overrides.empty()) {
-    g << "\n# --set overrides\n";
-    for (const auto& o : overrides) g << "# " << o << "\n";
-  }
-  s.given_text = g.str();
   s.source_text = ini_text;
   s.source_origin = origin;
   s.overrides = overrides;
@@ -305,6 +298,16 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                        "scene file");
   }
   return scene_from_text(text, overrides, path.empty() ? "<defaults>" : path);
+}
+
+std::string given_ini(const Scene& s) {
+  std::ostringstream g;
+  g << s.source_text;
+  if (!s.overrides.empty()) {
+    g << "\n# --set overrides\n";
+    for (const auto& o : s.overrides) g << "# " << o << "\n";
+  }
+  return g.str();
 }
 
 std::string resolved_ini(const Scene& s) {

@@ -63,9 +63,8 @@ struct Scene {
 
   // Every key with its final value (text), in table order; the record written to the output.
   std::map<std::string, std::string> values;
-  std::string given_text;  // the file as read plus the overrides
   // The inputs themselves, from which scene_from_text makes this scene again bit for bit (a
-  // restart from a checkpoint does).
+  // restart from a checkpoint does); given_ini shows them.
   std::string source_text, source_origin;
   std::vector<std::string> overrides;
 };
@@ -77,6 +76,8 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
                       const std::string& origin = "<text>");
 
 std::string resolved_ini(const Scene& s);
+// The scene as given: the file's text, then the --set overrides as comments.
+std::string given_ini(const Scene& s);
 std::string describe_keys();  // for --help
 
 }  // namespace granflow

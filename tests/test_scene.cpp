@@ -44,7 +44,7 @@ TEST(Scene, DefaultsAreThePapers) {
 TEST(Scene, SetOverridesFile) {
   const Scene s = scene_from_text("[inflow]\nspeed_m_s = 2\n", {"inflow.speed_m_s=4"});
   EXPECT_DOUBLE_EQ(s.inflow_speed_m_s, 4);
-  EXPECT_NE(s.given_text.find("inflow.speed_m_s=4"), std::string::npos);
+  EXPECT_NE(given_ini(s).find("inflow.speed_m_s=4"), std::string::npos);
 }
 
 TEST(Scene, StiffnessSofteningKeepsRestitutionParameter) {
