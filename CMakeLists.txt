@@ -71,6 +71,7 @@ add_subdirectory(io)
 add_subdirectory(dem)
 add_subdirectory(theory)
 add_subdirectory(coarsegrain)
+add_subdirectory(study)
 add_subdirectory(apps)
 
 include(CTest)

@@ -12,8 +12,13 @@ add_executable(granflow
   cmd_cg.cpp
   cmd_convergence.cpp
   cmd_check_stability.cpp
+  cmd_sweep.cpp
+  cmd_critical.cpp
+  sweep_runner.cpp
+  child_process.cpp
+  sweep_options.cpp
 )
-target_link_libraries(granflow PRIVATE granflow_dem granflow_theory granflow_coarsegrain)
+target_link_libraries(granflow PRIVATE granflow_dem granflow_theory granflow_coarsegrain granflow_study)
 target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})
 # `granflow cg --maps` runs the map script found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY_DIR}/plot_maps.py COPYONLY)

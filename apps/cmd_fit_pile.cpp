@@ -142,43 +142,14 @@ int cmd_fit_pile(int argc, char** argv) {
       measured += s.direct_flux_per_s;
     }
     const double closure = predicted / measured;
-    // The measured flux against h in bins of 2.5 mm (bins with at least 10 frames): its peak,
-    // next to the model's maximum at the calibration's exit.
-    constexpr double kBin = 2.5e-3;
-    std::vector<double> bin_sum, bin_sum2, bin_count;
-    for (const auto& s : kept) {
-      const auto b = static_cast<std::size_t>(s.pile_height_m / kBin);
-      if (b >= bin_sum.size()) {
-        bin_sum.resize(b + 1, 0.0);
-        bin_sum2.resize(b + 1, 0.0);
-        bin_count.resize(b + 1, 0.0);
-      }
-      bin_sum[b] += s.direct_flux_per_s;
-      bin_sum2[b] += s.direct_flux_per_s * s.direct_flux_per_s;
-      bin_count[b] += 1;
-    }
-    double peak = 0, peak_h = 0, peak_se = 0;
-    std::size_t peak_bin = 0, last_bin = 0;
-    for (std::size_t b = 0; b < bin_sum.size(); ++b) {
-      if (bin_count[b] < 10) continue;
-      last_bin = b;
-      if (bin_sum[b] / bin_count[b] > peak) {
-        peak = bin_sum[b] / bin_count[b];
-        peak_bin = b;
-        peak_h = (static_cast<double>(b) + 0.5) * kBin;
-        const double var = (bin_sum2[b] - bin_count[b] * peak * peak) / (bin_count[b] - 1);
-        peak_se = std::sqrt(std::max(var, 0.0) / bin_count[b]);
-      }
-    }
-    // Runs whose piles never grew past the maximum (an inflow the source cannot raise above
-    // Q_max) leave the peak at the edge of the sampled heights, and the model's maximum, if
-    // any, in heights no frame saw: neither is then a measurement of Q_max.
-    const bool peak_at_edge = peak > 0 && peak_bin == last_bin;
+    const MeasuredPeak peak_found = measured_peak_flux(kept);
+    const double peak = peak_found.flux_per_s, peak_h = peak_found.h_m, peak_se = peak_found.error_per_s;
+    const bool peak_at_edge = peak_found.at_edge;
     // A model-light estimate of d_c: the measured peak carried to other exits as D^(3/2) (a
     // flux n D u with u ~ sqrt(g D) at a fixed exit state, as the floor law and 2D Beverloo
     // scale); the peak's standard error carries over with the exponent 2/3. The largest of the
     // bin means is biased upwards by their noise, by about one standard error.
-    const bool have_peak = peak > 0;  // some bin has at least 10 frames
+    const bool have_peak = peak_found.found;
     const double d_peak = have_peak ? region.exit_width_m * std::pow(inflow / peak, 2.0 / 3.0) : 0;
     const double d_peak_se = d_peak * (2.0 / 3.0) * peak_se / peak;
     const PileParameters& p = cal.parameters;

@@ -18,6 +18,8 @@ void usage(std::FILE* out) {
                "  cg      coarse-grained density, velocity, temperature, stress fields\n"
                "  fit     Beverloo / Mankoc / Hou-scaling fits of (exit, rate) tables\n"
                "  predict critical exit size from the pile-height flux model\n"
+               "  sweep   run a scene over a grid of keys and seeds, side by side; dilute or dense\n"
+               "  critical  the critical exit size (or inflow) by bisection, beside the model's\n"
                "\n'granflow <command> --help' describes each command.\n");
 }
 }  // namespace
@@ -45,6 +47,8 @@ int main(int argc, char** argv) {
   if (cmd == "convergence") return granflow::app::cmd_convergence(argc - 1, argv + 1);
   if (cmd == "cg") return granflow::app::cmd_cg(argc - 1, argv + 1);
   if (cmd == "fit") return granflow::app::cmd_fit(argc - 1, argv + 1);
+  if (cmd == "critical") return granflow::app::cmd_critical(argc - 1, argv + 1);
+  if (cmd == "sweep") return granflow::app::cmd_sweep(argc - 1, argv + 1);
   if (cmd == "predict") return granflow::app::cmd_predict(argc - 1, argv + 1);
   std::fprintf(stderr, "granflow: unknown command '%s'\n\n", cmd.c_str());
   usage(stderr);

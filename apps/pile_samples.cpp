@@ -1,5 +1,8 @@
 #include "apps/pile_samples.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "apps/app_util.hpp"
 #include "theory/table.hpp"
 
@@ -54,6 +57,39 @@ void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitR
     else
       ++out.skipped;
   }
+}
+
+MeasuredPeak measured_peak_flux(const std::vector<cg::ExitSample>& kept, double bin_m,
+                                std::size_t min_frames) {
+  std::vector<double> sum, sum2, count;
+  for (const auto& s : kept) {
+    const auto b = static_cast<std::size_t>(s.pile_height_m / bin_m);
+    if (b >= sum.size()) {
+      sum.resize(b + 1, 0.0);
+      sum2.resize(b + 1, 0.0);
+      count.resize(b + 1, 0.0);
+    }
+    sum[b] += s.direct_flux_per_s;
+    sum2[b] += s.direct_flux_per_s * s.direct_flux_per_s;
+    count[b] += 1;
+  }
+  MeasuredPeak m;
+  std::size_t peak_bin = 0, last_bin = 0;
+  for (std::size_t b = 0; b < sum.size(); ++b) {
+    if (count[b] < static_cast<double>(min_frames)) continue;
+    last_bin = b;
+    const double mean = sum[b] / count[b];
+    if (mean > m.flux_per_s) {
+      m.found = true;
+      m.flux_per_s = mean;
+      peak_bin = b;
+      m.h_m = (static_cast<double>(b) + 0.5) * bin_m;
+      const double var = (sum2[b] - count[b] * mean * mean) / (count[b] - 1);
+      m.error_per_s = std::sqrt(std::max(var, 0.0) / count[b]);
+    }
+  }
+  m.at_edge = m.found && peak_bin == last_bin;
+  return m;
 }
 
 }  // namespace granflow::app

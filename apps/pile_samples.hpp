@@ -23,6 +23,19 @@ struct PileSampleSet {
 void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitRegion& region,
                       const cg::ReaderOptions& reader, double from_s, PileSampleSet& out);
 
+// The measured downward flux against pile height, in bins of h (bins with at least min_frames
+// frames): its largest bin mean, that bin's standard error and centre. Runs whose piles never
+// grew past the maximum (an inflow the source cannot raise above Q_max) leave the peak in the
+// highest sampled bin (at_edge): the value is then a lower bound of Q_max, not a measurement.
+// The largest of the bin means is biased upwards by their noise, by about one standard error.
+struct MeasuredPeak {
+  bool found = false;  // some bin with min_frames frames has a flux above 0
+  double flux_per_s = 0, error_per_s = 0, h_m = 0;
+  bool at_edge = false;
+};
+MeasuredPeak measured_peak_flux(const std::vector<cg::ExitSample>& kept, double bin_m = 2.5e-3,
+                                std::size_t min_frames = 10);
+
 // The options that place the exit region (all but the exit width, which each command asks for
 // in its own way), with the region's defaults; fit pile and fit pile-exits share them.
 boost::program_options::options_description exit_region_options(cg::ExitRegion& region);

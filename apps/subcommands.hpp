@@ -10,4 +10,6 @@ int cmd_cg(int argc, char** argv);
 int cmd_convergence(int argc, char** argv);
 int cmd_check_stability(int argc, char** argv);
 int cmd_predict(int argc, char** argv);
+int cmd_sweep(int argc, char** argv);
+int cmd_critical(int argc, char** argv);
 }  // namespace granflow::app

@@ -3,8 +3,32 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <vector>
+#include <algorithm>
 
 namespace granflow::cg {
+
+double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m) {
+  if (f.dim != 2)
+    throw TrajectoryError("the pile top is measured in 2D; the trajectory is " +
+                          std::to_string(f.dim) + "D");
+  if (!(r.exit_width_m > 0) || !(r.band_height_m > 0) || !(up_to_m > 0))
+    throw TrajectoryError("the pile top needs an exit width, bin height and column > 0 m");
+  const auto bins = static_cast<std::size_t>(std::ceil(up_to_m / r.band_height_m));
+  std::vector<double> area(bins, 0.0);
+  const double half = 0.5 * r.exit_width_m;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const double x = f.x[2 * i], y = f.x[2 * i + 1] - r.plate_y_m;
+    if (std::abs(x - r.x_centre_m) >= half || y < 0 || y >= up_to_m) continue;
+    const auto k = std::min(bins - 1, static_cast<std::size_t>(y / r.band_height_m));
+    area[k] += std::numbers::pi * f.radius[i] * f.radius[i];
+  }
+  const double bin_area = r.exit_width_m * r.band_height_m;
+  for (std::size_t k = 0; k < bins; ++k)
+    if (area[k] / bin_area < 0.5 * r.dense_area_fraction)
+      return static_cast<double>(k) * r.band_height_m;
+  return up_to_m;
+}
 
 std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r) {
   if (f.dim != 2)

@@ -37,6 +37,13 @@ struct ExitSample {
   double direct_flux_per_s = 0;
 };
 
+// The top of the dense pile over the exit: scanning up from the plate in bins band_height_m tall
+// and the exit's width wide, the lower edge of the first bin whose area fraction (sum of pi R^2
+// of the grains centred in it over its area) is below half of dense_area_fraction; `up_to_m`
+// above the plate at most. Unlike pile_height_m of ExitSample, grains falling through the
+// column do not add to it: it is 0 over an exit that no pile covers. 2D.
+double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m);
+
 // nullopt when the band holds fewer than min_band_grains. Throws TrajectoryError for a 3D frame
 // or a region that does not make sense (the message names the value).
 std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r);

@@ -213,6 +213,38 @@ void H5mdReader::read_layout() {
   }
 }
 
+TimeSeries H5mdReader::observable(const std::string& name) const {
+  const Checked ok(path_);
+  const std::string base = "observables/" + name;
+  if (H5Lexists(file_, "observables", H5P_DEFAULT) <= 0 ||
+      H5Lexists(file_, base.c_str(), H5P_DEFAULT) <= 0)
+    throw TrajectoryError(path_ + ": has no observable '" + base + "'");
+  TimeSeries s;
+  s.time_s = read_all<double>(file_, (base + "/time").c_str(), H5T_NATIVE_DOUBLE, ok);
+  s.step = read_all<long long>(file_, (base + "/step").c_str(), H5T_NATIVE_LLONG, ok,
+                               s.time_s.size());
+  s.value =
+      read_all<double>(file_, (base + "/value").c_str(), H5T_NATIVE_DOUBLE, ok, s.time_s.size());
+  for (std::size_t k = 0; k < s.time_s.size(); ++k)
+    if (!std::isfinite(s.time_s[k]) || (k > 0 && !(s.time_s[k] >= s.time_s[k - 1])))
+      throw TrajectoryError(path_ + ": " + base + " sample " + std::to_string(k) +
+                            " has time " + std::to_string(s.time_s[k]) +
+                            " s (times must be finite and never decrease)");
+  return s;
+}
+
+std::vector<double> H5mdReader::outflow_times() const {
+  const Checked ok(path_);
+  const char* name = "observables/outflow_events/time";
+  if (H5Lexists(file_, "observables", H5P_DEFAULT) <= 0 ||
+      H5Lexists(file_, "observables/outflow_events", H5P_DEFAULT) <= 0)
+    throw TrajectoryError(path_ + ": has no observables/outflow_events");
+  auto t = read_all<double>(file_, name, H5T_NATIVE_DOUBLE, ok);
+  for (double x : t)
+    if (!std::isfinite(x)) throw TrajectoryError(path_ + ": " + name + " holds a non-finite time");
+  return t;
+}
+
 H5mdReader::~H5mdReader() {
   if (file_ >= 0) H5Fclose(file_);
 }

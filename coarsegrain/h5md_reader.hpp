@@ -8,6 +8,12 @@
 
 namespace granflow::cg {
 
+// One of the run's observables (/observables/NAME/step, /time and /value), as written.
+struct TimeSeries {
+  std::vector<long long> step;
+  std::vector<double> time_s, value;
+};
+
 class H5mdReader : public TrajectoryReader {
  public:
   explicit H5mdReader(const std::string& path);
@@ -16,6 +22,11 @@ class H5mdReader : public TrajectoryReader {
   std::vector<double> frame_times() override { return times_; }
   void rewind() override { frame_ = 0; }
   std::string warning() const override { return warning_; }
+  // /observables/NAME; a missing observable, unequal lengths or a time that is not finite or
+  // goes backwards is a TrajectoryError naming it.
+  TimeSeries observable(const std::string& name) const;
+  // The times grains left through the exit (/observables/outflow_events/time).
+  std::vector<double> outflow_times() const;
 
  private:
   void read_layout();  // the frames' times, steps, shape, box and contact index

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 
 namespace granflow::io {
 
@@ -118,6 +119,17 @@ void commit_partial(const std::string& partial, const std::string& path) {
   if (std::rename(partial.c_str(), path.c_str()) != 0)
     throw OutputError("cannot rename '" + partial + "' to '" + path + "': " + errno_text(errno));
   fsync_path(directory_of(path), O_RDONLY | O_DIRECTORY, "directory");
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  const std::string partial = partial_path(path);
+  {
+    std::ofstream f(partial, std::ios::trunc | std::ios::binary);
+    f << text;
+    f.flush();
+    if (!f) throw OutputError("writing '" + partial + "': " + errno_text(errno));
+  }
+  commit_partial(partial, path);
 }
 
 }  // namespace granflow::io

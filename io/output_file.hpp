@@ -41,6 +41,10 @@ void check_output_path(const std::string& path, const std::vector<std::string>& 
 // the rename survives a power loss. Throws OutputError with the reason.
 void commit_partial(const std::string& partial, const std::string& path);
 
+// Writes `text` to `<path>.partial` and commits it (commit_partial): the file is whole or the old
+// one stays. Throws OutputError with the reason.
+void write_text_file(const std::string& path, const std::string& text);
+
 // Whether the file at `path` can grow by `bytes`: empty when it can, else the reason with the
 // numbers (the free space of its file system for an unprivileged user, and the process's
 // file-size limit, RLIMIT_FSIZE, against the file's size).

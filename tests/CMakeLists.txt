@@ -55,3 +55,8 @@ target_link_libraries(test_contact_stress PRIVATE granflow_coarsegrain)
 target_sources(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/apps/cpu_clock.cpp)
 
 add_subdirectory(fuzz)
+granflow_test(test_study unit)
+target_link_libraries(test_study PRIVATE granflow_study)
+granflow_test(test_sweep scene)
+target_link_libraries(test_sweep PRIVATE granflow_study)
+add_dependencies(test_sweep granflow)

@@ -1,0 +1,336 @@
+#include "apps/sweep_runner.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <thread>
+
+#include "apps/child_process.hpp"
+#include "coarsegrain/frame.hpp"
+#include "dem/checkpoint.hpp"
+#include "dem/scene.hpp"
+#include "io/output_file.hpp"
+#include "study/keep_observables.hpp"
+#include "study/run_analysis.hpp"
+
+namespace fs = std::filesystem;
+
+namespace granflow::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string minutes_text(double s) {
+  char b[48];
+  if (s < 120)
+    std::snprintf(b, sizeof b, "%.0f s", s);
+  else if (s < 7200)
+    std::snprintf(b, sizeof b, "%.1f min", s / 60);
+  else
+    std::snprintf(b, sizeof b, "%.1f h", s / 3600);
+  return b;
+}
+
+// The overrides of one point: the user's, then the point's own (which win: an extended point
+// sets run.duration_s even when the user set it), then one thread.
+std::vector<std::string> point_overrides(const SweepSettings& s, const study::SweepPoint& p) {
+  std::vector<std::string> own = p.overrides();
+  std::vector<std::string> all;
+  for (const auto& set : s.sets) {
+    const std::string key = set.substr(0, set.find('='));
+    bool replaced = false;
+    for (const auto& o : own) replaced |= o.substr(0, o.find('=')) == key;
+    if (!replaced) all.push_back(set);
+  }
+  all.insert(all.end(), own.begin(), own.end());
+  all.push_back("run.threads=1");
+  return all;
+}
+
+}  // namespace
+
+SweepRunner::SweepRunner(SweepSettings settings, const std::atomic<int>* stop_request)
+    : s_(std::move(settings)), stop_(stop_request) {}
+
+SweepRunner::Prepared SweepRunner::prepare(const study::SweepPoint& p) const {
+  Prepared r;
+  r.point = p;
+  const Scene scene = load_scene(s_.scene_path, point_overrides(s_, p));
+  r.key = study::hex_key(study::scene_key(scene));
+  r.duration_s = scene.duration_s;
+  r.name = p.label() + "_" + r.key.substr(0, 8);
+  const std::string runs = (fs::path(s_.dir) / "runs").string();
+  r.trajectory = (fs::path(runs) / (r.name + ".h5")).string();
+  r.log = (fs::path(runs) / (r.name + ".log")).string();
+  r.record = (fs::path(runs) / (r.name + ".row")).string();
+  return r;
+}
+
+void SweepRunner::check(const std::vector<study::SweepPoint>& points) const {
+  for (const auto& p : points) {
+    try {
+      (void)load_scene(s_.scene_path, point_overrides(s_, p));
+    } catch (const SceneError& e) {
+      throw SceneError("sweep point " + p.label() + ": " + e.what());
+    }
+  }
+}
+
+std::vector<std::string> SweepRunner::run_arguments(const Prepared& p) const {
+  const std::string checkpoint = checkpoint_path(p.trajectory);
+  if (fs::exists(checkpoint)) return {"run", "--restart", checkpoint, "-q"};
+  std::vector<std::string> a{"run"};
+  if (!s_.scene_path.empty()) a.push_back(s_.scene_path);
+  for (const auto& o : point_overrides(s_, p.point)) {
+    a.push_back("--set");
+    a.push_back(o);
+  }
+  a.insert(a.end(), {"-q", "-o", p.trajectory});
+  return a;
+}
+
+study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
+  const Scene scene = load_scene(s_.scene_path, point_overrides(s_, p.point));
+  const study::RunAnalysis a = study::analyse_run(p.trajectory, scene, s_.rule);
+  study::PointRecord r;
+  r.name = p.name;
+  r.scene_key = p.key;
+  r.varied = p.point.varied;
+  r.seed = p.point.seed;
+  r.state = study::to_string(a.state.state);
+  r.reason = a.state.reason;
+  r.duration_s = scene.duration_s;
+  r.window_from_s = a.state.window_from_s;
+  r.window_to_s = a.state.window_to_s;
+  r.outflow_per_s = a.state.outflow.value;
+  r.outflow_stderr_per_s = a.state.outflow.error;
+  r.inflow_per_s = a.state.inflow.value;
+  r.inflow_stderr_per_s = a.state.inflow.error;
+  r.growth_per_s = a.state.growth.value;
+  r.growth_stderr_per_s = a.state.growth.error;
+  r.final_count = a.state.final_count;
+  r.pile_height_m = a.pile_height_m;
+  r.wall_time_s = wall_s;
+  r.steps = a.steps;
+  r.trajectory = fs::path(p.trajectory).filename().string();
+  if (s_.keep == Keep::observables) {
+    study::drop_frames(p.trajectory);
+  } else if (s_.keep == Keep::none) {
+    fs::remove(p.trajectory);
+    r.trajectory.clear();
+  }
+  return r;
+}
+
+void SweepRunner::keep_row(const study::PointRecord& r) {
+  records_[r.name] = r;
+  write_tables();
+}
+
+void SweepRunner::write_tables() const {
+  std::vector<study::PointRecord> rows;
+  for (const auto& name : order_)
+    if (const auto it = records_.find(name); it != records_.end()) rows.push_back(it->second);
+  study::write_sweep_csv((fs::path(s_.dir) / "sweep.csv").string(), rows, s_.table);
+  study::write_sweep_h5((fs::path(s_.dir) / "sweep.h5").string(), rows, s_.table);
+}
+
+SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
+  SweepOutcome out;
+  out.planned = points.size();
+  fs::create_directories(fs::path(s_.dir) / "runs");
+  std::vector<Prepared> prepared;
+  for (const auto& p : points) {
+    prepared.push_back(prepare(p));
+    if (std::find(order_.begin(), order_.end(), prepared.back().name) == order_.end())
+      order_.push_back(prepared.back().name);
+  }
+  std::map<std::size_t, study::PointRecord> done;  // by point index, for the table's order
+  std::vector<std::size_t> pending;
+  std::size_t resumed = 0;
+  for (std::size_t i = 0; i < prepared.size(); ++i) {
+    const auto& p = prepared[i];
+    if (fs::exists(p.record)) {
+      try {
+        study::PointRecord r = study::read_record(p.record);
+        if (r.scene_key == p.key) {
+          done[i] = r;
+          records_[r.name] = r;
+          ++out.reused;
+          continue;
+        }
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "granflow sweep: %s; the point runs again\n", e.what());
+      }
+    }
+    if (fs::exists(checkpoint_path(p.trajectory))) ++resumed;
+    pending.push_back(i);
+  }
+  auto table_rows = [&] {
+    out.rows.clear();
+    for (const auto& [i, r] : done) out.rows.push_back(r);
+  };
+  std::fprintf(stderr,
+               "granflow sweep: %zu points in %s: %zu finished before (reused), %zu to run "
+               "(%zu continue from their checkpoints), %d at a time, one thread each\n",
+               prepared.size(), s_.dir.c_str(), out.reused, pending.size(), resumed, s_.jobs);
+  if (out.reused > 0) write_tables();
+
+  struct Running {
+    std::size_t index;
+    Clock::time_point started;
+  };
+  std::map<pid_t, Running> running;
+  std::size_t next = 0;
+  bool stopping = false;
+  double cost_wall_s = 0, cost_sim_s = 0;  // of the points finished in this session
+  const Clock::time_point start = Clock::now();
+  Clock::time_point last_progress = start;
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const double progress_every_s = tty ? 2.0 : 60.0;
+  bool progress_shown = false;
+
+  auto clear_progress = [&] {
+    if (tty && progress_shown) std::fprintf(stderr, "\r\033[K");
+    progress_shown = false;
+  };
+  auto show_progress = [&] {
+    if (s_.quiet) return;
+    double remaining_sim = 0;
+    for (std::size_t k = next; k < pending.size(); ++k)
+      remaining_sim += prepared[pending[k]].duration_s;
+    std::string eta = "after the first point";
+    double running_left = 0;
+    if (cost_sim_s > 0) {
+      const double per_sim = cost_wall_s / cost_sim_s;
+      for (const auto& [pid, r] : running)
+        running_left +=
+            std::max(0.0, prepared[r.index].duration_s * per_sim - seconds_since(r.started));
+      eta = minutes_text((remaining_sim * per_sim + running_left) / s_.jobs);
+    }
+    std::string now;
+    for (const auto& [pid, r] : running)
+      now += (now.empty() ? "" : ", ") + prepared[r.index].point.label();
+    clear_progress();
+    std::fprintf(stderr, "sweep: %zu/%zu done, running %s; ETA %s%s", done.size(), prepared.size(),
+                 now.empty() ? "none" : now.c_str(), eta.c_str(), tty ? "" : "\n");
+    progress_shown = tty;
+  };
+
+  while (next < pending.size() || !running.empty()) {
+    if (stop_ && stop_->load() != 0 && !stopping) {
+      stopping = true;
+      out.stop_signal = stop_->load();
+      clear_progress();
+      std::fprintf(stderr, "granflow sweep: stopping; each running point writes its checkpoint\n");
+      for (const auto& [pid, r] : running) kill(pid, SIGTERM);
+    }
+    while (!stopping && !out.output_failed && running.size() < static_cast<std::size_t>(s_.jobs) &&
+           next < pending.size()) {
+      const std::size_t i = pending[next++];
+      const pid_t pid = spawn_self(run_arguments(prepared[i]), prepared[i].log);
+      running[pid] = {i, Clock::now()};
+    }
+    if (running.empty()) break;
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      if (seconds_since(last_progress) >= progress_every_s) {
+        show_progress();
+        last_progress = Clock::now();
+      }
+      continue;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const Running r = it->second;
+    running.erase(it);
+    const Prepared& p = prepared[r.index];
+    const double wall = seconds_since(r.started);
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    clear_progress();
+    std::string line;
+    try {
+      if (code == 0) {
+        study::PointRecord rec = finish(p, wall);
+        study::write_record(p.record, rec);
+        done[r.index] = rec;
+        ++out.ran;
+        cost_wall_s += wall;
+        cost_sim_s += p.duration_s;
+        char b[160];
+        std::snprintf(b, sizeof b, ": %s, outflow %.4g +- %.2g /s, growth %.4g +- %.2g /s, %s",
+                      rec.state.c_str(), rec.outflow_per_s, rec.outflow_stderr_per_s,
+                      rec.growth_per_s, rec.growth_stderr_per_s, minutes_text(wall).c_str());
+        line = b;
+        if (s_.extend_undecided_to_s > p.duration_s && rec.state == "undecided") {
+          study::SweepPoint longer = p.point;
+          const double t = std::min(2 * p.duration_s, s_.extend_undecided_to_s);
+          char v[32];
+          std::snprintf(v, sizeof v, "%.12g", t);
+          longer.varied.emplace_back("run.duration_s", v);
+          prepared.push_back(prepare(longer));
+          pending.push_back(prepared.size() - 1);
+          order_.push_back(prepared.back().name);
+          line += std::string("; extended to ") + v + " s";
+        }
+      } else if (code == 3) {
+        study::PointRecord rec;
+        rec.name = p.name;
+        rec.scene_key = p.key;
+        rec.varied = p.point.varied;
+        rec.seed = p.point.seed;
+        rec.run_status = "stopped by the stability guard";
+        rec.reason = last_line(p.log, "status: ");
+        rec.duration_s = p.duration_s;
+        rec.wall_time_s = wall;
+        rec.trajectory = fs::path(p.trajectory).filename().string();
+        study::write_record(p.record, rec);
+        done[r.index] = rec;
+        ++out.ran;
+        line = ": stopped by the stability guard (" + rec.reason + "); " + p.log;
+      } else if (stopping && (code == 130 || code == 143)) {
+        ++out.interrupted;
+        line = ": interrupted; continues from " + checkpoint_path(p.trajectory);
+      } else if (code == 5) {
+        out.output_failed = true;
+        line = ": output failed: " + last_line(p.log);
+      } else {
+        ++out.failed;
+        line = ": failed (exit status " + std::to_string(code) + "): " + last_line(p.log) +
+               "; its log: " + p.log;
+      }
+      if (code == 0 || code == 3) keep_row(done[r.index]);
+    } catch (const io::OutputError& e) {
+      out.output_failed = true;
+      line = std::string(": output failed: ") + e.what();
+    } catch (const cg::TrajectoryError& e) {
+      ++out.failed;
+      line = std::string(": its trajectory cannot be read: ") + e.what();
+    }
+    if (!s_.quiet || code != 0)
+      std::fprintf(stderr, "[%zu/%zu] %s%s\n", done.size(), prepared.size(),
+                   p.point.label().c_str(), line.c_str());
+    if (out.output_failed && !stopping) {
+      stopping = true;
+      for (const auto& [q, rr] : running) kill(q, SIGTERM);
+    }
+  }
+  clear_progress();
+  table_rows();
+  return out;
+}
+
+}  // namespace granflow::app

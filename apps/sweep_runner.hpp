@@ -1,0 +1,78 @@
+// Runs the points of a sweep side by side, one thread each, as child processes of this program
+// (`granflow run`, apps/child_process.hpp), and keeps what each leaves in DIR:
+//   DIR/runs/NAME.h5          the trajectory (--keep all), its observables (observables), or
+//                             nothing (none); NAME = the point's label and its scene key
+//   DIR/runs/NAME.log         the run's own output
+//   DIR/runs/NAME.row         the finished point (study/sweep_record.hpp), written last
+//   DIR/runs/NAME.h5.checkpoint  while a stopped point waits to be continued
+//   DIR/sweep.csv, sweep.h5   the table, made again after every finished point
+// A point whose record exists (same resolved scene) is reused; one with a checkpoint continues
+// from it; any other starts afresh.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "study/classifier.hpp"
+#include "study/sweep_plan.hpp"
+#include "study/sweep_record.hpp"
+#include "study/sweep_table.hpp"
+
+namespace granflow::app {
+
+enum class Keep { all, observables, none };
+
+struct SweepSettings {
+  std::string scene_path;         // "" for the defaults
+  std::vector<std::string> sets;  // the user's --set overrides, for every point
+  std::string dir;
+  int jobs = 1;
+  Keep keep = Keep::observables;
+  study::ClassifierRule rule;
+  double extend_undecided_to_s = 0;  // > 0: rerun an undecided point with twice the duration,
+                                     // up to this long
+  bool quiet = false;
+  study::TableContext table;  // varied keys, command, scene
+};
+
+// How a sweep ended; the exit status the command returns.
+struct SweepOutcome {
+  std::vector<study::PointRecord> rows;  // finished points, in plan order
+  std::size_t planned = 0, reused = 0, ran = 0, failed = 0, interrupted = 0;
+  int stop_signal = 0;         // the signal that stopped it, or 0
+  bool output_failed = false;  // a run or a table could not be written: exit 5
+};
+
+class SweepRunner {
+ public:
+  SweepRunner(SweepSettings settings, const std::atomic<int>* stop_request);
+  // Checks every point's scene before anything runs (throws SceneError naming the point).
+  void check(const std::vector<study::SweepPoint>& points) const;
+  // Runs (or reuses) every point; returns after all are done or a stop request. The outcome's
+  // rows are this call's points that finished, in their order.
+  SweepOutcome run(std::vector<study::SweepPoint> points);
+
+ private:
+  struct Prepared {
+    study::SweepPoint point;
+    std::string name, key, trajectory, log, record;
+    double duration_s = 0;
+  };
+  Prepared prepare(const study::SweepPoint& p) const;
+  std::vector<std::string> run_arguments(const Prepared& p) const;
+  study::PointRecord finish(const Prepared& p, double wall_s);
+  void keep_row(const study::PointRecord& r);  // into the table, and the table written
+  void write_tables() const;
+
+  SweepSettings s_;
+  const std::atomic<int>* stop_;
+  // Every point of every run() call, in the order first asked for, and the finished ones' rows:
+  // the table (a later call, as critical's next bisection step makes, adds to it).
+  std::vector<std::string> order_;
+  std::map<std::string, study::PointRecord> records_;
+};
+
+}  // namespace granflow::app

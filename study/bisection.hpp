@@ -1,0 +1,52 @@
+// The critical value of one scene key (the exit size, or the inflow rate) by bisection between a
+// run that is dense and one that is dilute. Pure logic: the caller runs the points it asks for and
+// reports their states, so the same code drives the engine (granflow critical) and the tests'
+// synthetic models.
+//
+// The two ends of the bracket are run first and must come out dense and dilute; then the
+// midpoint of the bracket (rounded to `grid`, so a restarted search asks for the same values and
+// reuses their runs) replaces the end of its state, until the bracket is no wider than the
+// tolerance. An undecided midpoint ends the search: the transition lies within the bracket, which
+// is reported as it stands (the flow there is neither clearly dense nor clearly dilute).
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "study/classifier.hpp"
+
+namespace granflow::study {
+
+class Bisection {
+ public:
+  // dense_end: a value expected dense; dilute_end: one expected dilute (either may be the larger:
+  // small exits are dense, large inflows are dense). tolerance > 0, grid > 0 (the values asked for
+  // are multiples of grid).
+  Bisection(double dense_end, double dilute_end, double tolerance, double grid);
+
+  // The values to run now: both ends at first (they are independent), then one midpoint at a
+  // time; empty when the search has ended (converged(), failed(), ended_undecided() say how).
+  std::vector<double> wanted() const;
+  // The state of the run at `value` (one wanted() gave).
+  void record(double value, FlowState state, const std::string& reason = "");
+
+  bool converged() const { return converged_; }      // bracket within tolerance
+  bool failed() const { return !failure_.empty(); }  // the ends did not come out as expected
+  const std::string& failure() const { return failure_; }
+  bool ended_undecided() const { return undecided_; }
+  // The midpoint of the final bracket and half its width.
+  double estimate() const { return 0.5 * (dense_ + dilute_); }
+  double half_width() const { return 0.5 * std::abs(dilute_ - dense_); }
+  double dense_value() const { return dense_; }
+  double dilute_value() const { return dilute_; }
+  int runs() const { return runs_; }
+
+ private:
+  double dense_, dilute_, tolerance_, grid_;
+  bool dense_checked_ = false, dilute_checked_ = false, converged_ = false, undecided_ = false;
+  std::string failure_;
+  int runs_ = 0;
+};
+
+}  // namespace granflow::study

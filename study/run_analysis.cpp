@@ -1,0 +1,56 @@
+#include "study/run_analysis.hpp"
+
+#include "coarsegrain/exit_sampler.hpp"
+#include "coarsegrain/h5md_reader.hpp"
+
+namespace granflow::study {
+
+RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
+                        const ClassifierRule& rule) {
+  cg::H5mdReader reader(trajectory);
+  RunSeries run;
+  run.duration_s = scene.duration_s;
+  run.target_inflow_per_s = scene.inflow_rate_per_s;
+  run.fixed_n = scene.fixed_n;
+  const cg::TimeSeries count = reader.observable("particle_count");
+  const cg::TimeSeries inserted = reader.observable("inserted_count");
+  const cg::TimeSeries queue = reader.observable("inflow_queue");
+  run.count_time_s = count.time_s;
+  run.count = count.value;
+  run.inserted_time_s = inserted.time_s;
+  run.inserted = inserted.value;
+  run.queue_time_s = queue.time_s;
+  run.queue = queue.value;
+  run.outflow_time_s = reader.outflow_times();
+
+  RunAnalysis a;
+  a.steps = count.step.empty() ? 0 : count.step.back();
+  // The pile is measured where the state is: on the frames of the classifier's window, 2D only
+  // (the exit sampler's regions are strips of the plane). Bins of 4 mm, two grain diameters of
+  // the paper (ExitRegion's band).
+  if (scene.dimension == 2) {
+    cg::ExitRegion region;
+    region.x_centre_m = 0.5 * scene.width_m;
+    region.exit_width_m = scene.exit_width_m;
+    region.plate_y_m = 0;
+    const double from = rule.window_start_fraction * scene.duration_s;
+    cg::Frame f;
+    double sum = 0;
+    std::size_t k = 0;
+    for (double t : reader.frame_times()) {
+      if (!reader.next(f)) break;
+      if (t < from) continue;
+      sum += cg::dense_pile_top(f, region, scene.height_m);
+      ++k;
+    }
+    if (k > 0) {
+      a.pile_height_m = sum / static_cast<double>(k);
+      a.pile_frames = k;
+      run.pile_height_m = a.pile_height_m;
+    }
+  }
+  a.state = classify(run, rule);
+  return a;
+}
+
+}  // namespace granflow::study

@@ -1,0 +1,292 @@
+// The study module. The state classifier (study/classifier.hpp) on synthetic runs whose state is
+// known by construction: steady, growing fast, growing slowly (the marginal case of a short run),
+// noisy, held at fixed N, blocked inflow, lost grains, too short; and the error it gives the
+// growth, checked for coverage over many noisy realisations; the bisection on synthetic models of
+// the state against D; the sweep's plan and records.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dem/scene.hpp"
+#include "study/bisection.hpp"
+#include "study/classifier.hpp"
+#include "study/sweep_plan.hpp"
+#include "study/sweep_record.hpp"
+#include "tests/shell_command.hpp"
+
+using namespace granflow;
+using namespace granflow::study;
+
+namespace {
+
+// A run of `duration` s at inflow `in` /s: the count N0 + growth t plus Gaussian noise of sd
+// `noise` grains (independent per sample, every `dt` s); outflow events at in - growth /s,
+// evenly spaced; the inserted count at `in` /s.
+RunSeries synthetic(double duration, double in, double growth, double noise, unsigned seed = 1,
+                    double dt = 0.01) {
+  RunSeries r;
+  r.duration_s = duration;
+  r.target_inflow_per_s = in;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (double t = 0; t <= duration + 1e-12; t += dt) {
+    r.count_time_s.push_back(t);
+    r.count.push_back(500 + growth * t + noise * g(rng));
+    r.inserted_time_s.push_back(t);
+    r.inserted.push_back(in * t);
+    r.queue_time_s.push_back(t);
+    r.queue.push_back(0);
+  }
+  const double out = in - growth;
+  if (out > 0)
+    for (double t = 0.5 / out; t < duration; t += 1 / out) r.outflow_time_s.push_back(t);
+  return r;
+}
+
+}  // namespace
+
+TEST(Classifier, SteadyCountWithMatchingOutflowIsDilute) {
+  const auto c = classify(synthetic(2, 3000, 0, 10), ClassifierRule{});
+  EXPECT_EQ(c.state, FlowState::dilute) << c.reason;
+  EXPECT_NEAR(c.outflow.value, 3000, 10);  // evenly spaced events: the block rates are exact
+  EXPECT_NEAR(c.inflow.value, 3000, 1e-6);
+  EXPECT_DOUBLE_EQ(c.window_from_s, 1.0);
+}
+
+TEST(Classifier, FastGrowthIsDense) {
+  const auto c = classify(synthetic(2, 3000, 2500, 10), ClassifierRule{});
+  EXPECT_EQ(c.state, FlowState::dense) << c.reason;
+  EXPECT_NEAR(c.growth.value, 2500, 5 * c.growth.error + 1);
+}
+
+TEST(Classifier, TheMarginalShortRunIsNotCalledDilute) {
+  // Issue 13: a 2 s run growing by ~300 /s with 2600 /s out of 3000. With a quiet count that
+  // is dense; with a count as noisy as a pile's (sd 60 grains) it must not be called dilute.
+  const auto quiet = classify(synthetic(2, 3000, 300, 5), ClassifierRule{});
+  EXPECT_EQ(quiet.state, FlowState::dense) << quiet.reason;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const auto noisy = classify(synthetic(2, 3000, 300, 60, seed), ClassifierRule{});
+    EXPECT_NE(noisy.state, FlowState::dilute) << "seed " << seed << ": " << noisy.reason;
+  }
+}
+
+TEST(Classifier, SlowGrowthInsideTheToleranceIsNotDenseAndNoiseLeavesItUndecided) {
+  // 30 /s is half the tolerance (0.02 x 3000): dilute when measured well, undecided when the
+  // error does not place it inside the tolerance.
+  const auto clean = classify(synthetic(10, 3000, 30, 2), ClassifierRule{});
+  EXPECT_EQ(clean.state, FlowState::dilute) << clean.reason;
+  const auto noisy = classify(synthetic(1, 3000, 30, 80), ClassifierRule{});
+  EXPECT_EQ(noisy.state, FlowState::undecided) << noisy.reason;
+  EXPECT_NE(noisy.reason.find("longer run"), std::string::npos) << noisy.reason;
+}
+
+TEST(Classifier, TheGrowthErrorCoversTheTrueGrowth) {
+  // 400 realisations of a count with independent noise: the true growth lies within 2 standard
+  // errors in about 93% of them for 8 degrees of freedom (Student t, two-sided 2.0: 0.919); the
+  // band 0.86-0.97 fails an error too small or too large by about 25%.
+  const ClassifierRule rule;
+  int inside = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const auto c = classify(synthetic(2, 3000, 200, 40, 100 + k), rule);
+    inside += std::abs(c.growth.value - 200) < 2 * c.growth.error;
+  }
+  const double coverage = static_cast<double>(inside) / n;
+  EXPECT_GT(coverage, 0.86);
+  EXPECT_LT(coverage, 0.97);
+}
+
+TEST(Classifier, FixedNReachedIsDenseOnlyWithATallPile) {
+  RunSeries r = synthetic(2, 3000, 0, 0);
+  r.fixed_n = 500;
+  r.pile_height_m = 0.08;
+  const auto tall = classify(r, ClassifierRule{});
+  EXPECT_EQ(tall.state, FlowState::dense) << tall.reason;
+  ASSERT_TRUE(tall.fixed_n_reached_s.has_value());
+  EXPECT_DOUBLE_EQ(*tall.fixed_n_reached_s, 0.0);
+  r.pile_height_m = 0.01;
+  const auto low = classify(r, ClassifierRule{});
+  EXPECT_EQ(low.state, FlowState::undecided) << low.reason;
+  EXPECT_NE(low.reason.find("fixed N = 500"), std::string::npos) << low.reason;
+}
+
+TEST(Classifier, ABlockedInflowWithLowOutflowIsDense) {
+  // The channel is full: the count stays, 1000 /s leave, the rest of the 3000 /s queue up.
+  RunSeries r = synthetic(2, 3000, 0, 3);
+  r.outflow_time_s.clear();
+  for (double t = 0.0005; t < 2; t += 1e-3) r.outflow_time_s.push_back(t);
+  for (std::size_t i = 0; i < r.queue.size(); ++i) r.queue[i] = 2000 * r.queue_time_s[i];
+  for (std::size_t i = 0; i < r.inserted.size(); ++i) r.inserted[i] = 1000 * r.inserted_time_s[i];
+  const auto c = classify(r, ClassifierRule{});
+  EXPECT_EQ(c.state, FlowState::dense) << c.reason;
+  EXPECT_NE(c.reason.find("cannot place"), std::string::npos) << c.reason;
+}
+
+TEST(Classifier, ASteadyCountWhoseOutflowMissesTheInflowIsUndecided) {
+  // Half the grains leave the channel other than through the exit: the count is steady, but
+  // what comes in does not go out, and the run is not called dilute.
+  RunSeries r = synthetic(2, 3000, 0, 3);
+  r.outflow_time_s.clear();
+  for (double t = 1.0 / 3000; t < 2; t += 1.0 / 1500) r.outflow_time_s.push_back(t);
+  const auto c = classify(r, ClassifierRule{});
+  EXPECT_EQ(c.state, FlowState::undecided) << c.reason;
+  EXPECT_NE(c.reason.find("grains lost"), std::string::npos) << c.reason;
+}
+
+TEST(Classifier, AWindowWithTooFewSamplesIsUndecided) {
+  const auto c = classify(synthetic(0.2, 3000, 2500, 1, 1, 0.02), ClassifierRule{});
+  EXPECT_EQ(c.state, FlowState::undecided) << c.reason;
+  EXPECT_NE(c.reason.find("count_interval_s"), std::string::npos) << c.reason;
+}
+
+TEST(Classifier, BadRulesAreRefusedByName) {
+  ClassifierRule r;
+  r.z = -1;
+  EXPECT_THROW(check_rule(r), std::invalid_argument);
+  r = {};
+  r.window_start_fraction = 1;
+  try {
+    check_rule(r);
+    FAIL() << "window start 1 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("[0, 1)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SweepPlan, RangesIncludeTheirLastValueAndListsKeepTheirOrder) {
+  const auto v = parse_variation("channel.exit_width_m=0.012:0.002:0.026");
+  ASSERT_EQ(v.values.size(), 8u);
+  EXPECT_EQ(v.values.front(), "0.012");
+  EXPECT_EQ(v.values.back(), "0.026");
+  EXPECT_EQ(v.values[3], "0.018");
+  const auto s = parse_variation("inflow.speed_m_s=4,0,2");
+  EXPECT_EQ(s.values, (std::vector<std::string>{"4", "0", "2"}));
+  const auto points = plan_sweep({v, s}, 7, 2);
+  ASSERT_EQ(points.size(), 8u * 3 * 2);
+  EXPECT_EQ(points[0].label(), "exit_width_m-0.012_speed_m_s-4_seed-7");
+  EXPECT_EQ(points[1].seed, 8u);
+  EXPECT_EQ(points[2].varied[1].second, "0");  // the last --vary varies fastest
+  EXPECT_EQ(points[6].varied[0].second, "0.014");
+  EXPECT_EQ(points[0].overrides(), (std::vector<std::string>{"channel.exit_width_m=0.012",
+                                                             "inflow.speed_m_s=4", "run.seed=7"}));
+}
+
+TEST(SweepPlan, BadSpecificationsAreRefused) {
+  for (const char* bad :
+       {"exit=1,2", "channel.exit_width_m", "channel.exit_width_m=", "channel.exit_width_m=1:0:2",
+        "channel.exit_width_m=2:1:1", "channel.exit_width_m=1:2", "channel.exit_width_m=1,,2",
+        "channel.exit_width_m=1,1", "channel.exit_width_m=0:1e-9:1", "channel.exit_width_m=a:1:2"})
+    EXPECT_THROW(parse_variation(bad), SceneError) << bad;
+  const auto v = parse_variation("channel.exit_width_m=1,2");
+  EXPECT_THROW(plan_sweep({v, v}, 1, 1), SceneError);
+  EXPECT_THROW(plan_sweep({parse_variation("run.seed=1,2")}, 1, 1), SceneError);
+  EXPECT_THROW(plan_sweep({v}, 1, 0), SceneError);
+}
+
+TEST(SweepPlan, TheSceneKeyFollowsThePhysicsAndNotTheOutputName) {
+  const Scene a = load_scene("", {"output.file=a.h5"});
+  const Scene b = load_scene("", {"output.file=b.h5"});
+  const Scene c = load_scene("", {"channel.exit_width_m=0.02"});
+  const Scene d = load_scene("", {"run.checkpoint_interval_s=1", "run.progress_interval_s=5"});
+  EXPECT_EQ(scene_key(a), scene_key(b));
+  EXPECT_EQ(scene_key(a), scene_key(d));
+  EXPECT_NE(scene_key(a), scene_key(c));
+  EXPECT_EQ(hex_key(0x1234).size(), 16u);
+  EXPECT_EQ(hex_key(0x1234), "0000000000001234");
+  // FNV-1a of the empty input is its offset basis (Fowler, Noll, Vo; the published constant).
+  Scene empty;
+  EXPECT_EQ(scene_key(empty), 0xcbf29ce484222325ull);
+}
+
+TEST(SweepRecord, ARecordReadsBackExactly) {
+  PointRecord r;
+  r.name = "exit_width_m-0.014_seed-1_0123abcd";
+  r.scene_key = "0123abcd0123abcd";
+  r.varied = {{"channel.exit_width_m", "0.014"}, {"inflow.speed_m_s", "2"}};
+  r.seed = 3;
+  r.state = "dense";
+  r.reason = "the count grows at 412 +- 35 /s, above 60 /s";
+  r.outflow_per_s = 2588.123456789012345;
+  r.growth_stderr_per_s = 1.0 / 3.0;
+  r.pile_height_m = -1;
+  r.steps = 123456789012;
+  r.trajectory = "";
+  const std::string path = granflow::testing::scratch_path("classifier", "a.row");
+  write_record(path, r);
+  const PointRecord b = read_record(path);
+  EXPECT_EQ(b.name, r.name);
+  EXPECT_EQ(b.varied, r.varied);
+  EXPECT_EQ(b.seed, 3u);
+  EXPECT_EQ(b.reason, r.reason);
+  EXPECT_EQ(b.outflow_per_s, r.outflow_per_s);
+  EXPECT_EQ(b.growth_stderr_per_s, r.growth_stderr_per_s);
+  EXPECT_EQ(b.pile_height_m, -1);
+  EXPECT_EQ(b.steps, r.steps);
+  EXPECT_EQ(b.trajectory, "");
+}
+
+namespace {
+
+// A model of the state against the exit: dense below dc, dilute above dc + band, undecided in
+// between (the marginal runs); the bisection is driven as granflow critical drives it.
+Bisection search(double dc, double band, double lo, double hi, double tol) {
+  Bisection b(lo, hi, tol, 1e-5);
+  for (int guard = 0; guard < 100; ++guard) {
+    const auto values = b.wanted();
+    if (values.empty()) break;
+    for (double v : values)
+      b.record(v, v < dc           ? FlowState::dense
+                  : v >= dc + band ? FlowState::dilute
+                                   : FlowState::undecided);
+  }
+  return b;
+}
+
+}  // namespace
+
+TEST(Bisection, ConvergesOnASharpTransitionWithinTheTolerance) {
+  for (double dc : {0.0131, 0.0187, 0.02005, 0.0299}) {
+    const Bisection b = search(dc, 0, 0.012, 0.030, 0.0005);
+    ASSERT_TRUE(b.converged()) << dc;
+    EXPECT_LE(b.dense_value(), dc) << dc;
+    EXPECT_GE(b.dilute_value(), dc) << dc;
+    EXPECT_LE(b.half_width(), 0.00025 + 1e-12) << dc;
+    // Two ends, then ceil(log2(18 mm / 0.5 mm)) = 6 halvings (a grid of 10 um adds at most one).
+    EXPECT_LE(b.runs(), 2 + 7) << dc;
+  }
+}
+
+TEST(Bisection, AnInflowSearchHasItsDenseEndAbove) {
+  // Critical inflow Q_c = 4321 /s: inflows above are dense.
+  Bisection b(8000, 1000, 50, 1);
+  for (int guard = 0; guard < 100; ++guard) {
+    const auto values = b.wanted();
+    if (values.empty()) break;
+    for (double v : values) b.record(v, v > 4321 ? FlowState::dense : FlowState::dilute);
+  }
+  ASSERT_TRUE(b.converged());
+  EXPECT_NEAR(b.estimate(), 4321, 25);
+  EXPECT_EQ(std::fmod(b.dense_value(), 1.0), 0.0);  // on the grid
+}
+
+TEST(Bisection, AnUndecidedMidpointEndsTheSearchWithTheTransitionInItsBracket) {
+  const Bisection b = search(0.019, 0.002, 0.012, 0.030, 0.0005);
+  EXPECT_TRUE(b.ended_undecided());
+  EXPECT_FALSE(b.converged());
+  EXPECT_LE(b.dense_value(), 0.019);
+  EXPECT_GE(b.dilute_value(), 0.021);
+}
+
+TEST(Bisection, EndsThatDoNotComeOutAsExpectedAreReported) {
+  const Bisection low = search(0.011, 0, 0.012, 0.030, 0.0005);  // the "dense" end is dilute
+  EXPECT_TRUE(low.failed());
+  EXPECT_NE(low.failure().find("dense end 0.012 came out dilute"), std::string::npos)
+      << low.failure();
+  EXPECT_EQ(low.runs(), 2);
+  const Bisection high = search(0.031, 0, 0.012, 0.030, 0.0005);
+  EXPECT_TRUE(high.failed());
+  EXPECT_NE(high.failure().find("dilute end"), std::string::npos) << high.failure();
+  EXPECT_THROW(Bisection(0.01, 0.01, 1e-3, 1e-5), std::invalid_argument);
+  EXPECT_THROW(Bisection(0.01, 0.02, 1e-6, 1e-5), std::invalid_argument);  // grid > tolerance
+}

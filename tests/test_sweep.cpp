@@ -1,0 +1,352 @@
+// `granflow sweep` end to end on a short, softened channel: a table with a row per run whose
+// numbers obey the conservation of grains (growth = achieved inflow - outflow), a narrow exit
+// called dense, --keep, and a sweep stopped part-way (SIGTERM, and SIGKILL of the sweep itself)
+// that, started again with the same command, reuses the finished point, continues the stopped
+// one from its checkpoint and ends with the same table as a sweep never stopped.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/shell_command.hpp"
+
+namespace fs = std::filesystem;
+using granflow::testing::shell_command;
+
+namespace {
+
+std::string& reference_dir() {
+  static std::string dir;
+  return dir;
+}
+
+std::string scratch(const std::string& name) {
+  return granflow::testing::scratch_path("sweep", name);
+}
+
+// The paper's channel shortened to 100 mm and softened 100x (physics.md 7; 1000x trips the
+// guard's overlap limit of 5% R), rate-driven
+// (fixed_n = 0) so the count tells the state; 0.6 s runs with the count sampled every 2 ms.
+// D = 40 mm passes the inflow; D = 4 mm (2 grain diameters) clogs or nearly: dense at any speed.
+// The wide exit runs first (1-2 s of wall time), so the narrow one (about 8 s) is the one a stop
+// catches.
+std::string sweep_args(const std::string& dir, const std::string& extra = "") {
+  return std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
+         "/data/scenes/huang2006.ini --vary channel.exit_width_m=0.04,0.004"
+         " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
+         " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.6"
+         " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
+         " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
+         " --jobs 1 -o " +
+         dir + " " + extra;
+}
+
+struct Table {
+  std::vector<std::string> header;
+  std::vector<std::map<std::string, std::string>> rows;
+};
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> f;
+  std::string cur;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        cur += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        cur += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      f.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  f.push_back(cur);
+  return f;
+}
+
+Table read_table(const std::string& path) {
+  Table t;
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return t;
+  t.header = split_csv_line(line);
+  while (std::getline(in, line)) {
+    const auto f = split_csv_line(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < f.size() && i < t.header.size(); ++i) row[t.header[i]] = f[i];
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
+double num(const std::map<std::string, std::string>& row, const std::string& key) {
+  return std::stod(row.at(key));
+}
+
+bool wait_for(const std::function<bool()>& ready, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (ready()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+std::size_t files_ending(const std::string& dir, const std::string& suffix) {
+  std::size_t n = 0;
+  if (!fs::exists(dir)) return 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string s = e.path().string();
+    n += s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  }
+  return n;
+}
+
+// Runs whose log ends with the run's own "status: interrupted" line (they stopped cleanly).
+std::size_t interrupted_runs(const std::string& dir) {
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".log") continue;
+    std::ifstream in(e.path());
+    std::stringstream b;
+    b << in.rdbuf();
+    n += b.str().find("status: interrupted") != std::string::npos;
+  }
+  return n;
+}
+
+// Every column but the wall time, which differs between any two runs.
+void expect_same_rows(const Table& a, const Table& b, const std::string& also_skip = "") {
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  for (std::size_t i = 0; i < a.rows.size(); ++i)
+    for (const auto& [k, v] : a.rows[i]) {
+      if (k == "wall_time_s" || k == also_skip) continue;
+      EXPECT_EQ(v, b.rows[i].at(k)) << "row " << i << ", " << k;
+    }
+}
+
+// The uninterrupted sweep (--keep all), made once for all the tests that compare with it: ctest
+// runs each test in a process of its own, so it is kept on disk under a name of this binary's
+// (its size and time) and made under a lock by whichever test asks first.
+const Table& reference() {
+  static const Table t = [] {
+    struct stat b {};
+    stat(GRANFLOW_BINARY, &b);
+    const std::string dir =
+        (fs::temp_directory_path() /
+         ("granflow_sweep_reference_" + std::to_string(b.st_size) + "_" +
+          std::to_string(b.st_mtim.tv_sec) + "_" + std::to_string(b.st_mtim.tv_nsec)))
+            .string();
+    const int lock = open((dir + ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+    flock(lock, LOCK_EX);
+    if (!fs::exists(dir + "/done")) {
+      fs::remove_all(dir);
+      const auto r = shell_command(sweep_args(dir, "--keep all -q"));
+      EXPECT_EQ(r.code, 0) << r.output;
+      if (r.code == 0) std::ofstream(dir + "/done") << "made\n";
+    }
+    flock(lock, LOCK_UN);
+    close(lock);
+    reference_dir() = dir;
+    return read_table(dir + "/sweep.csv");
+  }();
+  return t;
+}
+
+// Stops a sweep with `signal` once its first point is finished and its second is running (and
+// past its first checkpoint: run.checkpoint_interval_s is 0.2 s of wall time), then starts it
+// again.
+void stop_and_continue(int signal) {
+  const std::string dir = scratch("stopped" + std::to_string(signal));
+  fs::remove_all(dir);
+  const std::string extra = "--keep all --set run.checkpoint_interval_s=0.2";
+  const pid_t pid = granflow::testing::spawn_command(sweep_args(dir, extra), dir + ".log");
+  ASSERT_TRUE(wait_for(
+      [&] {
+        return files_ending(dir + "/runs", ".row") == 1 &&
+               files_ending(dir + "/runs", ".checkpoint") == 1;
+      },
+      300));
+  kill(pid, signal);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  std::ifstream log(dir + ".log");
+  std::stringstream text;
+  text << log.rdbuf();
+  if (signal == SIGTERM) {
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 128 + SIGTERM) << text.str();
+    EXPECT_NE(text.str().find("the same command continues"), std::string::npos) << text.str();
+  }
+  // The stopped point has written its checkpoint (SIGKILL: the run gets SIGTERM when its parent
+  // dies) and no final trajectory; the table holds the finished point.
+  ASSERT_TRUE(wait_for([&] { return interrupted_runs(dir + "/runs") == 1; }, 60))
+      << "the stopped run did not write its checkpoint and stop";
+  EXPECT_EQ(files_ending(dir + "/runs", ".h5.partial"), 1u);
+  EXPECT_EQ(read_table(dir + "/sweep.csv").rows.size(), 1u);
+  const auto again = shell_command(sweep_args(dir, extra));
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(
+      again.output.find("1 finished before (reused), 1 to run (1 continue from their checkpoints)"),
+      std::string::npos)
+      << again.output;
+  expect_same_rows(reference(), read_table(dir + "/sweep.csv"));
+}
+
+}  // namespace
+
+TEST(Sweep, TheTableHasARowPerRunThatConservesGrains) {
+  const Table& t = reference();
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.header.front(), "channel.exit_width_m");
+  for (const auto& row : t.rows) {
+    // Grains are conserved: what stays is what came in minus what left, within the errors
+    // (4 combined standard errors; the count's errors and the block rates' are independent
+    // estimates of the same balance).
+    const double balance = num(row, "inflow_achieved_per_s") - num(row, "outflow_per_s");
+    const double error =
+        std::hypot(num(row, "growth_stderr_per_s"),
+                   std::hypot(num(row, "inflow_stderr_per_s"), num(row, "outflow_stderr_per_s")));
+    EXPECT_NEAR(num(row, "growth_per_s"), balance, 4 * error + 1) << row.at("reason");
+    EXPECT_EQ(num(row, "window_from_s"), 0.3);
+    EXPECT_EQ(num(row, "window_to_s"), 0.6);
+    EXPECT_GT(num(row, "steps"), 0);
+    EXPECT_EQ(row.at("run_status"), "complete");
+    EXPECT_TRUE(fs::exists(reference_dir() + "/runs/" + row.at("trajectory")));
+  }
+  const auto& narrow = t.rows[1];
+  EXPECT_EQ(narrow.at("channel.exit_width_m"), "0.004");
+  EXPECT_EQ(narrow.at("state"), "dense") << narrow.at("reason");
+  EXPECT_GT(num(narrow, "growth_per_s"), 2000);  // most of the 3000 /s stays
+  // The wide exit passes the inflow: dilute (the count steady within 60 /s by 3 errors).
+  EXPECT_EQ(t.rows[0].at("state"), "dilute") << t.rows[0].at("reason");
+  EXPECT_GT(num(t.rows[0], "outflow_per_s"), 2000) << t.rows[0].at("reason");
+  // h5py reads the same table, with units and the rule.
+  const auto py = shell_command(
+      "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + reference_dir() +
+      "/sweep.h5'); g = f['sweep']; print(g['state'].asstr()[1], g['outflow_per_s'].attrs['unit'], "
+      "len(g['seed']), 'dense:' in g.attrs['classifier_rule'])\"");
+  ASSERT_EQ(py.code, 0) << py.output;
+  EXPECT_EQ(py.output, "dense 1/s 2 True\n");
+}
+
+TEST(Sweep, KeepChoosesWhatEachRunLeaves) {
+  const std::string dir = scratch("keep");
+  const auto none = shell_command(sweep_args(dir + "_none", "--keep none -q"));
+  ASSERT_EQ(none.code, 0) << none.output;
+  EXPECT_EQ(files_ending(dir + "_none/runs", ".h5"), 0u);
+  const Table t = read_table(dir + "_none/sweep.csv");
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[0].at("trajectory"), "");
+  expect_same_rows(reference(), t, "trajectory");  // the table does not depend on what is kept
+  const auto obs = shell_command(sweep_args(dir + "_obs", "--keep observables -q"));
+  ASSERT_EQ(obs.code, 0) << obs.output;
+  const Table o = read_table(dir + "_obs/sweep.csv");
+  ASSERT_EQ(o.rows.size(), 2u);
+  const std::string file = dir + "_obs/runs/" + o.rows[0].at("trajectory");
+  const auto ls = shell_command("h5ls " + file);
+  EXPECT_EQ(ls.output.find("particles"), std::string::npos) << ls.output;
+  EXPECT_NE(ls.output.find("observables"), std::string::npos) << ls.output;
+  // The observables left are those of the full file.
+  const std::string full = reference_dir() + "/runs/" + reference().rows[0].at("trajectory");
+  const auto diff = shell_command("h5diff " + file + " " + full + " /observables");
+  EXPECT_EQ(diff.code, 0) << diff.output.substr(0, 1000);
+}
+
+TEST(Sweep, AStoppedSweepContinuesWhereItStopped) {
+  stop_and_continue(SIGTERM);
+}
+
+TEST(Sweep, AKilledSweepContinuesFromItsRunsCheckpoints) {
+  stop_and_continue(SIGKILL);
+}
+
+TEST(Sweep, BadInputIsRefusedBeforeAnythingRuns) {
+  const std::string dir = scratch("bad");
+  for (const std::string extra :
+       {"--vary channel.exit_width_m=0.01 --set channel.exit_width_m=0.02",  // varied and set
+        "--vary channel.exit_width_m=-1,0.01",  // a value out of the key's range
+        "--vary nosuch.key=1,2", "--keep some", "--jobs -1", "--set output.file=x.h5"}) {
+    const auto r = shell_command(std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
+                                 "/data/scenes/huang2006.ini --vary inflow.speed_m_s=0,2 -o " +
+                                 dir + " " + extra);
+    EXPECT_EQ(r.code, 2) << extra << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(dir + "/runs")) << extra;
+  }
+  const auto v =
+      shell_command(std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
+                    "/data/scenes/huang2006.ini --vary channel.exit_width_m=-1,0.01 -o " + dir);
+  EXPECT_NE(v.output.find("channel.exit_width_m"), std::string::npos) << v.output;
+}
+
+TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
+  const std::string dir = scratch("critical");
+  const std::string cmd =
+      std::string(GRANFLOW_BINARY) + " critical " + GRANFLOW_SOURCE_DIR +
+      "/data/scenes/huang2006.ini --bracket 0.004,0.04 --tolerance 0.01"
+      " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
+      " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.6"
+      " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
+      " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
+      " --jobs 1 -q --json -o " +
+      dir;
+  const auto first = shell_command(cmd);
+  ASSERT_EQ(first.code, 0) << first.output;
+  const Table runs = read_table(dir + "/sweep.csv");
+  // The two ends and up to two halvings (36 mm -> 18 -> 9 mm, within the 10 mm tolerance); an
+  // undecided midpoint ends the search sooner.
+  ASSERT_GE(runs.rows.size(), 3u) << first.output;
+  ASSERT_LE(runs.rows.size(), 4u) << first.output;
+  EXPECT_EQ(runs.rows[0].at("channel.exit_width_m"), "0.004");
+  EXPECT_EQ(runs.rows[0].at("state"), "dense");
+  EXPECT_EQ(runs.rows[1].at("channel.exit_width_m"), "0.04");
+  EXPECT_EQ(runs.rows[2].at("channel.exit_width_m"), "0.022");  // the first midpoint
+  // The bracket kept is a dense run below a dilute one, and the answer lies inside it.
+  double dense_max = 0, dilute_min = 1;
+  for (const auto& r : runs.rows) {
+    const double d = num(r, "channel.exit_width_m");
+    if (r.at("state") == "dense") dense_max = std::max(dense_max, d);
+    if (r.at("state") == "dilute") dilute_min = std::min(dilute_min, d);
+  }
+  const Table result = read_table(dir + "/critical.csv");
+  ASSERT_EQ(result.rows.size(), 1u);
+  const double dc = num(result.rows[0], "critical_exit_width_m");
+  EXPECT_GE(dc, dense_max);
+  EXPECT_LE(dc, dilute_min);
+  if (runs.rows.size() == 4 && runs.rows[3].at("state") != "undecided") {
+    EXPECT_LE(dilute_min - dense_max, 0.01);
+  }
+  // One seed: the error is the bracket's, half-width / sqrt(3).
+  EXPECT_NEAR(num(result.rows[0], "error"), 0.5 * (dilute_min - dense_max) / std::sqrt(3.0), 1e-9);
+  EXPECT_NE(first.output.find("\"critical\": "), std::string::npos) << first.output;
+  // The same command again runs nothing and gives the same answer.
+  const auto again = shell_command(cmd);
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("2 finished before (reused), 0 to run"), std::string::npos)
+      << again.output;
+  EXPECT_EQ(read_table(dir + "/critical.csv").rows[0].at("critical_exit_width_m"),
+            result.rows[0].at("critical_exit_width_m"));
+}
