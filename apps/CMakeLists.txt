@@ -14,6 +14,7 @@ add_executable(granflow
   cmd_check_stability.cpp
   cmd_sweep.cpp
   cmd_critical.cpp
+  cmd_study.cpp
   sweep_runner.cpp
   child_process.cpp
   sweep_options.cpp
@@ -24,6 +25,7 @@ target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY_DIR}/plot_maps.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_fit.py ${CMAKE_CURRENT_BINARY_DIR}/plot_fit.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_pile.py ${CMAKE_CURRENT_BINARY_DIR}/plot_pile.py COPYONLY)
+configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_study.py ${CMAKE_CURRENT_BINARY_DIR}/plot_study.py COPYONLY)
 # `granflow bench`'s default dense case is the poured pile, found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/data/bench/dense_poured_3000.csv
                ${CMAKE_CURRENT_BINARY_DIR}/dense_poured_3000.csv COPYONLY)

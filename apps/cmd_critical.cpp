@@ -255,7 +255,8 @@ int cmd_critical(int argc, char** argv) {
   std::ostringstream csv, json;
   std::vector<std::string> outer(s.table.varied_keys.begin(), s.table.varied_keys.end() - 1);
   for (const auto& k : outer) csv << k << ",";
-  csv << "critical_" << search_key.substr(search_key.find('.') + 1) << ",error,seeds_used,"
+  csv << "arrival_m_s,critical_" << search_key.substr(search_key.find('.') + 1)
+      << ",error,seeds_used,"
       << "per_seed,runs,predicted,predicted_error,calibrated_at,model_q_max_per_s,"
       << "measured_q_max_per_s,measured_q_max_error_per_s,note\n";
   json << "{\n  \"search\": \"" << search_key << "\",\n  \"groups\": [";
@@ -297,6 +298,10 @@ int cmd_critical(int argc, char** argv) {
       for (const auto& [k, v] : groups[g].varied) o.push_back(k + "=" + v);
       return o;
     }());
+    // The speed at the exit of a grain inserted at v0 that falls the channel's height, as
+    // data/results/pile_calibration (the paper's sqrt(v0^2 + 2 g L)).
+    const double arrival =
+        std::sqrt(gs.inflow_speed_m_s * gs.inflow_speed_m_s + 2 * gs.g_m_s2 * gs.height_m);
     if (!by_exit) {
       pred.note = "no model prediction for the inflow search";
     } else if (est.empty()) {
@@ -329,9 +334,6 @@ int cmd_critical(int argc, char** argv) {
         ++pred.runs;
       }
       pred.frames = set.samples.size();
-      // As data/results/pile_calibration: the grains fall from the channel's top.
-      const double arrival =
-          std::sqrt(gs.inflow_speed_m_s * gs.inflow_speed_m_s + 2 * gs.g_m_s2 * gs.height_m);
       try {
         const theory::PileCalibration cal =
             theory::calibrate_pile(set.samples, common_dense, arrival);
@@ -386,9 +388,10 @@ int cmd_critical(int argc, char** argv) {
       if (!pred.note.empty()) std::printf("  model: %s\n", pred.note.c_str());
     }
     for (const auto& [k, v] : groups[g].varied) csv << v << ",";
-    csv << (est.empty() ? "" : shown(mean)) << "," << (est.empty() ? "" : shown(error)) << ","
-        << est.size() << "," << per_seed << "," << runs << "," << (pred.made ? shown(pred.d_c) : "")
-        << "," << (pred.made ? shown(pred.d_c_error) : "") << ","
+    csv << shown(arrival) << "," << (est.empty() ? "" : shown(mean)) << ","
+        << (est.empty() ? "" : shown(error)) << "," << est.size() << "," << per_seed << "," << runs
+        << "," << (pred.made ? shown(pred.d_c) : "") << ","
+        << (pred.made ? shown(pred.d_c_error) : "") << ","
         << (pred.made ? shown(pred.calibrated_at) : "") << ","
         << (pred.made ? shown(pred.q_max_model) : "") << ","
         << (pred.made ? shown(pred.q_max_measured) : "") << ","
@@ -396,7 +399,8 @@ int cmd_critical(int argc, char** argv) {
         << "\"\n";
     json << (g ? "," : "") << "\n    {";
     for (const auto& [k, v] : groups[g].varied) json << "\"" << k << "\": \"" << v << "\", ";
-    json << "\"critical\": " << (est.empty() ? "null" : shown(mean, "%.17g"))
+    json << "\"arrival_m_s\": " << shown(arrival, "%.17g")
+         << ", \"critical\": " << (est.empty() ? "null" : shown(mean, "%.17g"))
          << ", \"error\": " << (est.empty() ? "null" : shown(error, "%.17g"))
          << ", \"seeds_used\": " << est.size() << ", \"runs\": " << runs
          << ", \"predicted\": " << (pred.made ? shown(pred.d_c, "%.17g") : "null")

@@ -20,6 +20,7 @@ void usage(std::FILE* out) {
                "  predict critical exit size from the pile-height flux model\n"
                "  sweep   run a scene over a grid of keys and seeds, side by side; dilute or dense\n"
                "  critical  the critical exit size (or inflow) by bisection, beside the model's\n"
+               "  study   the paper's study from a study file: sweep, d_c, figures, summary\n"
                "\n'granflow <command> --help' describes each command.\n");
 }
 }  // namespace
@@ -47,6 +48,7 @@ int main(int argc, char** argv) {
   if (cmd == "convergence") return granflow::app::cmd_convergence(argc - 1, argv + 1);
   if (cmd == "cg") return granflow::app::cmd_cg(argc - 1, argv + 1);
   if (cmd == "fit") return granflow::app::cmd_fit(argc - 1, argv + 1);
+  if (cmd == "study") return granflow::app::cmd_study(argc - 1, argv + 1);
   if (cmd == "critical") return granflow::app::cmd_critical(argc - 1, argv + 1);
   if (cmd == "sweep") return granflow::app::cmd_sweep(argc - 1, argv + 1);
   if (cmd == "predict") return granflow::app::cmd_predict(argc - 1, argv + 1);

@@ -12,4 +12,5 @@ int cmd_check_stability(int argc, char** argv);
 int cmd_predict(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
 int cmd_critical(int argc, char** argv);
+int cmd_study(int argc, char** argv);
 }  // namespace granflow::app

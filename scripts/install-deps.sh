@@ -8,13 +8,13 @@ packages=(
   libeigen3-dev libfftw3-dev libgsl-dev libhdf5-dev hdf5-tools zlib1g-dev
   libboost-program-options-dev libgtest-dev libbenchmark-dev
   python3 python3-h5py python3-numpy
+  # the figures of `granflow study`, `cg --maps` and `fit --plot` (tested in the suite)
+  python3-matplotlib
   # clang's libFuzzer and OpenMP runtime, for the fuzz targets (scripts/fuzz.sh)
   clang libclang-rt-14-dev libomp-dev
 )
 # LAMMPS is only needed for the side-by-side benchmark (scripts/bench_lammps.sh).
 if [[ "${GRANFLOW_WITH_LAMMPS:-0}" == "1" ]]; then packages+=(lammps); fi
-# matplotlib only for scripts/plot_maps.py.
-if [[ "${GRANFLOW_WITH_PLOTS:-0}" == "1" ]]; then packages+=(python3-matplotlib); fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -10,7 +10,7 @@ import sys
 try:
     import matplotlib
 except ImportError:
-    sys.exit("plot_fit.py needs matplotlib: GRANFLOW_WITH_PLOTS=1 bash scripts/install-deps.sh")
+    sys.exit("plot_fit.py needs matplotlib: bash scripts/install-deps.sh")
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 

@@ -15,7 +15,7 @@ import numpy as np
 try:
     import matplotlib
 except ImportError:
-    sys.exit("plot_maps.py needs matplotlib: GRANFLOW_WITH_PLOTS=1 bash scripts/install-deps.sh")
+    sys.exit("plot_maps.py needs matplotlib: bash scripts/install-deps.sh")
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -350,3 +350,43 @@ TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
   EXPECT_EQ(read_table(dir + "/critical.csv").rows[0].at("critical_exit_width_m"),
             result.rows[0].at("critical_exit_width_m"));
 }
+
+TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
+  const std::string dir = scratch("study");
+  const auto r = shell_command(std::string(GRANFLOW_BINARY) + " study " + GRANFLOW_SOURCE_DIR +
+                               "/tests/data/study_small.ini --jobs 1 -o " + dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(read_table(dir + "/discharge/sweep.csv").rows.size(), 2u);
+  const Table crit = read_table(dir + "/critical/critical.csv");
+  ASSERT_EQ(crit.rows.size(), 1u);
+  // sqrt(v0^2 + 2 g L) with v0 = 2 m/s, g = 9.8 m/s^2, L = 0.1 m.
+  EXPECT_NEAR(num(crit.rows[0], "arrival_m_s"), std::sqrt(4 + 2 * 9.8 * 0.1), 1e-9);
+  for (const char* png : {"/fig4_outflow_against_exit.png", "/fig3_dc_against_arrival.png"}) {
+    std::ifstream in(dir + png, std::ios::binary);
+    char magic[8] = {};
+    in.read(magic, 8);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG") << png;
+  }
+  std::ifstream in(dir + "/summary.md");
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_NE(text.str().find("## Critical exit width"), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("| 2 | 2.44 |"), std::string::npos) << text.str();
+  // Each step printed the command it ran.
+  EXPECT_NE(r.output.find("granflow study: granflow sweep"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("granflow study: granflow critical"), std::string::npos) << r.output;
+}
+
+TEST(Study, AStudyFileWithAnUnknownOrMissingKeyIsRefused) {
+  const std::string bad = scratch("bad_study.ini");
+  std::ofstream(bad) << "[study]\nscene = x.ini\nspeeds = 0\nwrong = 1\n";
+  const auto r =
+      shell_command(std::string(GRANFLOW_BINARY) + " study " + bad + " -o " + scratch("bad_study"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("study.wrong"), std::string::npos) << r.output;
+  std::ofstream(bad) << "[study]\nscene = x.ini\nspeeds = 0\n";
+  const auto m =
+      shell_command(std::string(GRANFLOW_BINARY) + " study " + bad + " -o " + scratch("bad_study"));
+  EXPECT_EQ(m.code, 2) << m.output;
+  EXPECT_NE(m.output.find("is required but missing"), std::string::npos) << m.output;
+}

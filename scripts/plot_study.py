@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""Figures and summary of a `granflow study` directory (apps/cmd_study.cpp runs this).
+
+usage: plot_study.py DIR [--wall-s S] [--command TEXT] [--study FILE]
+
+Reads DIR/discharge/sweep.csv (granflow sweep) and DIR/critical/critical.csv (granflow critical)
+and writes, in DIR:
+  fig4_outflow_against_exit.png  steady outflow against exit width for each insertion speed,
+                                 dilute filled, dense open, undecided as x, error bars one
+                                 standard error, d_c of each speed as a dashed line (the paper's
+                                 Fig. 4)
+  fig3_dc_against_arrival.png    d_c against the arrival speed sqrt(v0^2 + 2 g L), simulated
+                                 with its error and the calibrated pile-height model's (Fig. 3)
+  summary.md                     the d_c table, the dense outflow at each exit against speed,
+                                 the wall time and the command
+The numbers behind the figures are the two CSV files themselves.
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def number(text):
+    return float(text) if text not in ("", None) else math.nan
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("dir")
+    ap.add_argument("--wall-s", type=float, default=math.nan)
+    ap.add_argument("--command", default="")
+    ap.add_argument("--study", default="")
+    a = ap.parse_args()
+    runs = read(os.path.join(a.dir, "discharge", "sweep.csv"))
+    crit = read(os.path.join(a.dir, "critical", "critical.csv"))
+    speeds = sorted({r["inflow.speed_m_s"] for r in runs}, key=float)
+    colours = dict(zip(speeds, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    dc = {r["inflow.speed_m_s"]: r for r in crit}
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    inflow = None
+    for v in speeds:
+        rows = sorted((r for r in runs if r["inflow.speed_m_s"] == v),
+                      key=lambda r: float(r["channel.exit_width_m"]))
+        for state, face, marker in (("dilute", colours[v], "o"), ("dense", "none", "o"),
+                                    ("undecided", colours[v], "x")):
+            sel = [r for r in rows if r["state"] == state]
+            if not sel:
+                continue
+            ax.errorbar([1e3 * float(r["channel.exit_width_m"]) for r in sel],
+                        [float(r["outflow_per_s"]) for r in sel],
+                        yerr=[float(r["outflow_stderr_per_s"]) for r in sel], fmt=marker,
+                        mfc=face, mec=colours[v], ecolor=colours[v], ms=6, capsize=2,
+                        label=f"v0 = {v} m/s, {state}")
+        ax.plot([1e3 * float(r["channel.exit_width_m"]) for r in rows],
+                [float(r["outflow_per_s"]) for r in rows], "-", color=colours[v], lw=0.6)
+        if v in dc and dc[v]["critical_exit_width_m"]:
+            ax.axvline(1e3 * float(dc[v]["critical_exit_width_m"]), ls="--", color=colours[v],
+                       lw=1)
+        inflow = max(float(r["inflow_achieved_per_s"]) for r in rows)
+    if inflow:
+        ax.axhline(inflow, color="grey", lw=0.8, ls=":", label=f"inflow {inflow:.0f} /s")
+    ax.set_xlabel("exit width D (mm)")
+    ax.set_ylabel("steady outflow Q (grains/s)")
+    ax.set_title("Outflow against exit width (dashed: d_c of each speed)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(os.path.join(a.dir, "fig4_outflow_against_exit.png"), dpi=150)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(5.4, 4.2))
+    sim = [r for r in crit if r["critical_exit_width_m"]]
+    ax.errorbar([float(r["arrival_m_s"]) for r in sim],
+                [1e3 * float(r["critical_exit_width_m"]) for r in sim],
+                yerr=[1e3 * float(r["error"]) for r in sim], fmt="o", capsize=3,
+                label="simulated (bisection)")
+    pred = [r for r in crit if r["predicted"]]
+    if pred:
+        ax.errorbar([float(r["arrival_m_s"]) for r in pred],
+                    [1e3 * float(r["predicted"]) for r in pred],
+                    yerr=[1e3 * float(r["predicted_error"]) for r in pred], fmt="s", mfc="none",
+                    capsize=3, label="pile-height model, calibrated at the dense end")
+    ax.set_xlabel("arrival speed sqrt(v0^2 + 2 g L) (m/s)")
+    ax.set_ylabel("critical exit width d_c (mm)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(a.dir, "fig3_dc_against_arrival.png"), dpi=150)
+    plt.close(fig)
+
+    out = ["# granflow study summary", ""]
+    if a.command:
+        out += ["Made by:", "", "```sh", a.command, "```", ""]
+    if a.study:
+        out += [f"Study file: `{a.study}`.", ""]
+    if not math.isnan(a.wall_s):
+        out += [f"Wall time of the runs: {a.wall_s:.0f} s ({a.wall_s / 60:.1f} min).", ""]
+    out += ["## Critical exit width", "",
+            "| v0 (m/s) | arrival (m/s) | simulated d_c (mm) | predicted d_c (mm) | model Q_max at "
+            "the dense end (1/s) | runs | note |", "|---|---|---|---|---|---|---|"]
+    for r in crit:
+        def mm(x, e):
+            return f"{1e3 * number(x):.2f} ± {1e3 * number(e):.2f}" if x else "-"
+        out.append(f"| {r['inflow.speed_m_s']} | {number(r['arrival_m_s']):.2f} | "
+                   f"{mm(r['critical_exit_width_m'], r['error'])} | "
+                   f"{mm(r['predicted'], r['predicted_error'])} | "
+                   f"{number(r['model_q_max_per_s']):.0f} | {r['runs']} | {r['note']} |")
+    out += ["", "## Outflow at each exit (1/s; state)", "",
+            "| D (mm) | " + " | ".join(f"v0 = {v} m/s" for v in speeds) + " |",
+            "|---" * (len(speeds) + 1) + "|"]
+    exits = sorted({r["channel.exit_width_m"] for r in runs}, key=float)
+    for d in exits:
+        cells = []
+        for v in speeds:
+            sel = [r for r in runs if r["channel.exit_width_m"] == d and r["inflow.speed_m_s"] == v]
+            cells.append("; ".join(f"{float(r['outflow_per_s']):.0f} ± "
+                                   f"{float(r['outflow_stderr_per_s']):.0f} {r['state']}"
+                                   for r in sel) or "-")
+        out.append(f"| {1e3 * float(d):.1f} | " + " | ".join(cells) + " |")
+    out += ["", "Figures: `fig4_outflow_against_exit.png`, `fig3_dc_against_arrival.png`. Every "
+            "run: `discharge/sweep.csv`, `critical/sweep.csv`.", ""]
+    with open(os.path.join(a.dir, "summary.md"), "w") as f:
+        f.write("\n".join(out))
+    print(f"plot_study: wrote the figures and summary.md in {a.dir}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
