@@ -257,7 +257,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
     if (it == running.end()) continue;
     const Running r = it->second;
     running.erase(it);
-    const Prepared& p = prepared[r.index];
+    const Prepared p = prepared[r.index];  // a copy: an extended point grows `prepared`
     const double wall = seconds_since(r.started);
     const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     clear_progress();

@@ -168,8 +168,8 @@ void H5mdReader::read_layout() {
             std::pair{"mass", std::size_t{1}}})
         (void)read_row(element, last, per_slot);
     } catch (const TrajectoryError& e) {
-      warning_ = "the last frame (" + std::to_string(last) + ", t = " +
-                 std::to_string(times_[last]) +
+      warning_ = "the last frame (" + std::to_string(last) +
+                 ", t = " + std::to_string(times_[last]) +
                  " s) is damaged, as a writer killed while writing it leaves it, and is left "
                  "out; the " +
                  std::to_string(last) + " frames before it are read (" + e.what() + ")";
@@ -213,7 +213,25 @@ void H5mdReader::read_layout() {
   }
 }
 
-TimeSeries H5mdReader::observable(const std::string& name) const {
+ObservablesReader::ObservablesReader(const std::string& path) : path_(path) {
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+  file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl);
+  H5Pclose(fapl);
+  if (file_ < 0) Checked(path).fail("cannot open as HDF5");
+}
+
+ObservablesReader::~ObservablesReader() {
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+bool ObservablesReader::has_frames() const {
+  return H5Lexists(file_, "particles", H5P_DEFAULT) > 0 &&
+         H5Lexists(file_, "particles/all", H5P_DEFAULT) > 0 &&
+         H5Lexists(file_, "particles/all/position", H5P_DEFAULT) > 0;
+}
+
+TimeSeries ObservablesReader::observable(const std::string& name) const {
   const Checked ok(path_);
   const std::string base = "observables/" + name;
   if (H5Lexists(file_, "observables", H5P_DEFAULT) <= 0 ||
@@ -221,19 +239,19 @@ TimeSeries H5mdReader::observable(const std::string& name) const {
     throw TrajectoryError(path_ + ": has no observable '" + base + "'");
   TimeSeries s;
   s.time_s = read_all<double>(file_, (base + "/time").c_str(), H5T_NATIVE_DOUBLE, ok);
-  s.step = read_all<long long>(file_, (base + "/step").c_str(), H5T_NATIVE_LLONG, ok,
-                               s.time_s.size());
+  s.step =
+      read_all<long long>(file_, (base + "/step").c_str(), H5T_NATIVE_LLONG, ok, s.time_s.size());
   s.value =
       read_all<double>(file_, (base + "/value").c_str(), H5T_NATIVE_DOUBLE, ok, s.time_s.size());
   for (std::size_t k = 0; k < s.time_s.size(); ++k)
     if (!std::isfinite(s.time_s[k]) || (k > 0 && !(s.time_s[k] >= s.time_s[k - 1])))
-      throw TrajectoryError(path_ + ": " + base + " sample " + std::to_string(k) +
-                            " has time " + std::to_string(s.time_s[k]) +
+      throw TrajectoryError(path_ + ": " + base + " sample " + std::to_string(k) + " has time " +
+                            std::to_string(s.time_s[k]) +
                             " s (times must be finite and never decrease)");
   return s;
 }
 
-std::vector<double> H5mdReader::outflow_times() const {
+std::vector<double> ObservablesReader::outflow_times() const {
   const Checked ok(path_);
   const char* name = "observables/outflow_events/time";
   if (H5Lexists(file_, "observables", H5P_DEFAULT) <= 0 ||
@@ -257,8 +275,7 @@ std::vector<double> H5mdReader::read_row(const char* element, std::size_t frame,
   const auto& dims = d.dims();
   std::size_t slot_values = 1;
   for (std::size_t a = 2; a < dims.size(); ++a) slot_values *= dims[a];
-  if (dims.size() < 2 || dims[0] < times_.size() || dims[1] != capacity_ ||
-      slot_values != per_slot)
+  if (dims.size() < 2 || dims[0] < times_.size() || dims[1] != capacity_ || slot_values != per_slot)
     d.bad_shape("has a shape that does not match position's");
   std::vector<double> out(capacity_ * per_slot);
   d.read_rows(frame, 1, H5T_NATIVE_DOUBLE, out.data());

@@ -14,6 +14,26 @@ struct TimeSeries {
   std::vector<double> time_s, value;
 };
 
+// The observables of a granflow run file (a whole trajectory, or one `sweep --keep observables`
+// left without its frames), read without the frames.
+class ObservablesReader {
+ public:
+  explicit ObservablesReader(const std::string& path);
+  ~ObservablesReader();
+  ObservablesReader(const ObservablesReader&) = delete;
+  ObservablesReader& operator=(const ObservablesReader&) = delete;
+  // /observables/NAME; a missing observable, unequal lengths or a time that is not finite or
+  // goes backwards is a TrajectoryError naming it.
+  TimeSeries observable(const std::string& name) const;
+  // The times grains left through the exit (/observables/outflow_events/time).
+  std::vector<double> outflow_times() const;
+  bool has_frames() const;  // particles/all/position is there
+
+ private:
+  std::string path_;
+  hid_t file_ = -1;
+};
+
 class H5mdReader : public TrajectoryReader {
  public:
   explicit H5mdReader(const std::string& path);
@@ -22,11 +42,6 @@ class H5mdReader : public TrajectoryReader {
   std::vector<double> frame_times() override { return times_; }
   void rewind() override { frame_ = 0; }
   std::string warning() const override { return warning_; }
-  // /observables/NAME; a missing observable, unequal lengths or a time that is not finite or
-  // goes backwards is a TrajectoryError naming it.
-  TimeSeries observable(const std::string& name) const;
-  // The times grains left through the exit (/observables/outflow_events/time).
-  std::vector<double> outflow_times() const;
 
  private:
   void read_layout();  // the frames' times, steps, shape, box and contact index

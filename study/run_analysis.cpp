@@ -7,28 +7,30 @@ namespace granflow::study {
 
 RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
                         const ClassifierRule& rule) {
-  cg::H5mdReader reader(trajectory);
+  const cg::ObservablesReader observables(trajectory);
   RunSeries run;
   run.duration_s = scene.duration_s;
   run.target_inflow_per_s = scene.inflow_rate_per_s;
   run.fixed_n = scene.fixed_n;
-  const cg::TimeSeries count = reader.observable("particle_count");
-  const cg::TimeSeries inserted = reader.observable("inserted_count");
-  const cg::TimeSeries queue = reader.observable("inflow_queue");
+  const cg::TimeSeries count = observables.observable("particle_count");
+  const cg::TimeSeries inserted = observables.observable("inserted_count");
+  const cg::TimeSeries queue = observables.observable("inflow_queue");
   run.count_time_s = count.time_s;
   run.count = count.value;
   run.inserted_time_s = inserted.time_s;
   run.inserted = inserted.value;
   run.queue_time_s = queue.time_s;
   run.queue = queue.value;
-  run.outflow_time_s = reader.outflow_times();
+  run.outflow_time_s = observables.outflow_times();
 
   RunAnalysis a;
   a.steps = count.step.empty() ? 0 : count.step.back();
   // The pile is measured where the state is: on the frames of the classifier's window, 2D only
   // (the exit sampler's regions are strips of the plane). Bins of 4 mm, two grain diameters of
   // the paper (ExitRegion's band).
-  if (scene.dimension == 2) {
+  // A file without its frames (`sweep --keep observables`) has no pile to measure.
+  if (scene.dimension == 2 && observables.has_frames()) {
+    cg::H5mdReader reader(trajectory);
     cg::ExitRegion region;
     region.x_centre_m = 0.5 * scene.width_m;
     region.exit_width_m = scene.exit_width_m;

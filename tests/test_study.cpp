@@ -8,9 +8,11 @@
 #include <cmath>
 #include <random>
 
+#include "coarsegrain/h5md_reader.hpp"
 #include "dem/scene.hpp"
 #include "study/bisection.hpp"
 #include "study/classifier.hpp"
+#include "study/run_analysis.hpp"
 #include "study/sweep_plan.hpp"
 #include "study/sweep_record.hpp"
 #include "tests/shell_command.hpp"
@@ -289,4 +291,46 @@ TEST(Bisection, EndsThatDoNotComeOutAsExpectedAreReported) {
   EXPECT_NE(high.failure().find("dilute end"), std::string::npos) << high.failure();
   EXPECT_THROW(Bisection(0.01, 0.01, 1e-3, 1e-5), std::invalid_argument);
   EXPECT_THROW(Bisection(0.01, 0.02, 1e-6, 1e-5), std::invalid_argument);  // grid > tolerance
+}
+
+namespace {
+
+Scene stored_run_scene(const std::string& exit_m) {
+  return load_scene(std::string(GRANFLOW_SOURCE_DIR) + "/data/scenes/huang2006.ini",
+                    {"contact.stiffness_scale=100", "channel.height_m=0.1", "inflow.fixed_n=0",
+                     "inflow.speed_m_s=2", "run.duration_s=0.6", "observers.count_interval_s=0.002",
+                     "observers.energy_interval_s=0", "observers.contacts_interval_s=0",
+                     "output.frame_interval_s=0.02", "channel.exit_width_m=" + exit_m});
+}
+
+// The count's growth over the window from its end points alone, an estimate independent of the
+// classifier's block fit, and the balance of grains it must match.
+void check_stored_run(const std::string& file, const std::string& exit_m, FlowState expected) {
+  const std::string path = std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/sweep_runs/" + file;
+  const RunAnalysis a = analyse_run(path, stored_run_scene(exit_m), ClassifierRule{});
+  EXPECT_EQ(a.state.state, expected) << a.state.reason;
+  EXPECT_EQ(a.pile_height_m, -1) << "a file without frames has no pile to measure";
+  const cg::ObservablesReader r(path);
+  const auto n = r.observable("particle_count");
+  auto at = [&](double t) {
+    std::size_t k = 0;
+    while (k + 1 < n.time_s.size() && n.time_s[k] < t - 1e-9) ++k;
+    return n.value[k];
+  };
+  const double end_points = (at(0.6) - at(0.3)) / 0.3;
+  // The end points carry the count's fluctuation (tens of grains) over 0.3 s: within 40 /s plus
+  // four of the fit's errors.
+  EXPECT_NEAR(a.state.growth.value, end_points, 40 + 4 * a.state.growth.error);
+  // Conservation: growth = achieved inflow - outflow (no grain leaves any other way).
+  EXPECT_NEAR(a.state.growth.value, a.state.inflow.value - a.state.outflow.value,
+              4 * std::hypot(a.state.growth.error,
+                             std::hypot(a.state.inflow.error, a.state.outflow.error)) +
+                  1);
+}
+
+}  // namespace
+
+TEST(Classifier, StoredEngineRunsAreClassifiedAndConserveGrains) {
+  check_stored_run("dense_D4mm.h5", "0.004", FlowState::dense);
+  check_stored_run("dilute_D40mm.h5", "0.04", FlowState::dilute);
 }

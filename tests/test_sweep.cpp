@@ -390,3 +390,26 @@ TEST(Study, AStudyFileWithAnUnknownOrMissingKeyIsRefused) {
   EXPECT_EQ(m.code, 2) << m.output;
   EXPECT_NE(m.output.find("is required but missing"), std::string::npos) << m.output;
 }
+
+TEST(Sweep, AnUndecidedRunIsExtendedUpToTheLimit) {
+  // The wide exit after 0.4 s is still draining its first pile (the count falls: undecided); run
+  // again for 0.8 s it is dilute. The table keeps both rows, the first saying it was extended.
+  const std::string dir = scratch("extend");
+  const auto r = shell_command(
+      std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
+      "/data/scenes/huang2006.ini --vary channel.exit_width_m=0.04"
+      " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
+      " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.4"
+      " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
+      " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
+      " --extend-undecided 0.8 --keep none --jobs 1 -o " +
+      dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const Table t = read_table(dir + "/sweep.csv");
+  ASSERT_EQ(t.rows.size(), 2u) << r.output;
+  EXPECT_EQ(t.rows[0].at("state"), "undecided") << t.rows[0].at("reason");
+  EXPECT_EQ(num(t.rows[0], "duration_s"), 0.4);
+  EXPECT_NE(r.output.find("extended to 0.8 s"), std::string::npos) << r.output;
+  EXPECT_EQ(num(t.rows[1], "duration_s"), 0.8);
+  EXPECT_EQ(t.rows[1].at("state"), "dilute") << t.rows[1].at("reason");
+}
