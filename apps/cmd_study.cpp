@@ -1,7 +1,7 @@
 // granflow study STUDY.ini -o DIR [--jobs N]
-//   The paper's study from one file: the discharge sweep (outflow against exit size for each
-//   speed: the paper's Fig. 4), the critical exit size by bisection for each speed beside the
-//   pile-height model (Fig. 3), the figures and a summary page. Each step is the command it
+//   The paper's study from one file: the critical exit size by bisection for each speed beside
+//   the pile-height model (Fig. 3), optionally a discharge sweep over more exits, the outflow
+//   against exit size from all these runs (Fig. 4), and a summary page. Each step is the command it
 //   prints (granflow sweep, granflow critical), run in this process, so a stopped study started
 //   again continues every step where it stopped.
 #include <boost/program_options.hpp>
@@ -38,8 +38,9 @@ po::options_description study_keys(StudyFile& f) {
       "study.speeds", po::value<std::string>(&f.speeds)->required(),
       "insertion speeds v0, m/s: 0,2,4 (the paper's)")(
       "study.seeds", po::value<int>(&f.seeds)->default_value(1), "runs per point")(
-      "discharge.exits", po::value<std::string>(&f.exits)->required(),
-      "exit widths of the discharge sweep, m: FIRST:STEP:LAST or a list")(
+      "discharge.exits", po::value<std::string>(&f.exits),
+      "exit widths of a discharge sweep beside the searches' own runs, m: FIRST:STEP:LAST or a "
+      "list (omitted: Fig. 4 shows the searches' runs only)")(
       "critical.bracket", po::value<std::string>(&f.bracket)->required(),
       "dense and dilute ends of the d_c search, m: A,B")(
       "critical.tolerance", po::value<std::string>(&f.tolerance)->required(),
@@ -77,9 +78,9 @@ int cmd_study(int argc, char** argv) {
   if (!parse_command_line(argc, argv, opts, pos, vm, "granflow study")) return 2;
   if (vm.count("help") || !vm.count("study") || !vm.count("output")) {
     std::cout << "usage: granflow study STUDY.ini -o DIR [--jobs N]\n\n"
-                 "Runs, in DIR: discharge/ (granflow sweep over the exits and speeds: the "
-                 "outflow against exit size, the paper's Fig. 4), critical/ (granflow critical "
-                 "for each speed: d_c by bisection beside the pile-height model, Fig. 3), then "
+                 "Runs, in DIR: discharge/ (granflow sweep over the exits and speeds, when the "
+                 "study names exits), critical/ (granflow critical for each speed: d_c by "
+                 "bisection beside the pile-height model), then "
                  "the figures fig4_outflow_against_exit.png and fig3_dc_against_arrival.png and "
                  "summary.md (scripts/plot_study.py, matplotlib). Started again, every step "
                  "reuses the runs it finished.\n\n"
@@ -105,12 +106,14 @@ int cmd_study(int argc, char** argv) {
   common.insert(common.end(), {"--seeds", std::to_string(f.seeds), "--jobs", jobs});
   const auto start = std::chrono::steady_clock::now();
 
-  std::vector<std::string> sweep{"sweep"};
-  sweep.insert(sweep.end(), common.begin(), common.end());
-  sweep.insert(sweep.end(), {"--vary", "inflow.speed_m_s=" + f.speeds, "--vary",
-                             "channel.exit_width_m=" + f.exits, "--keep", "observables", "-o",
-                             (fs::path(dir) / "discharge").string()});
-  if (const int rc = step(sweep, cmd_sweep); rc != 0) return rc;
+  if (!f.exits.empty()) {
+    std::vector<std::string> sweep{"sweep"};
+    sweep.insert(sweep.end(), common.begin(), common.end());
+    sweep.insert(sweep.end(), {"--vary", "inflow.speed_m_s=" + f.speeds, "--vary",
+                               "channel.exit_width_m=" + f.exits, "--keep", "observables", "-o",
+                               (fs::path(dir) / "discharge").string()});
+    if (const int rc = step(sweep, cmd_sweep); rc != 0) return rc;
+  }
 
   std::vector<std::string> critical{"critical"};
   critical.insert(critical.end(), common.begin(), common.end());

@@ -3,8 +3,8 @@
 
 usage: plot_study.py DIR [--wall-s S] [--command TEXT] [--study FILE]
 
-Reads DIR/discharge/sweep.csv (granflow sweep) and DIR/critical/critical.csv (granflow critical)
-and writes, in DIR:
+Reads DIR/critical/critical.csv and the runs of DIR/critical/sweep.csv (granflow critical) and,
+when there, DIR/discharge/sweep.csv (granflow sweep), and writes, in DIR:
   fig4_outflow_against_exit.png  steady outflow against exit width for each insertion speed,
                                  dilute filled, dense open, undecided as x, error bars one
                                  standard error, d_c of each speed as a dashed line (the paper's
@@ -43,7 +43,12 @@ def main():
     ap.add_argument("--command", default="")
     ap.add_argument("--study", default="")
     a = ap.parse_args()
-    runs = read(os.path.join(a.dir, "discharge", "sweep.csv"))
+    runs = read(os.path.join(a.dir, "critical", "sweep.csv"))
+    discharge = os.path.join(a.dir, "discharge", "sweep.csv")
+    if os.path.exists(discharge):
+        seen = {(r["inflow.speed_m_s"], r["channel.exit_width_m"], r["seed"]) for r in runs}
+        runs += [r for r in read(discharge)
+                 if (r["inflow.speed_m_s"], r["channel.exit_width_m"], r["seed"]) not in seen]
     crit = read(os.path.join(a.dir, "critical", "critical.csv"))
     speeds = sorted({r["inflow.speed_m_s"] for r in runs}, key=float)
     colours = dict(zip(speeds, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
@@ -129,7 +134,8 @@ def main():
                                    for r in sel) or "-")
         out.append(f"| {1e3 * float(d):.1f} | " + " | ".join(cells) + " |")
     out += ["", "Figures: `fig4_outflow_against_exit.png`, `fig3_dc_against_arrival.png`. Every "
-            "run: `discharge/sweep.csv`, `critical/sweep.csv`.", ""]
+            "run: `critical/sweep.csv` (and `discharge/sweep.csv` when the study names exits).",
+            ""]
     with open(os.path.join(a.dir, "summary.md"), "w") as f:
         f.write("\n".join(out))
     print(f"plot_study: wrote the figures and summary.md in {a.dir}", file=sys.stderr)
