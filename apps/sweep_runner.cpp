@@ -7,6 +7,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <thread>
@@ -89,14 +90,16 @@ void SweepRunner::check(const std::vector<study::SweepPoint>& points) const {
 
 std::vector<std::string> SweepRunner::run_arguments(const Prepared& p) const {
   const std::string checkpoint = checkpoint_path(p.trajectory);
-  if (fs::exists(checkpoint)) return {"run", "--restart", checkpoint, "-q"};
+  // Not quiet: the run's plain progress lines (one per 10 s of wall time) go to its log, where
+  // the sweep reads how far it is.
+  if (fs::exists(checkpoint)) return {"run", "--restart", checkpoint};
   std::vector<std::string> a{"run"};
   if (!s_.scene_path.empty()) a.push_back(s_.scene_path);
   for (const auto& o : point_overrides(s_, p.point)) {
     a.push_back("--set");
     a.push_back(o);
   }
-  a.insert(a.end(), {"-q", "-o", p.trajectory});
+  a.insert(a.end(), {"-o", p.trajectory});
   return a;
 }
 
@@ -210,18 +213,31 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
     double remaining_sim = 0;
     for (std::size_t k = next; k < pending.size(); ++k)
       remaining_sim += prepared[pending[k]].duration_s;
-    std::string eta = "after the first point";
+    // A running point's share done, from the last progress line in its log ("t = ... (P%)").
+    auto done_fraction = [&](const Prepared& p) {
+      const std::string line = last_line(p.log, "t = ");
+      const auto open = line.find('(');
+      return open == std::string::npos ? 0.0 : std::atof(line.c_str() + open + 1) / 100;
+    };
+    const double per_sim = cost_sim_s > 0 ? cost_wall_s / cost_sim_s : 0;
+    bool known = cost_sim_s > 0 || remaining_sim == 0;
     double running_left = 0;
-    if (cost_sim_s > 0) {
-      const double per_sim = cost_wall_s / cost_sim_s;
-      for (const auto& [pid, r] : running)
-        running_left +=
-            std::max(0.0, prepared[r.index].duration_s * per_sim - seconds_since(r.started));
-      eta = minutes_text((remaining_sim * per_sim + running_left) / s_.jobs);
-    }
     std::string now;
-    for (const auto& [pid, r] : running)
-      now += (now.empty() ? "" : ", ") + prepared[r.index].point.label();
+    for (const auto& [pid, r] : running) {
+      const double f = done_fraction(prepared[r.index]);
+      const double elapsed = seconds_since(r.started);
+      now += (now.empty() ? "" : ", ") + prepared[r.index].point.label() + " (" +
+             std::to_string(static_cast<int>(100 * f)) + "%)";
+      if (f > 0.05)
+        running_left += elapsed * (1 - f) / f;  // at its own rate so far
+      else if (per_sim > 0)
+        running_left += std::max(0.0, prepared[r.index].duration_s * per_sim - elapsed);
+      else
+        known = false;
+    }
+    // Pending points at the cost per simulated second of those finished so far.
+    const std::string eta = known ? minutes_text((remaining_sim * per_sim + running_left) / s_.jobs)
+                                  : std::string("after the first point");
     clear_progress();
     std::fprintf(stderr, "sweep: %zu/%zu done, running %s; ETA %s%s", done.size(), prepared.size(),
                  now.empty() ? "none" : now.c_str(), eta.c_str(), tty ? "" : "\n");
