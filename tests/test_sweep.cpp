@@ -395,15 +395,15 @@ TEST(Sweep, AnUndecidedRunIsExtendedUpToTheLimit) {
   // The wide exit after 0.4 s is still draining its first pile (the count falls: undecided); run
   // again for 0.8 s it is dilute. The table keeps both rows, the first saying it was extended.
   const std::string dir = scratch("extend");
-  const auto r = shell_command(
-      std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
-      "/data/scenes/huang2006.ini --vary channel.exit_width_m=0.04"
-      " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
-      " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.4"
-      " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
-      " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
-      " --extend-undecided 0.8 --keep none --jobs 1 -o " +
-      dir);
+  const auto r =
+      shell_command(std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
+                    "/data/scenes/huang2006.ini --vary channel.exit_width_m=0.04"
+                    " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
+                    " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.4"
+                    " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
+                    " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
+                    " --extend-undecided 0.8 --keep none --jobs 1 -o " +
+                    dir);
   ASSERT_EQ(r.code, 0) << r.output;
   const Table t = read_table(dir + "/sweep.csv");
   ASSERT_EQ(t.rows.size(), 2u) << r.output;
@@ -412,4 +412,38 @@ TEST(Sweep, AnUndecidedRunIsExtendedUpToTheLimit) {
   EXPECT_NE(r.output.find("extended to 0.8 s"), std::string::npos) << r.output;
   EXPECT_EQ(num(t.rows[1], "duration_s"), 0.8);
   EXPECT_EQ(t.rows[1].at("state"), "dilute") << t.rows[1].at("reason");
+}
+
+TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
+  // The dual view: at a fixed exit, the critical inflow. 2000 /s through 22 mm is dilute; 5000 /s
+  // is dense; one halving to 3500 /s meets the tolerance of 1500 /s. A pipeline test in 0.6 s
+  // runs: the growth tolerance is widened to 10% of the inflow (the 2% default needs longer
+  // runs at 2000 /s).
+  const std::string dir = scratch("critical_inflow");
+  const auto r =
+      shell_command(std::string(GRANFLOW_BINARY) + " critical " + GRANFLOW_SOURCE_DIR +
+                    "/data/scenes/huang2006.ini --search inflow.rate_per_s --bracket 2000,5000"
+                    " --tolerance 1500 --vary channel.exit_width_m=0.022"
+                    " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
+                    " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.6"
+                    " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
+                    " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
+                    " --growth-tolerance 0.1 --keep none --jobs 1 -q -o " +
+                    dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const Table runs = read_table(dir + "/sweep.csv");
+  ASSERT_EQ(runs.rows.size(), 3u) << r.output;
+  EXPECT_EQ(runs.rows[0].at("inflow.rate_per_s"), "5000");
+  EXPECT_EQ(runs.rows[0].at("state"), "dense") << runs.rows[0].at("reason");
+  EXPECT_EQ(runs.rows[1].at("inflow.rate_per_s"), "2000");
+  EXPECT_EQ(runs.rows[1].at("state"), "dilute") << runs.rows[1].at("reason");
+  EXPECT_EQ(runs.rows[2].at("inflow.rate_per_s"), "3500");
+  const Table result = read_table(dir + "/critical.csv");
+  ASSERT_EQ(result.rows.size(), 1u);
+  EXPECT_EQ(result.rows[0].at("channel.exit_width_m"), "0.022");
+  const double qc = num(result.rows[0], "critical_rate_per_s");
+  // The middle of [2000, 3500] or [3500, 5000], or of [2000, 5000] if 3500 /s is undecided.
+  EXPECT_TRUE(qc == 2750 || qc == 4250 || qc == 3500) << qc;
+  EXPECT_NE(r.output.find("no model prediction for the inflow search"), std::string::npos)
+      << r.output;
 }
