@@ -110,7 +110,11 @@ def main():
     if a.study:
         out += [f"Study file: `{a.study}`.", ""]
     if not math.isnan(a.wall_s):
-        out += [f"Wall time of the runs: {a.wall_s:.0f} s ({a.wall_s / 60:.1f} min).", ""]
+        out += [f"Wall time of this invocation: {a.wall_s:.0f} s (runs reused from an earlier "
+                "invocation cost nothing here).", ""]
+    core_s = sum(float(r["wall_time_s"]) for r in runs)
+    out += [f"The {len(runs)} runs' own wall times sum to {core_s / 60:.1f} core-minutes "
+            f"({core_s / 120:.1f} min on 2 cores at one run per core).", ""]
     out += ["## Critical exit width", "",
             "| v0 (m/s) | arrival (m/s) | simulated d_c (mm) | predicted d_c (mm) | model Q_max at "
             "the dense end (1/s) | runs | note |", "|---|---|---|---|---|---|---|"]
