@@ -10,10 +10,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 
 #include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
 #include "io/output_file.hpp"
+#include "study/sweep_record.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -24,7 +26,7 @@ namespace {
 
 // The study file's keys, each with what it means; one table for the parser and for --help.
 struct StudyFile {
-  std::string scene, speeds, exits, bracket, tolerance;
+  std::string scene, speeds, exits, bracket, tolerance, maps_exit, maps_from;
   std::vector<std::string> sets;
   int seeds = 1;
 };
@@ -44,7 +46,11 @@ po::options_description study_keys(StudyFile& f) {
       "critical.bracket", po::value<std::string>(&f.bracket)->required(),
       "dense and dilute ends of the d_c search, m: A,B")(
       "critical.tolerance", po::value<std::string>(&f.tolerance)->required(),
-      "width of the final bracket, m");
+      "width of the final bracket, m")(
+      "maps.exit", po::value<std::string>(&f.maps_exit),
+      "exit width of the density and speed maps (the paper's Figs. 5-6: 0.018), m; omitted: no "
+      "maps")("maps.from", po::value<std::string>(&f.maps_from)->default_value("0"),
+              "the maps average the frames from this time on, s");
   return d;
 }
 
@@ -122,6 +128,41 @@ int cmd_study(int argc, char** argv) {
                    "--keep", "all", "-o", (fs::path(dir) / "critical").string()});
   if (const int rc = step(critical, cmd_critical); rc != 0) return rc;
 
+  if (!f.maps_exit.empty()) {
+    // One run per speed at the maps' exit, with its frames, then its fields.
+    const fs::path maps = fs::path(dir) / "maps";
+    std::vector<std::string> runs{"sweep"};
+    runs.insert(runs.end(), common.begin(), common.end());
+    runs.insert(runs.end(),
+                {"--vary", "inflow.speed_m_s=" + f.speeds, "--vary",
+                 "channel.exit_width_m=" + f.maps_exit, "--keep", "all", "-o", maps.string()});
+    if (const int rc = step(runs, cmd_sweep); rc != 0) return rc;
+    // This sweep's points are the rows of its table; each line ends with its scene key (an
+    // older study's records in the same directory are left alone).
+    std::set<std::string> keys;
+    {
+      std::ifstream table(maps / "sweep.csv");
+      std::string line;
+      std::getline(table, line);
+      while (std::getline(table, line)) keys.insert(line.substr(line.rfind(',') + 1));
+    }
+    for (const auto& entry : fs::directory_iterator(maps / "runs")) {
+      if (entry.path().extension() != ".row") continue;
+      const study::PointRecord r = study::read_record(entry.path().string());
+      if (!keys.count(r.scene_key)) continue;
+      std::string speed;
+      for (const auto& [k, v] : r.varied)
+        if (k == "inflow.speed_m_s") speed = v;
+      const std::string name = r.trajectory;
+      if (name.empty() || speed.empty()) continue;
+      const std::string fields = (maps / ("fields_v" + speed + ".h5")).string();
+      if (fs::exists(fields)) continue;  // made by an earlier invocation
+      if (const int rc = step(
+              {"cg", (maps / "runs" / name).string(), "--from", f.maps_from, "-o", fields}, cmd_cg);
+          rc != 0)
+        return rc;
+    }
+  }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::fprintf(stderr, "granflow study: runs done in %.0f s of wall time\n", wall);
@@ -130,7 +171,8 @@ int cmd_study(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   const int rc = run_script_beside_executable(
       "plot_study.py", "'" + dir + "' --wall-s " + std::to_string(wall) + " --command '" + command +
-                           "' --study '" + path + "'");
+                           "' --study '" + path + "'" +
+                           (f.maps_exit.empty() ? "" : " --maps-exit " + f.maps_exit));
   if (rc != 0) {
     std::cerr << "granflow study: the figures were not made (plot_study.py failed; matplotlib "
                  "installed? scripts/install-deps.sh installs it)\n";

@@ -11,12 +11,16 @@ when there, DIR/discharge/sweep.csv (granflow sweep), and writes, in DIR:
                                  Fig. 4)
   fig3_dc_against_arrival.png    d_c against the arrival speed sqrt(v0^2 + 2 g L), simulated
                                  with its error and the calibrated pile-height model's (Fig. 3)
+  fig5_density_maps.png,         with [maps] in the study: area fraction and speed over the exit,
+  fig6_speed_maps.png            one panel per speed (the fastest first, as the paper), one colour
+                                 scale, walls and exit drawn, y up to 100 mm
   summary.md                     the d_c table, the dense outflow at each exit against speed,
                                  the wall time and the command
 The numbers behind the figures are the two CSV files themselves.
 """
 import argparse
 import csv
+import glob
 import math
 import os
 import sys
@@ -36,12 +40,46 @@ def number(text):
     return float(text) if text not in ("", None) else math.nan
 
 
+def plot_maps(paths, exit_mm, out_dir, ymax_mm=100.0):
+    import h5py
+    fields = []
+    for p in paths:
+        with h5py.File(p, "r") as f:
+            x, y = f["grid/x"][:] * 1e3, f["grid/y"][:] * 1e3
+            fields.append((os.path.basename(p)[len("fields_v"):-3], x, y,
+                           f["fields/volume_fraction/mean"][:], f["fields/speed/mean"][:]))
+    width_mm = max(x.max() for _, x, _, _, _ in fields) + min(x.min() for _, x, _, _, _ in fields)
+    for name, index, label, cmap in (("fig5_density_maps", 3, "area fraction", "viridis"),
+                                     ("fig6_speed_maps", 4, "speed |V| (m/s)", "magma")):
+        top = max(float(fd[index][(fd[2] >= 0) & (fd[2] <= ymax_mm)].max()) for fd in fields)
+        fig, axes = plt.subplots(1, len(fields), figsize=(3.0 * len(fields) + 1, 5.2),
+                                 sharey=True, squeeze=False)
+        for ax, (v, x, y, *data) in zip(axes[0], fields):
+            sel = (y >= 0) & (y <= ymax_mm)
+            m = ax.pcolormesh(x, y[sel], data[index - 3][sel], shading="nearest", cmap=cmap,
+                              vmin=0, vmax=top)
+            w, e = width_mm, exit_mm
+            ax.plot([0, 0], [0, ymax_mm], "w-", lw=2)
+            ax.plot([w, w], [0, ymax_mm], "w-", lw=2)
+            ax.plot([0, (w - e) / 2], [0, 0], "w-", lw=3)
+            ax.plot([(w + e) / 2, w], [0, 0], "w-", lw=3)
+            ax.set_title(f"v0 = {v} m/s")
+            ax.set_xlabel("x (mm)")
+            ax.set_aspect("equal")
+        axes[0][0].set_ylabel("y (mm)")
+        fig.colorbar(m, ax=axes[0].tolist(), label=label, shrink=0.8)
+        fig.suptitle(f"D = {exit_mm:g} mm, the lowest {ymax_mm:g} mm of the channel", fontsize=10)
+        fig.savefig(os.path.join(out_dir, name + ".png"), dpi=140)
+        plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
     ap.add_argument("--wall-s", type=float, default=math.nan)
     ap.add_argument("--command", default="")
     ap.add_argument("--study", default="")
+    ap.add_argument("--maps-exit", type=float, default=None, help="exit width of the maps, m")
     a = ap.parse_args()
     runs = read(os.path.join(a.dir, "critical", "sweep.csv"))
     discharge = os.path.join(a.dir, "discharge", "sweep.csv")
@@ -103,6 +141,11 @@ def main():
     fig.tight_layout()
     fig.savefig(os.path.join(a.dir, "fig3_dc_against_arrival.png"), dpi=150)
     plt.close(fig)
+
+    maps = sorted(glob.glob(os.path.join(a.dir, "maps", "fields_v*.h5")),
+                  key=lambda p: -float(os.path.basename(p)[len("fields_v"):-3]))
+    if maps and a.maps_exit:
+        plot_maps(maps, a.maps_exit * 1e3, a.dir)
 
     out = ["# granflow study summary", ""]
     if a.command:

@@ -361,7 +361,8 @@ TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
   ASSERT_EQ(crit.rows.size(), 1u);
   // sqrt(v0^2 + 2 g L) with v0 = 2 m/s, g = 9.8 m/s^2, L = 0.1 m.
   EXPECT_NEAR(num(crit.rows[0], "arrival_m_s"), std::sqrt(4 + 2 * 9.8 * 0.1), 1e-9);
-  for (const char* png : {"/fig4_outflow_against_exit.png", "/fig3_dc_against_arrival.png"}) {
+  for (const char* png : {"/fig4_outflow_against_exit.png", "/fig3_dc_against_arrival.png",
+                          "/fig5_density_maps.png", "/fig6_speed_maps.png"}) {
     std::ifstream in(dir + png, std::ios::binary);
     char magic[8] = {};
     in.read(magic, 8);
