@@ -219,8 +219,18 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
       const auto open = line.find('(');
       return open == std::string::npos ? 0.0 : std::atof(line.c_str() + open + 1) / 100;
     };
-    const double per_sim = cost_sim_s > 0 ? cost_wall_s / cost_sim_s : 0;
-    bool known = cost_sim_s > 0 || remaining_sim == 0;
+    // Wall seconds per simulated second: of the points finished here, else of the running
+    // ones so far (a first estimate that dense points, which slow as their piles grow, beat).
+    double per_sim = cost_sim_s > 0 ? cost_wall_s / cost_sim_s : 0;
+    if (per_sim == 0) {
+      double w = 0, t = 0;
+      for (const auto& [pid, r] : running) {
+        const double f = done_fraction(prepared[r.index]);
+        if (f > 0.05) w += seconds_since(r.started), t += f * prepared[r.index].duration_s;
+      }
+      if (t > 0) per_sim = w / t;
+    }
+    bool known = per_sim > 0 || remaining_sim == 0;
     double running_left = 0;
     std::string now;
     for (const auto& [pid, r] : running) {
