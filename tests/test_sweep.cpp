@@ -45,15 +45,18 @@ std::string scratch(const std::string& name) {
 // D = 40 mm passes the inflow; D = 4 mm (2 grain diameters) clogs or nearly: dense at any speed.
 // The wide exit runs first (1-2 s of wall time), so the narrow one (about 8 s) is the one a stop
 // catches.
-std::string sweep_args(const std::string& dir, const std::string& extra = "") {
-  return std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
-         "/data/scenes/huang2006.ini --vary channel.exit_width_m=0.04,0.004"
-         " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
-         " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.6"
+// `granflow COMMAND` on that scene, runs of `duration_s`; the caller adds its own options.
+std::string on_test_scene(const std::string& command, const std::string& duration_s = "0.6") {
+  return std::string(GRANFLOW_BINARY) + " " + command + " " + GRANFLOW_SOURCE_DIR +
+         "/data/scenes/huang2006.ini --set contact.stiffness_scale=100 --set channel.height_m=0.1"
+         " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=" +
+         duration_s +
          " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
-         " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
-         " --jobs 1 -o " +
-         dir + " " + extra;
+         " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02 --jobs 1 ";
+}
+
+std::string sweep_args(const std::string& dir, const std::string& extra = "") {
+  return on_test_scene("sweep") + "--vary channel.exit_width_m=0.04,0.004 -o " + dir + " " + extra;
 }
 
 struct Table {
@@ -308,14 +311,7 @@ TEST(Sweep, BadInputIsRefusedBeforeAnythingRuns) {
 TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
   const std::string dir = scratch("critical");
   const std::string cmd =
-      std::string(GRANFLOW_BINARY) + " critical " + GRANFLOW_SOURCE_DIR +
-      "/data/scenes/huang2006.ini --bracket 0.004,0.04 --tolerance 0.01"
-      " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
-      " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.6"
-      " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
-      " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
-      " --jobs 1 -q --json -o " +
-      dir;
+      on_test_scene("critical") + "--bracket 0.004,0.04 --tolerance 0.01 -q --json -o " + dir;
   const auto first = shell_command(cmd);
   ASSERT_EQ(first.code, 0) << first.output;
   const Table runs = read_table(dir + "/sweep.csv");
@@ -399,15 +395,9 @@ TEST(Sweep, AnUndecidedRunIsExtendedUpToTheLimit) {
   // The wide exit after 0.4 s is still draining its first pile (the count falls: undecided); run
   // again for 0.8 s it is dilute. The table keeps both rows, the first saying it was extended.
   const std::string dir = scratch("extend");
-  const auto r =
-      shell_command(std::string(GRANFLOW_BINARY) + " sweep " + GRANFLOW_SOURCE_DIR +
-                    "/data/scenes/huang2006.ini --vary channel.exit_width_m=0.04"
-                    " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
-                    " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.4"
-                    " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
-                    " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
-                    " --extend-undecided 0.8 --keep none --jobs 1 -o " +
-                    dir);
+  const auto r = shell_command(
+      on_test_scene("sweep", "0.4") +
+      "--vary channel.exit_width_m=0.04 --extend-undecided 0.8 --keep none -o " + dir);
   ASSERT_EQ(r.code, 0) << r.output;
   const Table t = read_table(dir + "/sweep.csv");
   ASSERT_EQ(t.rows.size(), 2u) << r.output;
@@ -425,14 +415,9 @@ TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
   // runs at 2000 /s).
   const std::string dir = scratch("critical_inflow");
   const auto r =
-      shell_command(std::string(GRANFLOW_BINARY) + " critical " + GRANFLOW_SOURCE_DIR +
-                    "/data/scenes/huang2006.ini --search inflow.rate_per_s --bracket 2000,5000"
-                    " --tolerance 1500 --vary channel.exit_width_m=0.022"
-                    " --set contact.stiffness_scale=100 --set channel.height_m=0.1"
-                    " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set run.duration_s=0.6"
-                    " --set observers.count_interval_s=0.002 --set observers.energy_interval_s=0"
-                    " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02"
-                    " --growth-tolerance 0.1 --keep none --jobs 1 -q -o " +
+      shell_command(on_test_scene("critical") +
+                    "--search inflow.rate_per_s --bracket 2000,5000 --tolerance 1500"
+                    " --vary channel.exit_width_m=0.022 --growth-tolerance 0.1 --keep none -q -o " +
                     dir);
   ASSERT_EQ(r.code, 0) << r.output;
   const Table runs = read_table(dir + "/sweep.csv");
