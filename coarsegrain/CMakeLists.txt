@@ -1,4 +1,5 @@
 add_library(granflow_coarsegrain
+  text_lines.cpp
   lammps_dump_reader.cpp
   h5md_reader.cpp
   open_trajectory.cpp
@@ -9,5 +10,5 @@ add_library(granflow_coarsegrain
 )
 target_include_directories(granflow_coarsegrain PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_coarsegrain SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(granflow_coarsegrain PUBLIC granflow_io ${HDF5_C_LIBRARIES} PkgConfig::FFTW3)
+target_link_libraries(granflow_coarsegrain PUBLIC granflow_io ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 ZLIB::ZLIB)
 target_compile_definitions(granflow_coarsegrain PUBLIC GRANFLOW_VERSION="${PROJECT_VERSION}")

@@ -81,8 +81,9 @@ struct ReaderOptions {
   std::string contact_columns;
 };
 
-// Opens a granflow H5MD trajectory or a LAMMPS/LIGGGHTS text dump (`dump custom` with id, x, y,
-// [z], vx, vy, [vz] and radius and/or mass, any column order), chosen by content.
+// Opens a granflow H5MD trajectory or a LAMMPS/LIGGGHTS text dump, plain or gzip-compressed
+// (`dump custom` or `custom/gz` with id, x|xu|xs|xsu, y.., [z..], vx, vy, [vz] and radius and/or
+// mass, any column order), chosen by content.
 std::unique_ptr<TrajectoryReader> open_trajectory(const std::string& path, const ReaderOptions& o);
 
 }  // namespace granflow::cg

@@ -11,19 +11,28 @@
 
 namespace granflow::cg {
 
+std::array<AxisColumn, 3> position_columns(const std::map<std::string, int>& col) {
+  std::array<AxisColumn, 3> out;
+  const char* axis[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a)
+    for (const char* suffix : {"", "u", "s", "su"}) {
+      const std::string name = std::string(axis[a]) + suffix;
+      const auto it = col.find(name);
+      if (it == col.end()) continue;
+      out[a] = {it->second, suffix[0] == 's', name};
+      break;
+    }
+  return out;
+}
+
 LammpsDumpReader::LammpsDumpReader(const std::string& path, const ReaderOptions& o)
     : path_(path), opt_(o), in_(path) {
-  if (!in_) throw TrajectoryError("cannot open '" + path + "'");
-  std::error_code ec;
-  file_bytes_ = std::filesystem::file_size(path, ec);
-  if (ec) throw TrajectoryError("cannot read the size of '" + path + "': " + ec.message());
   if (!(o.dump_dt_s > 0))
     throw TrajectoryError(path +
                           ": a LAMMPS dump stores steps, not times: give the time step "
                           "(--dt, > 0 s)");
   if (!o.contacts_path.empty()) {
-    contacts_.open(o.contacts_path);
-    if (!contacts_) throw TrajectoryError("cannot open contact dump '" + o.contacts_path + "'");
+    contacts_.emplace(o.contacts_path);
     std::stringstream ss(o.contact_columns);
     std::string name;
     while (std::getline(ss, name, ',')) contact_names_.push_back(name);
@@ -36,14 +45,10 @@ LammpsDumpReader::LammpsDumpReader(const std::string& path, const ReaderOptions&
 
 void LammpsDumpReader::read_contacts(Frame& f) {
   auto fail_c = [&](const std::string& what) {
-    throw TrajectoryError(opt_.contacts_path + ":" + std::to_string(contact_line_) + ": " + what);
+    throw TrajectoryError(opt_.contacts_path + ":" + std::to_string(contacts_->line_number()) +
+                          ": " + what);
   };
-  auto line_c = [&](std::string& line) {
-    if (!std::getline(contacts_, line)) return false;
-    ++contact_line_;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    return true;
-  };
+  auto line_c = [&](std::string& line) { return contacts_->getline(line); };
   std::string line;
   do {
     if (!line_c(line)) fail_c("ends before step " + std::to_string(f.step) + " of the atom dump");
@@ -109,26 +114,17 @@ void LammpsDumpReader::read_contacts(Frame& f) {
 }
 
 void LammpsDumpReader::fail(const std::string& what) const {
-  throw TrajectoryError(path_ + ":" + std::to_string(line_no_) + ": " + what);
+  throw TrajectoryError(path_ + ":" + std::to_string(in_.line_number()) + ": " + what);
 }
 
 bool LammpsDumpReader::getline(std::string& line) {
-  if (!std::getline(in_, line)) return false;
-  ++line_no_;
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  return true;
+  return in_.getline(line);
 }
 
 void LammpsDumpReader::rewind() {
-  in_.clear();
-  in_.seekg(0);
-  line_no_ = 0;
+  in_.rewind();
   have_step_ = false;
-  if (contacts_.is_open()) {
-    contacts_.clear();
-    contacts_.seekg(0);
-    contact_line_ = 0;
-  }
+  if (contacts_) contacts_->rewind();
 }
 
 void LammpsDumpReader::scan() {
@@ -137,8 +133,8 @@ void LammpsDumpReader::scan() {
   // every frame, not what the columns or the box suggest.
   rewind();
   times_.clear();
-  bool has_z = false, has_vz = false, vz_zero = true, first_z = true;
-  double z_lo = 0, z_hi = 0, box_depth = 0, r_max = 0;
+  bool has_z = false, has_vz = false, vz_zero = true, first_z = true, z_scaled = false;
+  double z_lo = 0, z_hi = 0, box_depth = 0, r_max = 0, box_z_lo = 0, frame_depth = 0;
   std::string line;
   int iz = -1, ivz = -1, ir = -1, last = -1;  // columns of the frame being read; -1: none
   while (getline(line)) {
@@ -151,17 +147,22 @@ void LammpsDumpReader::scan() {
         for (int a = 0; a < 3 && getline(line); ++a) {
           std::istringstream b(line);
           double lo = 0, hi = 0;
-          if (a == 2 && (b >> lo >> hi)) box_depth = std::max(box_depth, hi - lo);
+          if (a == 2 && (b >> lo >> hi)) {
+            box_depth = std::max(box_depth, hi - lo);
+            box_z_lo = lo;
+            frame_depth = hi - lo;
+          }
         }
       } else if (line.rfind("ITEM: ATOMS", 0) == 0) {
         std::istringstream h(line.substr(11));
+        std::map<std::string, int> col;
         std::string name;
-        iz = ivz = ir = -1;
-        for (int k = 0; h >> name; ++k) {
-          if (name == "z") iz = k;
-          if (name == "vz") ivz = k;
-          if (name == "radius") ir = k;
-        }
+        for (int k = 0; h >> name; ++k) col.emplace(name, k);
+        const AxisColumn z = position_columns(col)[2];
+        iz = z.column;
+        z_scaled = z.scaled;
+        ivz = col.count("vz") ? col["vz"] : -1;
+        ir = col.count("radius") ? col["radius"] : -1;
         has_z = has_z || iz >= 0;
         has_vz = has_vz || ivz >= 0;
         last = std::max({iz, ivz, ir});
@@ -172,9 +173,10 @@ void LammpsDumpReader::scan() {
     const char* p = line.c_str();
     for (int c = 0; c <= last; ++c) {
       char* e = nullptr;
-      const double v = std::strtod(p, &e);
+      double v = std::strtod(p, &e);
       if (e == p) break;  // a short line: next() names it
       if (c == iz) {
+        if (z_scaled) v = box_z_lo + v * frame_depth;
         z_lo = first_z ? v : std::min(z_lo, v);
         z_hi = first_z ? v : std::max(z_hi, v);
         first_z = false;
@@ -246,9 +248,11 @@ bool LammpsDumpReader::next(Frame& f) {
   if (!getline(line)) fail("truncated frame: no atom count");
   const long long n = std::strtoll(line.c_str(), &end, 10);
   if (end == line.c_str() || n < 0) fail("atom count '" + line + "' is not a non-negative integer");
-  const std::size_t count_line = line_no_;
+  const std::size_t count_line = in_.line_number();
   if (!getline(line) || line.rfind("ITEM: BOX BOUNDS", 0) != 0)
     fail("truncated frame at step " + std::to_string(f.step) + ": expected 'ITEM: BOX BOUNDS'");
+  // A triclinic box ('ITEM: BOX BOUNDS xy xz yz ...') gives its bounding box and tilts.
+  const bool triclinic = line.find(" xy ") != std::string::npos;
   double lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     if (!getline(line)) fail("truncated box bounds");
@@ -261,32 +265,45 @@ bool LammpsDumpReader::next(Frame& f) {
     fail("truncated frame at step " + std::to_string(f.step) + ": expected 'ITEM: ATOMS ...'");
   std::map<std::string, int> col;
   std::vector<std::string> names;
+  std::set<std::string> repeated;
   {
     std::istringstream h(line.substr(11));
     std::string name;
     while (h >> name) {
-      if (col.count(name)) fail("column '" + name + "' appears twice in 'ITEM: ATOMS'");
-      col[name] = static_cast<int>(names.size());
+      if (!col.emplace(name, static_cast<int>(names.size())).second) repeated.insert(name);
       names.push_back(name);
     }
   }
+  // LIGGGHTS's tutorials dump 'id type type x y z ...': a repeated column is harmless unless it
+  // is one this reader takes values from, where it would be ambiguous.
+  for (const auto& name : repeated)
+    if (name == "id" || name == "radius" || name == "mass" || name[0] == 'x' || name[0] == 'y' ||
+        name[0] == 'z' || name[0] == 'v')
+      fail("column '" + name + "' appears twice in 'ITEM: ATOMS'");
   std::set<std::int64_t> seen_ids;
-  for (const char* need : {"id", "x", "y", "vx", "vy"})
+  for (const char* need : {"id", "vx", "vy"})
     if (!col.count(need))
       fail(std::string("dump has no '") + need +
            "' column (need id x y [z] vx vy [vz] radius|mass)");
+  const std::array<AxisColumn, 3> pos = position_columns(col);
+  for (int a = 0; a < 2; ++a)
+    if (pos[a].column < 0)
+      fail(std::string("dump has no ") + "xy"[a] + " position (a column " + "xy"[a] + ", " +
+           "xy"[a] + "u, " + "xy"[a] + "s or " + "xy"[a] + "su)");
+  if (triclinic && (pos[0].scaled || pos[1].scaled || pos[2].scaled))
+    fail(
+        "scaled coordinates in a triclinic box are not read (the tilt mixes the axes): dump x y "
+        "z or xu yu zu");
   const bool has_r = col.count("radius"), has_m = col.count("mass");
   if (!has_r && !has_m) fail("dump has neither a 'radius' nor a 'mass' column");
   if ((!has_r || !has_m) && !(opt_.density_kg_m3 > 0))
     fail("dump lacks a '" + std::string(has_r ? "mass" : "radius") +
          "' column: give the material density (--density, kg/m^3) to derive it for spheres");
   const int dim = dim_;
-  const int ncols = static_cast<int>(col.size());
+  const int ncols = static_cast<int>(names.size());
   // Each atom line holds at least a digit and a separator per column: a count beyond what the
   // rest of the file can hold is a damaged header, refused before anything is allocated.
-  const auto here = in_.tellg();
-  const std::uint64_t left =
-      here < 0 ? file_bytes_ : file_bytes_ - static_cast<std::uint64_t>(here);
+  const std::uint64_t left = in_.max_bytes_left();
   if (static_cast<std::uint64_t>(n) > left / (2 * static_cast<std::uint64_t>(ncols)))
     throw TrajectoryError(path_ + ":" + std::to_string(count_line) + ": atom count " +
                           std::to_string(n) + " is more than the rest of the file (" +
@@ -301,7 +318,6 @@ bool LammpsDumpReader::next(Frame& f) {
   f.mass.resize(n);
   f.id.resize(n);
   std::vector<double> cells(ncols);
-  const char* xs[3] = {"x", "y", "z"};
   const char* vs[3] = {"vx", "vy", "vz"};
   for (long long i = 0; i < n; ++i) {
     if (!getline(line))
@@ -325,9 +341,10 @@ bool LammpsDumpReader::next(Frame& f) {
       fail("atom id " + std::to_string(f.id[i]) + " appears twice in the frame at step " +
            std::to_string(f.step));
     for (int a = 0; a < dim; ++a) {
-      if (!col.count(xs[a]) || !col.count(vs[a]))
-        fail(std::string("3D dump needs '") + xs[a] + "' and '" + vs[a] + "'");
-      f.x[i * dim + a] = cells[col[xs[a]]];
+      if (pos[a].column < 0 || !col.count(vs[a]))
+        fail(std::string("3D dump needs a ") + "xyz"[a] + " position and '" + vs[a] + "'");
+      const double c = cells[pos[a].column];
+      f.x[i * dim + a] = pos[a].scaled ? lo[a] + c * (hi[a] - lo[a]) : c;
       f.v[i * dim + a] = cells[col[vs[a]]];
     }
     const double k = 4.0 / 3.0 * M_PI * opt_.density_kg_m3;
@@ -340,7 +357,7 @@ bool LammpsDumpReader::next(Frame& f) {
     f.radius[i] = has_r ? cells[col["radius"]] : std::cbrt(cells[col["mass"]] / k);
     f.mass[i] = has_m ? cells[col["mass"]] : k * std::pow(f.radius[i], 3);
   }
-  if (contacts_.is_open()) read_contacts(f);
+  if (contacts_) read_contacts(f);
   return true;
 }
 

@@ -1,12 +1,27 @@
-// LAMMPS / LIGGGHTS `dump custom` text files, read frame by frame (memory: one frame).
+// LAMMPS / LIGGGHTS `dump custom` text files, plain or gzip-compressed, read frame by frame
+// (memory: one frame). Positions from x|xu|xs|xsu (and y, z alike), the first present in that
+// order: wrapped, unwrapped, scaled, scaled unwrapped.
 #pragma once
 
+#include <array>
 #include <cstdint>
-#include <fstream>
+#include <map>
+#include <optional>
 
 #include "coarsegrain/frame.hpp"
+#include "coarsegrain/text_lines.hpp"
 
 namespace granflow::cg {
+
+// Where a frame's coordinate along one axis comes from: its column and whether it is scaled
+// (a fraction of the box, x = lo + s (hi - lo)).
+struct AxisColumn {
+  int column = -1;  // -1: absent
+  bool scaled = false;
+  std::string name;
+};
+// The position column of each axis from an 'ITEM: ATOMS' header's names (name -> index).
+std::array<AxisColumn, 3> position_columns(const std::map<std::string, int>& col);
 
 class LammpsDumpReader : public TrajectoryReader {
  public:
@@ -26,16 +41,13 @@ class LammpsDumpReader : public TrajectoryReader {
   void read_contacts(Frame& f);
   std::string path_;
   ReaderOptions opt_;
-  std::ifstream in_;
-  std::uint64_t file_bytes_ = 0;  // to refuse an atom count the file cannot hold
-  std::size_t line_no_ = 0;
+  TextLines in_;
   long long last_step_ = 0;
   bool have_step_ = false;  // since the last rewind
   int dim_ = 0;             // 0 until scanned
   std::vector<double> times_;
   std::string dim_note_, dim_warning_;
-  std::ifstream contacts_;
-  std::size_t contact_line_ = 0;
+  std::optional<TextLines> contacts_;
   std::vector<std::string> contact_names_;
 };
 

@@ -276,21 +276,24 @@ TEST(CoarseGrain, RealLammpsTrajectory) {
 
 namespace {
 
-// The real channel dump rewritten with a vz column (zeros, after vy), as LAMMPS writes a
-// 'dimension 2' run with `dump custom ... vx vy vz`; `z_of(k)` sets the z of atom line k.
-std::string channel_dump_with_vz(const std::string& name, const std::function<double(int)>& z_of) {
-  std::ifstream in(std::string(GRANFLOW_SOURCE_DIR) +
-                   "/tests/data/lammps_channel/channel_D10_v0_f100.lammpstrj");
+// A copy of dump `src` in the temporary directory under `name`, with every 'ITEM: ATOMS' header
+// replaced by `atoms_header`, every atom line's cells (k counts atom lines) by `cells`' result,
+// and, when `box_header` is given, every 'ITEM: BOX BOUNDS' line by it.
+std::string rewrite_dump(
+    const std::string& src, const std::string& name, const std::string& atoms_header,
+    const std::function<std::vector<std::string>(std::vector<std::string>, int k)>& cells,
+    const std::string& box_header = "") {
+  std::ifstream in(src);
   const std::string out_path =
       (std::filesystem::temp_directory_path() / ("granflow_cg_" + name)).string();
   std::ofstream out(out_path);
-  std::string line;
   bool atoms = false;
   int k = 0;
-  while (std::getline(in, line)) {
+  for (std::string line; std::getline(in, line);) {
     if (line.rfind("ITEM:", 0) == 0) {
       atoms = line.rfind("ITEM: ATOMS", 0) == 0;
-      if (atoms) line = "ITEM: ATOMS id type x y z vx vy vz omegaz radius mass";
+      if (atoms) line = atoms_header;
+      if (!box_header.empty() && line.rfind("ITEM: BOX BOUNDS", 0) == 0) line = box_header;
       out << line << "\n";
       continue;
     }
@@ -298,15 +301,27 @@ std::string channel_dump_with_vz(const std::string& name, const std::function<do
       out << line << "\n";
       continue;
     }
-    std::istringstream cells(line);
+    std::istringstream split(line);
     std::vector<std::string> c;
-    for (std::string cell; cells >> cell;) c.push_back(cell);
-    c[4] = std::to_string(z_of(k++));
-    c.insert(c.begin() + 7, "0");
+    for (std::string cell; split >> cell;) c.push_back(cell);
+    c = cells(std::move(c), k++);
     for (std::size_t i = 0; i < c.size(); ++i) out << (i ? " " : "") << c[i];
     out << "\n";
   }
   return out_path;
+}
+
+// The real channel dump rewritten with a vz column (zeros, after vy), as LAMMPS writes a
+// 'dimension 2' run with `dump custom ... vx vy vz`; `z_of(k)` sets the z of atom line k.
+std::string channel_dump_with_vz(const std::string& name, const std::function<double(int)>& z_of) {
+  return rewrite_dump(
+      std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/lammps_channel/channel_D10_v0_f100.lammpstrj",
+      name, "ITEM: ATOMS id type x y z vx vy vz omegaz radius mass",
+      [&](std::vector<std::string> c, int k) {
+        c[4] = std::to_string(z_of(k));
+        c.insert(c.begin() + 7, "0");
+        return c;
+      });
 }
 
 CgResult coarse_grain_channel(const std::string& path, int dimension = 0) {
@@ -379,6 +394,103 @@ TEST(CoarseGrain, DumpOfALammpsTwoDimensionalRunIsTwoDimensional) {
   EXPECT_NEAR(grains, 147, 0.01 * 147);
 }
 
+namespace {
+
+std::vector<Frame> all_frames(const std::string& path, const ReaderOptions& ro) {
+  auto r = open_trajectory(path, ro);
+  std::vector<Frame> frames;
+  for (Frame f; r->next(f);) frames.push_back(f);
+  return frames;
+}
+
+// Frame by frame, the same grains at the same places (within pos_tol_m) with the same
+// velocities, radii and masses.
+void expect_same_frames(const std::vector<Frame>& a, const std::vector<Frame>& b,
+                        double pos_tol_m) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(a[k].dim, b[k].dim);
+    ASSERT_EQ(a[k].id, b[k].id);
+    EXPECT_EQ(a[k].step, b[k].step);
+    for (std::size_t i = 0; i < a[k].x.size(); ++i) {
+      EXPECT_NEAR(a[k].x[i], b[k].x[i], pos_tol_m) << "frame " << k << " entry " << i;
+      EXPECT_EQ(a[k].v[i], b[k].v[i]);
+    }
+    for (std::size_t i = 0; i < a[k].size(); ++i) {
+      EXPECT_EQ(a[k].radius[i], b[k].radius[i]);
+      EXPECT_NEAR(a[k].mass[i], b[k].mass[i], 1e-12 * a[k].mass[i]);
+    }
+  }
+}
+
+const std::string kLammps2d = std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/lammps_2d/";
+
+}  // namespace
+
+// LAMMPS wrote the same run as falling.dump, as `dump custom/gz`, and in scaled (xs ys zs) and
+// unwrapped (xu yu zu) coordinates (tests/data/lammps_2d/in.falling). Each reads as the plain
+// dump: the gzip and unwrapped ones exactly; the scaled one to the rounding of the 6 digits
+// LAMMPS prints in both files: 5e-8 m of a plain x < 0.1 m, 5e-7 of the 60 mm box (3e-8 m) of a
+// scaled one; 1e-7 m in all.
+TEST(CoarseGrain, GzipScaledAndUnwrappedLammpsDumpsReadAsThePlainDump) {
+  ReaderOptions ro;
+  ro.dump_dt_s = 4e-7;
+  const auto plain = all_frames(kLammps2d + "falling.dump", ro);
+  ASSERT_EQ(plain.size(), 5u);
+  ASSERT_EQ(plain[0].dim, 2);
+  expect_same_frames(plain, all_frames(kLammps2d + "falling.dump.gz", ro), 0.0);
+  expect_same_frames(plain, all_frames(kLammps2d + "falling_unwrapped.dump", ro), 0.0);
+  expect_same_frames(plain, all_frames(kLammps2d + "falling_scaled.dump", ro), 1e-7);
+  auto gz = open_trajectory(kLammps2d + "falling.dump.gz", ro);
+  EXPECT_EQ(gz->frame_times(), open_trajectory(kLammps2d + "falling.dump", ro)->frame_times());
+}
+
+// A gzip dump cut short (a run killed while writing it) reads up to the cut and then names the
+// line where the text ends; it is never read as a shorter, valid trajectory without a word.
+TEST(CoarseGrain, TruncatedGzipDumpNamesWhereItEnds) {
+  std::ifstream in(kLammps2d + "falling.dump.gz", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const std::string cut =
+      (std::filesystem::temp_directory_path() / "granflow_cg_cut.dump.gz").string();
+  std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  ReaderOptions ro;
+  ro.dump_dt_s = 4e-7;
+  try {
+    (void)all_frames(cut, ro);
+    ADD_FAILURE() << "a half gzip dump read without an error";
+  } catch (const TrajectoryError& e) {
+    EXPECT_NE(std::string(e.what()).find("granflow_cg_cut.dump.gz:"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(cut);
+}
+
+// LIGGGHTS's own examples dump 'id type type x y z ix iy iz vx vy vz fx fy fz omegax omegay
+// omegaz radius' (type twice, no mass column): read with the grains' density, the frames are
+// falling.dump's, masses from 4/3 pi R^3 rho (rho = 3840 kg/m^3: 1.6085e-5 kg at R = 1 mm).
+TEST(CoarseGrain, LiggghtsStyleDumpReadsWithTheDensity) {
+  const std::string path = rewrite_dump(
+      kLammps2d + "falling.dump", "liggghts.dump",
+      "ITEM: ATOMS id type type x y z ix iy iz vx vy vz fx fy fz omegax omegay omegaz radius",
+      [](std::vector<std::string> c, int) {  // id type x y z vx vy vz radius mass
+        return std::vector<std::string>{c[0], c[1], c[1], c[2], c[3], c[4], "0", "0", "0", c[5],
+                                        c[6], c[7], "0",  "0",  "0",  "0",  "0", "0", c[8]};
+      },
+      "ITEM: BOX BOUNDS ff ff ff");
+  ReaderOptions ro;
+  ro.dump_dt_s = 4e-7;
+  try {
+    (void)all_frames(path, ro);
+    ADD_FAILURE() << "a dump without mass read without a density";
+  } catch (const TrajectoryError& e) {
+    EXPECT_NE(std::string(e.what()).find("--density"), std::string::npos) << e.what();
+  }
+  ro.density_kg_m3 = 1.6085e-5 / (4.0 / 3.0 * M_PI * 1e-9);
+  expect_same_frames(all_frames(kLammps2d + "falling.dump", ro), all_frames(path, ro), 0.0);
+  std::filesystem::remove(path);
+}
+
 // Grains off one plane: 3D. In a box barely deeper than a grain (+-1 mm, R = 1 mm) that is
 // stated as a doubt; --dimension 2 projects onto the plane.
 TEST(CoarseGrain, LammpsDumpOffThePlaneIsThreeDimensionalWithAWarning) {
@@ -389,8 +501,7 @@ TEST(CoarseGrain, LammpsDumpOffThePlaneIsThreeDimensionalWithAWarning) {
   Frame f;
   ASSERT_TRUE(r->next(f));
   EXPECT_EQ(f.dim, 3);
-  EXPECT_NE(r->warning().find("--dimension 2"), std::string::npos)
-      << r->warning();
+  EXPECT_NE(r->warning().find("--dimension 2"), std::string::npos) << r->warning();
   ro.dimension = 2;
   auto forced = open_trajectory(off, ro);
   ASSERT_TRUE(forced->next(f));
