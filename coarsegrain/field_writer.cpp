@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <array>
 #include <cerrno>
 #include <cstdio>
 #include <fstream>
@@ -88,19 +89,49 @@ class OpenFile {
   hid_t id_ = -1;
 };
 
-// Writes `text` to `path` through its partial name.
-void write_text_file(const std::string& path, const std::string& text) {
-  const std::string tmp = io::partial_path(path);
-  {
-    std::ofstream x(tmp);
-    x << text;
-    x.flush();
-    if (!x) {
-      std::remove(tmp.c_str());
-      throw io::OutputError("writing '" + tmp + "' failed: " + io::errno_text(errno));
-    }
+// Every field of a result with its unit, in the order fields.h5 and the XDMF list them: the one
+// list both writers walk.
+struct FieldEntry {
+  std::string name, unit;
+  const std::vector<double>* mean;
+  const std::vector<double>* stderr_;
+  int rank;  // 0 scalar, 1 vector (dim components), 2 tensor (dim x dim)
+  // The datasets of the field's group: its mean and its standard error.
+  std::array<std::pair<std::string, const std::vector<double>*>, 2> parts() const {
+    return {{{"mean", mean}, {"stderr", stderr_}}};
   }
-  io::commit_partial(tmp, path);
+};
+
+std::vector<FieldEntry> field_table(const CgResult& r) {
+  const bool two = r.grid.dim == 2;
+  const std::string per_vol = two ? "m-2" : "m-3", stress = two ? "kg s-2" : "kg m-1 s-2";
+  std::vector<FieldEntry> t = {
+      {"number_density", per_vol, &r.mean.number_density, &r.stderr_.number_density, 0},
+      {"mass_density", "kg " + per_vol, &r.mean.mass_density, &r.stderr_.mass_density, 0},
+      {"volume_fraction", "1", &r.mean.volume_fraction, &r.stderr_.volume_fraction, 0},
+      {"momentum", two ? "kg m-1 s-1" : "kg m-2 s-1", &r.mean.momentum, &r.stderr_.momentum, 1},
+      {"momentum_flux", stress, &r.mean.momentum_flux, &r.stderr_.momentum_flux, 2},
+      {"velocity", "m s-1", &r.mean.velocity, &r.stderr_.velocity, 1},
+      {"speed", "m s-1", &r.mean.speed, &r.stderr_.speed, 0},
+      {"kinetic_stress", stress, &r.mean.kinetic_stress, &r.stderr_.kinetic_stress, 2},
+      {"granular_temperature", "m2 s-2", &r.mean.temperature, &r.stderr_.temperature, 0}};
+  if (!r.mean.contact_stress.empty()) {
+    t.push_back({"contact_stress", stress, &r.mean.contact_stress, &r.stderr_.contact_stress, 2});
+    t.push_back({"stress", stress, &r.mean.stress, &r.stderr_.stress, 2});
+    t.push_back({"wall_force_density", two ? "N m-2" : "N m-3", &r.mean.wall_force_density,
+                 &r.stderr_.wall_force_density, 1});
+  }
+  return t;
+}
+
+// A 2D vector (tensor) field's values with 3 (3 x 3) components per point, z ones 0.
+std::vector<double> padded_to_3d(const std::vector<double>& v, int rank) {
+  const std::size_t in = rank == 1 ? 2 : 4, points = v.size() / in;
+  std::vector<double> out(points * (rank == 1 ? 3 : 9), 0.0);
+  for (std::size_t q = 0; q < points; ++q)
+    for (std::size_t c = 0; c < in; ++c)
+      out[q * (rank == 1 ? 3 : 9) + (rank == 1 ? c : 3 * (c / 2) + c % 2)] = v[q * in + c];
+  return out;
 }
 
 void write_fields_to(const std::string& tmp, const CgResult& r, const std::string& source) {
@@ -136,76 +167,79 @@ void write_fields_to(const std::string& tmp, const CgResult& r, const std::strin
   shape.push_back(g.n[1]);
   shape.push_back(g.n[0]);
   hid_t fields = group(f, "fields");
-  const std::string per_vol = dim == 2 ? "m-2" : "m-3";
-  auto put = [&](const char* name, const char* unit, const std::vector<double>& mean,
-                 const std::vector<double>& se, int components) {
-    hid_t grp = group(fields, name);
+  for (const FieldEntry& e : field_table(r)) {
+    hid_t grp = group(fields, e.name.c_str());
     auto dims = shape;
-    if (components == dim) dims.push_back(dim);
-    if (components == dim * dim) {
-      dims.push_back(dim);
-      dims.push_back(dim);
-    }
-    dataset(grp, "mean", dims, mean);
-    if (!se.empty()) dataset(grp, "stderr", dims, se);
-    attr_str(grp, "unit", unit);
+    if (e.rank >= 1) dims.push_back(dim);
+    if (e.rank == 2) dims.push_back(dim);
+    dataset(grp, "mean", dims, *e.mean);
+    if (!e.stderr_->empty()) dataset(grp, "stderr", dims, *e.stderr_);
+    attr_str(grp, "unit", e.unit);
     H5Gclose(grp);
-  };
-  const std::string nd = per_vol, md = "kg " + per_vol, st = dim == 2 ? "kg s-2" : "kg m-1 s-2";
-  put("number_density", nd.c_str(), r.mean.number_density, r.stderr_.number_density, 1);
-  put("mass_density", md.c_str(), r.mean.mass_density, r.stderr_.mass_density, 1);
-  put("volume_fraction", "1", r.mean.volume_fraction, r.stderr_.volume_fraction, 1);
-  const std::string mom = dim == 2 ? "kg m-1 s-1" : "kg m-2 s-1";
-  put("momentum", mom.c_str(), r.mean.momentum, r.stderr_.momentum, dim);
-  put("momentum_flux", (dim == 2 ? "kg s-2" : "kg m-1 s-2"), r.mean.momentum_flux,
-      r.stderr_.momentum_flux, dim * dim);
-  put("velocity", "m s-1", r.mean.velocity, r.stderr_.velocity, dim);
-  put("speed", "m s-1", r.mean.speed, r.stderr_.speed, 1);
-  put("kinetic_stress", st.c_str(), r.mean.kinetic_stress, r.stderr_.kinetic_stress, dim * dim);
-  put("granular_temperature", "m2 s-2", r.mean.temperature, r.stderr_.temperature, 1);
-  if (!r.mean.contact_stress.empty()) {
-    put("contact_stress", st.c_str(), r.mean.contact_stress, r.stderr_.contact_stress, dim * dim);
-    put("stress", st.c_str(), r.mean.stress, r.stderr_.stress, dim * dim);
-    const std::string fd = dim == 2 ? "N m-2" : "N m-3";
-    put("wall_force_density", fd.c_str(), r.mean.wall_force_density, r.stderr_.wall_force_density,
-        dim);
   }
   H5Gclose(fields);
+  if (dim == 2) {
+    // XDMF readers (ParaView's two) draw a 2D field only as a 3D mesh one point deep, with
+    // 3-component vectors and 3x3 tensors, and cannot pad components themselves: the copies.
+    hid_t padded = group(f, "xdmf");
+    attr_str(padded, "about",
+             "3D copies of the 2D vector and tensor fields (z components 0, shape [1][ny][nx][3] "
+             "or [1][ny][nx][3][3]) for fields.xdmf; the data are in /fields");
+    for (const FieldEntry& e : field_table(r)) {
+      if (e.rank == 0) continue;
+      for (const auto& [suffix, values] : e.parts()) {
+        if (values->empty()) continue;
+        auto dims = shape;
+        dims.insert(dims.begin(), 1);
+        dims.push_back(3);
+        if (e.rank == 2) dims.push_back(3);
+        dataset(padded, (e.name + "_" + suffix).c_str(), dims, padded_to_3d(*values, e.rank));
+      }
+    }
+    H5Gclose(padded);
+  }
   file.close();
 }
 
 }  // namespace
 
 std::string xdmf_grid(const CgResult& r, const std::string& h5name, bool with_time) {
+  // Always a 3D rectilinear mesh (a 2D field one point deep at z = 0): ParaView's legacy XDMF
+  // reader fails on 2-component vectors and draws a 2DRectMesh as a line. Every field of
+  // fields.h5 is an attribute, its standard error another (NAME_stderr).
   const Grid& g = r.grid;
   const int dim = g.dim;
-  const char* axes[3] = {"x", "y", "z"};
-  std::string dims_text;
-  for (int a = dim - 1; a >= 0; --a) {
-    if (a != dim - 1) dims_text += ' ';
-    dims_text += std::to_string(g.n[a]);
-  }
+  const std::string dims = std::to_string(dim == 3 ? g.n[2] : 1) + " " + std::to_string(g.n[1]) +
+                           " " + std::to_string(g.n[0]);
+  auto item = [&](const std::string& shape, const std::string& where) {
+    return "<DataItem Dimensions=\"" + shape +
+           "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5name + ":" + where +
+           "</DataItem>";
+  };
   std::ostringstream x;
   x << "  <Grid Name=\"fields\" GridType=\"Uniform\">\n";
   if (with_time) x << "   <Time Value=\"" << 0.5 * (r.t_first + r.t_last) << "\"/>\n";
-  x << "   <Topology TopologyType=\"" << (dim == 2 ? "2DRectMesh" : "3DRectMesh")
-    << "\" Dimensions=\"" << dims_text << "\"/>\n"
-    << "   <Geometry GeometryType=\"" << (dim == 2 ? "VXVY" : "VXVYVZ") << "\">\n";
-  for (int a = 0; a < dim; ++a)
-    x << "    <DataItem Dimensions=\"" << g.n[a]
-      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/grid/" << axes[a]
-      << "</DataItem>\n";
+  x << "   <Topology TopologyType=\"3DRectMesh\" Dimensions=\"" << dims << "\"/>\n"
+    << "   <Geometry GeometryType=\"VXVYVZ\">\n";
+  for (int a = 0; a < 3; ++a) {
+    if (a < dim)
+      x << "    " << item(std::to_string(g.n[a]), std::string("/grid/") + "xyz"[a]) << "\n";
+    else
+      x << "    <DataItem Dimensions=\"1\" NumberType=\"Float\" Precision=\"8\" "
+           "Format=\"XML\">0</DataItem>\n";
+  }
   x << "   </Geometry>\n";
-  for (const char* name :
-       {"number_density", "mass_density", "volume_fraction", "speed", "granular_temperature"})
-    x << "   <Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-      << "    <DataItem Dimensions=\"" << dims_text
-      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/fields/" << name
-      << "/mean</DataItem>\n   </Attribute>\n";
-  x << "   <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n"
-    << "    <DataItem Dimensions=\"" << dims_text << " " << dim
-    << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name
-    << ":/fields/velocity/mean</DataItem>\n   </Attribute>\n";
+  const char* types[3] = {"Scalar", "Vector", "Tensor"};
+  const char* components[3] = {"", " 3", " 9"};
+  for (const FieldEntry& e : field_table(r))
+    for (const auto& [suffix, values] : e.parts()) {
+      if (values->empty()) continue;
+      const std::string where = dim == 2 && e.rank > 0 ? "/xdmf/" + e.name + "_" + suffix
+                                                       : "/fields/" + e.name + "/" + suffix;
+      x << "   <Attribute Name=\"" << e.name << (suffix == "mean" ? "" : "_stderr")
+        << "\" AttributeType=\"" << types[e.rank] << "\" Center=\"Node\">\n    "
+        << item(dims + components[e.rank], where) << "\n   </Attribute>\n";
+    }
   x << "  </Grid>\n";
   return x.str();
 }
@@ -221,7 +255,7 @@ void write_series_xdmf(const std::string& path,
         file.substr(file.find_last_of('/') == std::string::npos ? 0 : file.find_last_of('/') + 1),
         true);
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  write_text_file(path, x.str());
+  io::write_text_file(path, x.str());
 }
 
 std::string xdmf_path_for(const std::string& h5_path) {
@@ -249,7 +283,7 @@ void write_fields(const std::string& path, const CgResult& r, const std::string&
                      path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1),
                  false)
     << " </Domain>\n</Xdmf>\n";
-  write_text_file(xdmf, x.str());
+  io::write_text_file(xdmf, x.str());
 }
 
 }  // namespace granflow::cg

@@ -1,8 +1,10 @@
 // fields.h5: grid/{x, y[, z]} coordinates (m), one group per field under fields/ with datasets
 // `mean` and `stderr` (shape [nz][ny][nx] or [ny][nx]; vectors and tensors carry trailing
 // component axes) and a `unit` attribute; root attributes record the kernel, width, cutoff, time
-// window, frame and block counts and the source. An .xdmf file beside it lets ParaView open the
-// scalar and vector fields on the rectilinear grid.
+// window, frame and block counts and the source. A 2D result also holds xdmf/, 3D copies of its
+// vectors and tensors (z components 0) for the XDMF. The .xdmf beside it shows every field and
+// its standard error in both of ParaView's XDMF readers, as a 3D rectilinear mesh (one point deep
+// in 2D); it names the .h5 relative to itself, so the two move together.
 #pragma once
 
 #include <string>

@@ -10,6 +10,8 @@ packages=(
   python3 python3-h5py python3-numpy
   # the figures of `granflow study`, `cg --maps` and `fit --plot` (tested in the suite)
   python3-matplotlib
+  # ParaView (pvbatch) and MDAnalysis: the suite opens granflow's files with them
+  paraview python3-paraview python3-mdanalysis
   # clang's libFuzzer and OpenMP runtime, for the fuzz targets (scripts/fuzz.sh)
   clang libclang-rt-14-dev libomp-dev
 )

@@ -32,6 +32,19 @@ add_test(NAME h5py_reads_trajectory
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_h5md.py $<TARGET_FILE:granflow>
                  ${CMAKE_CURRENT_BINARY_DIR}/h5py_check)
 set_tests_properties(h5py_reads_trajectory PROPERTIES LABELS scene ENVIRONMENT "OMP_NUM_THREADS=1")
+# ParaView's two XDMF readers on fields.xdmf (2D, 3D, a series), where ParaView is installed
+# (scripts/install-deps.sh installs Debian's paraview and python3-paraview).
+find_program(GRANFLOW_PVBATCH pvbatch)
+if(GRANFLOW_PVBATCH)
+  add_test(NAME paraview_reads_fields
+           COMMAND ${GRANFLOW_PVBATCH} ${CMAKE_CURRENT_SOURCE_DIR}/check_paraview.py
+                   $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/paraview_check)
+  set_tests_properties(paraview_reads_fields PROPERTIES LABELS scene
+                       ENVIRONMENT "OMP_NUM_THREADS=1")
+else()
+  message(STATUS "pvbatch not found: the ParaView test (tests/check_paraview.py) is not built")
+endif()
 granflow_test(test_faults scene)
 target_link_libraries(test_faults PRIVATE ${HDF5_C_LIBRARIES})
 add_dependencies(test_faults granflow)
