@@ -75,8 +75,8 @@ int cmd_cg(int argc, char** argv) {
       "LAMMPS: ENTRIES names of id1,id2,fx,fy[,fz], e.g. c_ids[1],c_ids[2],c_pl[1],c_pl[2]")(
       "maps", po::value<std::string>(),
       "also write PREFIX_density.png and PREFIX_speed.png (scripts/plot_maps.py, "
-      "matplotlib)")(
-      "window", po::value<double>(), "running window: length, s (one fields file per window)")(
+      "matplotlib)")("window", po::value<double>(),
+                     "running window: length, s (one fields file per window)")(
       "stride", po::value<double>(), "running window: stride, s (default: the window length)")(
       "path", po::value<std::string>(&path)->default_value("auto"),
       "accumulation: direct | fft (cloud-in-cell on a 3x finer grid, FFTW convolution) | auto")(
@@ -186,11 +186,9 @@ int cmd_cg(int argc, char** argv) {
       const double end = std::min(t_to, times.empty() ? 0.0 : times.back());
       std::vector<std::pair<std::string, CgResult>> series;
       for (int w = 0; start + win <= end + 1e-6 * win; ++w, start += stride) {
-        CgOptions ow = o;
-        // Frame times are whole steps, off the nominal output times by up to half a step.
-        const double slack = 1e-4 * std::min(win, stride);
-        ow.t_from = start - slack;
-        ow.t_to = start + win + slack;
+        CgOptions ow = o;  // coarse_grain allows for frame times half a step off nominal
+        ow.t_from = start;
+        ow.t_to = start + win;
         char name[32];
         std::snprintf(name, sizeof name, "_%04d.h5", w);
         const std::string file = stem + name;

@@ -239,9 +239,20 @@ double memory_bytes(const Grid& g, std::size_t blocks, const CgOptions& o) {
 CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
                       const CgOptions& o) {
   const std::vector<double> times = reader.frame_times();
+  // Frame times are whole steps, up to half a step off the nominal output times (a frame due at
+  // 0.2 s may be at 0.1999999 s): a frame within 1e-4 of the frame spacing of a window's end is
+  // in the window.
+  double spacing = 0;
+  for (std::size_t i = 1; i < times.size(); ++i)
+    if (times[i] > times[i - 1] && (spacing == 0 || times[i] - times[i - 1] < spacing))
+      spacing = times[i] - times[i - 1];
+  const double slack = 1e-4 * spacing;
+  const auto in_time_window = [&](double t) {
+    return t >= o.t_from - slack && t <= o.t_to + slack;
+  };
   std::vector<double> in_window;
   for (double t : times)
-    if (t >= o.t_from && t <= o.t_to) in_window.push_back(t);
+    if (in_time_window(t)) in_window.push_back(t);
   if (in_window.empty()) {
     std::string span = times.empty() ? "the trajectory has no frames"
                                      : "frames span [" + std::to_string(times.front()) + ", " +
@@ -276,7 +287,7 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
     }
   };
   while (reader.next(f)) {
-    if (f.time_s < o.t_from || f.time_s > o.t_to) continue;
+    if (!in_time_window(f.time_s)) continue;
     if (f.dim != g.dim)
       throw TrajectoryError("frame dimension " + std::to_string(f.dim) +
                             " differs from the grid's");

@@ -73,7 +73,8 @@ struct DerivedFields {
 DerivedFields derive(const RawFields& r, int dim);
 
 struct CgOptions {
-  double t_from = -1e300, t_to = 1e300;           // window [t_from, t_to], s
+  // Window [t_from, t_to], s; frames within 1e-4 of the frame spacing of an end are in it.
+  double t_from = -1e300, t_to = 1e300;
   int blocks = 10;                                // for standard errors (fewer if fewer frames)
   std::array<bool, 3> resolve{true, true, true};  // false: averaged over that axis
   // "direct", "fft" or "auto" (the faster by direct_over_fft_cost, fft_accumulator.hpp).

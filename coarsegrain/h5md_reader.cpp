@@ -177,8 +177,24 @@ void H5mdReader::read_layout() {
       steps_.pop_back();
     }
   }
-  const auto e = read_all<double>(file_, "particles/all/box/edges", H5T_NATIVE_DOUBLE, ok,
-                                  static_cast<std::size_t>(dim_));
+  // The box: a time-dependent element (module version 2: edges/value [frames][D][D], its first
+  // row; the channel's box never changes) or one dataset [D] (version 1).
+  std::vector<double> e(static_cast<std::size_t>(dim_));
+  if (H5Lexists(file_, "particles/all/box/edges/value", H5P_DEFAULT) > 0) {
+    const Dataset d(file_, "particles/all/box/edges/value", ok);
+    const auto& s = d.dims();
+    const bool matrix = s.size() == 3 && s[1] == hsize_t(dim_) && s[2] == hsize_t(dim_),
+               vector = s.size() == 2 && s[1] == hsize_t(dim_);
+    if (!(matrix || vector) || s[0] == 0)
+      d.bad_shape("is not a [frames][" + std::to_string(dim_) + "] or [frames][" +
+                  std::to_string(dim_) + "][" + std::to_string(dim_) + "] box");
+    std::vector<double> row(matrix ? dim_ * dim_ : dim_);
+    d.read_rows(0, 1, H5T_NATIVE_DOUBLE, row.data());
+    for (int a = 0; a < dim_; ++a) e[a] = matrix ? row[a * dim_ + a] : row[a];
+  } else {
+    e = read_all<double>(file_, "particles/all/box/edges", H5T_NATIVE_DOUBLE, ok,
+                         static_cast<std::size_t>(dim_));
+  }
   lo_.assign(dim_, 0.0);
   const hid_t box = ok(H5Gopen2(file_, "particles/all/box", H5P_DEFAULT), "opening the box");
   if (H5Aexists(box, "granflow_offset") > 0) {
@@ -233,10 +249,15 @@ bool ObservablesReader::has_frames() const {
 
 TimeSeries ObservablesReader::observable(const std::string& name) const {
   const Checked ok(path_);
-  const std::string base = "observables/" + name;
-  if (H5Lexists(file_, "observables", H5P_DEFAULT) <= 0 ||
-      H5Lexists(file_, base.c_str(), H5P_DEFAULT) <= 0)
-    throw TrajectoryError(path_ + ": has no observable '" + base + "'");
+  auto has = [&](const std::string& group) {
+    return H5Lexists(file_, group.c_str(), H5P_DEFAULT) > 0 &&
+           H5Lexists(file_, (group + "/" + name).c_str(), H5P_DEFAULT) > 0;
+  };
+  // The interval the run asked of this observer (series/) before the frames' (observables/).
+  const std::string base = (has("series") ? "series/" : "observables/") + name;
+  if (!has("series") && !has("observables"))
+    throw TrajectoryError(path_ + ": has no observable '" + name + "' (series/" + name +
+                          " or observables/" + name + ")");
   TimeSeries s;
   s.time_s = read_all<double>(file_, (base + "/time").c_str(), H5T_NATIVE_DOUBLE, ok);
   s.step =
@@ -253,10 +274,15 @@ TimeSeries ObservablesReader::observable(const std::string& name) const {
 
 std::vector<double> ObservablesReader::outflow_times() const {
   const Checked ok(path_);
-  const char* name = "observables/outflow_events/time";
-  if (H5Lexists(file_, "observables", H5P_DEFAULT) <= 0 ||
-      H5Lexists(file_, "observables/outflow_events", H5P_DEFAULT) <= 0)
-    throw TrajectoryError(path_ + ": has no observables/outflow_events");
+  auto exists = [&](const char* a, const char* b) {
+    return H5Lexists(file_, a, H5P_DEFAULT) > 0 && H5Lexists(file_, b, H5P_DEFAULT) > 0;
+  };
+  // Module version 2: outflow_events/id/time; version 1: observables/outflow_events/time.
+  const char* name = exists("outflow_events", "outflow_events/id") ? "outflow_events/id/time"
+                     : exists("observables", "observables/outflow_events")
+                         ? "observables/outflow_events/time"
+                         : nullptr;
+  if (!name) throw TrajectoryError(path_ + ": has no outflow_events");
   auto t = read_all<double>(file_, name, H5T_NATIVE_DOUBLE, ok);
   for (double x : t)
     if (!std::isfinite(x)) throw TrajectoryError(path_ + ": " + name + " holds a non-finite time");

@@ -8,7 +8,7 @@
 
 namespace granflow::cg {
 
-// One of the run's observables (/observables/NAME/step, /time and /value), as written.
+// One of the run's observables (NAME/step, /time and /value), as written.
 struct TimeSeries {
   std::vector<long long> step;
   std::vector<double> time_s, value;
@@ -22,10 +22,12 @@ class ObservablesReader {
   ~ObservablesReader();
   ObservablesReader(const ObservablesReader&) = delete;
   ObservablesReader& operator=(const ObservablesReader&) = delete;
-  // /observables/NAME; a missing observable, unequal lengths or a time that is not finite or
-  // goes backwards is a TrajectoryError naming it.
+  // series/NAME (sampled at the interval the run asked of it) if there is one, else
+  // observables/NAME (at the frames); a missing observable, unequal lengths or a time that is
+  // not finite or goes backwards is a TrajectoryError naming it.
   TimeSeries observable(const std::string& name) const;
-  // The times grains left through the exit (/observables/outflow_events/time).
+  // The times grains left through the exit (outflow_events/id/time; in files of module
+  // version 1, observables/outflow_events/time).
   std::vector<double> outflow_times() const;
   bool has_frames() const;  // particles/all/position is there
 

@@ -15,6 +15,8 @@ constexpr hsize_t kChunkRows = 1024;
 // Rows per chunk of the plain series (step, time, observables, outflow log): a chunk is stored
 // whole from its first row on, so a short run's file carries one such chunk per series.
 constexpr hsize_t kSeriesChunkRows = 128;
+// Present (= 1) on h5md/modules/granflow when the slots are by id: what a resumed writer reads.
+constexpr const char* kSlotsByIdAttribute = "slots_by_id";
 
 // Every HDF5 call is checked: a failed write (a full disk, an I/O error) must stop the run with
 // the reason, never leave a file that claims to be complete. The reason is read at once: the
@@ -217,11 +219,13 @@ void append_row(hid_t d, hid_t type, hsize_t index, const void* data) {
 
 H5mdWriter::H5mdWriter(const std::string& path, int dim, std::size_t initial_capacity,
                        const std::vector<double>& box_lo, const std::vector<double>& box_hi,
-                       const std::string& scene_given, const std::string& scene_resolved)
+                       const std::string& scene_given, const std::string& scene_resolved,
+                       SlotLayout slots)
     : path_(path),
       dim_(dim),
       capacity_(std::max<std::size_t>(initial_capacity, 1)),
-      spin_components_(dim == 2 ? 1 : 3) {
+      spin_components_(dim == 2 ? 1 : 3),
+      slots_(slots) {
   try {
     create(path, box_lo, box_hi, scene_given, scene_resolved);
   } catch (...) {
@@ -282,14 +286,35 @@ void H5mdWriter::resume(const Counts& c) {
       {&rad_, "particles/all/radius/value", c.frames},
       {&mass_, "particles/all/mass/value", c.frames},
       {&id_, "particles/all/id/value", c.frames},
-      {&out_id_, "observables/outflow_events/id", c.outflow_rows},
-      {&out_time_, "observables/outflow_events/time", c.outflow_rows},
-      {&out_vel_, "observables/outflow_events/velocity", c.outflow_rows},
+      {&edges_, "particles/all/box/edges/value", c.frames},
+      {&out_step_, "outflow_events/id/step", c.outflow_rows},
+      {&out_time_, "outflow_events/id/time", c.outflow_rows},
+      {&out_id_, "outflow_events/id/value", c.outflow_rows},
+      {&out_vel_, "outflow_events/velocity/value", c.outflow_rows},
   };
   for (const auto& d : datasets) *d.id = open(d.path, d.rows);
   capacity_ = dims_of(pos_)[1];
+  {
+    // The layout and the box the run began with.
+    hid_t gf = checked(H5Gopen2(file_, "h5md/modules/granflow", H5P_DEFAULT), "group open");
+    const htri_t by_id = H5Aexists(gf, kSlotsByIdAttribute);
+    H5Gclose(gf);
+    slots_ = by_id > 0 ? SlotLayout::by_id : SlotLayout::compact;
+    edges_row_.assign(static_cast<std::size_t>(dim_ * dim_), 0.0);
+    if (c.frames == 0) throw io::OutputError("the checkpoint records no frame to resume after");
+    hid_t fspace = checked(H5Dget_space(edges_), "dataspace query");
+    const hsize_t start[3] = {0, 0, 0},
+                  count[3] = {1, static_cast<hsize_t>(dim_), static_cast<hsize_t>(dim_)};
+    H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    hid_t mspace = H5Screate_simple(3, count, nullptr);
+    const Outcome r =
+        outcome(H5Dread(edges_, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, edges_row_.data()));
+    H5Sclose(mspace);
+    H5Sclose(fspace);
+    check(r, "reading the box edges");
+  }
   for (std::size_t k = 0; k < c.series.size(); ++k) {
-    const std::string g = "observables/" + c.series[k] + "/";
+    const std::string g = c.series[k] + "/";
     Series s;
     s.step = open(g + "step", c.series_rows[k]);
     s.time = open(g + "time", c.series_rows[k]);
@@ -379,12 +404,20 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
   attr_string(units, "system", "SI");
   H5Gclose(units);
   hid_t gf = make_group(modules, "granflow");
-  attr_ints(gf, "version", {1, 0});
+  attr_ints(gf, "version", {2, 0});
   attr_string(gf, "description",
               "radius and angular_velocity elements (2D: z component only); empty slots have "
-              "id = -1 and NaN in float elements; observables/outflow_events holds one row per "
-              "removed grain (id, time, velocity); parameters/scene_* hold the scene as INI text; "
-              "box offset in particles/all/box attribute granflow_offset");
+              "id = -1 and NaN in float elements; slots: see the attribute slots; observables/ "
+              "are sampled at the frames (same steps), series/ holds observables sampled at an "
+              "interval of their own; outflow_events/{id, velocity} has a row per removed grain; "
+              "parameters/scene_* hold the scene as INI text; positions are absolute: the box "
+              "spans [granflow_offset, granflow_offset + edges] (particles/all/box attribute)");
+  attr_string(gf, "slots",
+              slots_ == SlotLayout::by_id
+                  ? "by_id: slot = grain id in every frame (empty: id -1)"
+                  : "compact: a frame's grains in its first slots in id order; a slot may hold "
+                    "another grain in the next frame (follow grains by particles/all/id)");
+  if (slots_ == SlotLayout::by_id) attr_ints(gf, kSlotsByIdAttribute, {1});
   H5Gclose(gf);
   H5Gclose(modules);
   H5Gclose(h5md);
@@ -395,20 +428,9 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
   attr_ints(box, "dimension", {dim});
   attr_string_array(box, "boundary", std::vector<std::string>(dim, "none"));
   {
-    std::vector<double> edges(dim);
-    for (int a = 0; a < dim; ++a) edges[a] = box_hi[a] - box_lo[a];
+    edges_row_.assign(static_cast<std::size_t>(dim * dim), 0.0);
+    for (int a = 0; a < dim; ++a) edges_row_[a * dim + a] = box_hi[a] - box_lo[a];
     hsize_t n = dim;
-    hid_t space = H5Screate_simple(1, &n, nullptr);
-    hid_t dcpl = untimed_dcpl();
-    hid_t d = H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-    const Outcome od = outcome(d);
-    H5Pclose(dcpl);
-    H5Sclose(space);
-    check(od, "dataset creation");
-    check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges.data()),
-          "dataset write");
-    attr_unit(d, "m");
-    check(H5Dclose(d), "dataset close");
     hid_t aspace = H5Screate_simple(1, &n, nullptr);
     hid_t a =
         H5Acreate2(box, "granflow_offset", H5T_NATIVE_DOUBLE, aspace, H5P_DEFAULT, H5P_DEFAULT);
@@ -418,7 +440,6 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
     check(H5Awrite(a, H5T_NATIVE_DOUBLE, box_lo.data()), "attribute write");
     check(H5Aclose(a), "attribute close");
   }
-  H5Gclose(box);
 
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::int64_t no_id = -1;
@@ -450,20 +471,37 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
   element("radius", "m", H5T_NATIVE_DOUBLE, {0, cap}, {1, chunk_rows}, &nan, rad_);
   element("mass", "kg", H5T_NATIVE_DOUBLE, {0, cap}, {1, chunk_rows}, &nan, mass_);
   element("id", "", H5T_NATIVE_INT64, {0, cap}, {1, chunk_rows}, &no_id, id_);
+  {
+    // The box as a time-dependent element: its rows pair with the frames.
+    hid_t edges = make_group(box, "edges");
+    check(H5Lcreate_hard(all, "position/step", edges, "step", H5P_DEFAULT, H5P_DEFAULT), "link");
+    check(H5Lcreate_hard(all, "position/time", edges, "time", H5P_DEFAULT, H5P_DEFAULT), "link");
+    edges_ = extensible(edges, "value", H5T_NATIVE_DOUBLE, {0, d, d}, {kSeriesChunkRows, d, d},
+                        false, nullptr);
+    attr_unit(edges_, "m");
+    H5Gclose(edges);
+  }
+  H5Gclose(box);
   H5Gclose(all);
   H5Gclose(particles);
 
-  hid_t obs = make_group(file_, "observables");
-  hid_t outflow = make_group(obs, "outflow_events");
-  out_id_ = extensible(outflow, "id", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
+  H5Gclose(make_group(file_, "observables"));
+  hid_t outflow = make_group(file_, "outflow_events");
+  hid_t out_id = make_group(outflow, "id");
+  out_step_ = extensible(out_id, "step", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
   out_time_ =
-      extensible(outflow, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
+      extensible(out_id, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
   attr_unit(out_time_, "s");
-  out_vel_ = extensible(outflow, "velocity", H5T_NATIVE_DOUBLE, {0, d}, {kSeriesChunkRows, d},
-                        false, nullptr);
+  out_id_ = extensible(out_id, "value", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
+  H5Gclose(out_id);
+  hid_t out_vel = make_group(outflow, "velocity");
+  check(H5Lcreate_hard(outflow, "id/step", out_vel, "step", H5P_DEFAULT, H5P_DEFAULT), "link");
+  check(H5Lcreate_hard(outflow, "id/time", out_vel, "time", H5P_DEFAULT, H5P_DEFAULT), "link");
+  out_vel_ = extensible(out_vel, "value", H5T_NATIVE_DOUBLE, {0, d}, {kSeriesChunkRows, d}, false,
+                        nullptr);
   attr_unit(out_vel_, "m s-1");
+  H5Gclose(out_vel);
   H5Gclose(outflow);
-  H5Gclose(obs);
 
   hid_t params = make_group(file_, "parameters");
   text_dataset(params, "scene_given", scene_given);
@@ -488,10 +526,18 @@ void H5mdWriter::grow_capacity(std::size_t needed) {
 }
 
 void H5mdWriter::write_frame(const FrameData& f) {
+  if (slots_ == SlotLayout::by_id)
+    write_frame_by_id(f);
+  else
+    write_slots(f);
+}
+
+void H5mdWriter::write_slots(const FrameData& f) {
   if (f.count > capacity_) grow_capacity(f.count);
   const hsize_t k = frames_;
   append_row(step_, H5T_NATIVE_INT64, k, &f.step);
   append_row(time_, H5T_NATIVE_DOUBLE, k, &f.time_s);
+  append_row(edges_, H5T_NATIVE_DOUBLE, k, edges_row_.data());
   write_slab(pos_, H5T_NATIVE_DOUBLE, k, f.count, f.position);
   write_slab(vel_, H5T_NATIVE_DOUBLE, k, f.count, f.velocity);
   write_slab(ang_, H5T_NATIVE_DOUBLE, k, f.count, f.angular_velocity);
@@ -502,13 +548,38 @@ void H5mdWriter::write_frame(const FrameData& f) {
   flush();
 }
 
+void H5mdWriter::write_frame_by_id(const FrameData& f) {
+  // Grain i goes to slot id[i]; the slots between are empty (fill values).
+  std::size_t slots = 0;
+  for (std::size_t i = 0; i < f.count; ++i) {
+    if (f.id[i] < 0) throw io::OutputError("a grain without an id cannot have a slot by id");
+    slots = std::max(slots, static_cast<std::size_t>(f.id[i]) + 1);
+  }
+  const std::size_t d = dim_, sc = spin_components_;
+  FrameBuffers b(slots, dim_, spin_components_, std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t i = 0; i < f.count; ++i) {
+    const std::size_t s = static_cast<std::size_t>(f.id[i]);
+    std::copy_n(f.position + i * d, d, &b.position[s * d]);
+    std::copy_n(f.velocity + i * d, d, &b.velocity[s * d]);
+    std::copy_n(f.angular_velocity + i * sc, sc, &b.angular_velocity[s * sc]);
+    b.radius[s] = f.radius[i];
+    b.mass[s] = f.mass[i];
+    b.id[s] = f.id[i];
+  }
+  write_slots(b.view(f.step, f.time_s, dim_, spin_components_));
+}
+
 void H5mdWriter::append_observable(const std::string& name, const std::string& unit,
-                                   std::int64_t step, double time_s, double value) {
-  auto it = series_.find(name);
-  if (it == series_.end() && H5Lexists(file_, ("observables/" + name).c_str(), H5P_DEFAULT) > 0) {
+                                   std::int64_t step, double time_s, double value,
+                                   Sampling sampling) {
+  const char* group = sampling == Sampling::at_frames ? "observables" : "series";
+  const std::string key = std::string(group) + "/" + name;
+  auto it = series_.find(key);
+  if (it == series_.end() && H5Lexists(file_, group, H5P_DEFAULT) > 0 &&
+      H5Lexists(file_, key.c_str(), H5P_DEFAULT) > 0) {
     // Begun after the checkpoint this run resumes from: written again from its first row.
     Series s;
-    const std::string g = "observables/" + name + "/";
+    const std::string g = key + "/";
     hid_t* ids[] = {&s.step, &s.time, &s.value};
     const char* parts[] = {"step", "time", "value"};
     for (int k = 0; k < 3; ++k) {
@@ -517,20 +588,21 @@ void H5mdWriter::append_observable(const std::string& name, const std::string& u
       dims[0] = 0;
       check(H5Dset_extent(*ids[k], dims.data()), "cut back to the checkpoint");
     }
-    it = series_.emplace(name, s).first;
+    it = series_.emplace(key, s).first;
   }
   if (it == series_.end()) {
     Series s;
-    hid_t obs = checked(H5Gopen2(file_, "observables", H5P_DEFAULT), "group open");
-    hid_t g = make_group(obs, name.c_str());
+    if (H5Lexists(file_, group, H5P_DEFAULT) <= 0) H5Gclose(make_group(file_, group));
+    hid_t parent = checked(H5Gopen2(file_, group, H5P_DEFAULT), "group open");
+    hid_t g = make_group(parent, name.c_str());
     s.step = extensible(g, "step", H5T_NATIVE_INT64, {0}, {kSeriesChunkRows}, false, nullptr);
     s.time = extensible(g, "time", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
-    attr_string(s.time, "unit", "s");
+    attr_unit(s.time, "s");
     s.value = extensible(g, "value", H5T_NATIVE_DOUBLE, {0}, {kSeriesChunkRows}, false, nullptr);
-    if (!unit.empty()) attr_string(s.value, "unit", unit);
+    if (!unit.empty()) attr_unit(s.value, unit);
     H5Gclose(g);
-    H5Gclose(obs);
-    it = series_.emplace(name, s).first;
+    H5Gclose(parent);
+    it = series_.emplace(key, s).first;
   }
   Series& s = it->second;
   append_row(s.step, H5T_NATIVE_INT64, s.n, &step);
@@ -539,9 +611,11 @@ void H5mdWriter::append_observable(const std::string& name, const std::string& u
   ++s.n;
 }
 
-void H5mdWriter::append_outflow(std::int64_t id, double time_s, const double* velocity) {
-  append_row(out_id_, H5T_NATIVE_INT64, outflow_rows_, &id);
+void H5mdWriter::append_outflow(std::int64_t id, std::int64_t step, double time_s,
+                                const double* velocity) {
+  append_row(out_step_, H5T_NATIVE_INT64, outflow_rows_, &step);
   append_row(out_time_, H5T_NATIVE_DOUBLE, outflow_rows_, &time_s);
+  append_row(out_id_, H5T_NATIVE_INT64, outflow_rows_, &id);
   append_row(out_vel_, H5T_NATIVE_DOUBLE, outflow_rows_, velocity);
   ++outflow_rows_;
 }
@@ -620,7 +694,7 @@ std::uint64_t H5mdWriter::bytes_until_next_flush() const {
   constexpr std::uint64_t kMetadata = 256 * 1024, kSeriesChunk = kSeriesChunkRows * 8;
   const std::uint64_t per_slot = 8 * (2 * dim_ + spin_components_ + 3);
   const std::uint64_t frame = 2 * capacity_ * per_slot;
-  const std::uint64_t series = (3 * series_.size() + 2 + dim_) * kSeriesChunk;
+  const std::uint64_t series = (3 * series_.size() + 3 + dim_ + dim_ * dim_) * kSeriesChunk;
   const std::uint64_t contact_row = 8 * (2 + 2 * dim_);
   const std::uint64_t contacts =
       c_id_ < 0 ? 0 : 2 * last_contacts_ * contact_row + 4096 * contact_row;
@@ -637,8 +711,9 @@ void H5mdWriter::close() {
     for (hid_t d : {s.step, s.time, s.value}) keep(H5Dclose(d));
   series_.clear();
   for (hid_t* d :
-       {&step_, &time_, &pos_, &vel_, &ang_, &rad_, &mass_, &id_, &out_id_, &out_time_, &out_vel_,
-        &c_step_, &c_time_, &c_offset_, &c_count_, &c_id_, &c_other_, &c_force_, &c_branch_}) {
+       {&step_,   &time_,     &pos_,      &vel_,      &ang_,     &rad_,     &mass_,
+        &id_,     &edges_,    &out_step_, &out_time_, &out_id_,  &out_vel_, &c_step_,
+        &c_time_, &c_offset_, &c_count_,  &c_id_,     &c_other_, &c_force_, &c_branch_}) {
     if (*d >= 0) keep(H5Dclose(*d));
     *d = -1;
   }

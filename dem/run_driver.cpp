@@ -20,6 +20,7 @@
 #include "dem/inflow.hpp"
 #include "dem/progress.hpp"
 #include "dem/simulation.hpp"
+#include "dem/time_grid.hpp"
 #include "io/output_file.hpp"
 
 namespace granflow {
@@ -109,8 +110,9 @@ class Runner {
         if (!opt_.restart_from.empty()) {
           restore(opt_.restart_from, writer);
         } else {
-          writer = std::make_unique<H5mdWriter>(partial_, D, cap, lo, hi, given_ini(s_),
-                                                resolved_ini(s_));
+          writer = std::make_unique<H5mdWriter>(
+              partial_, D, cap, lo, hi, given_ini(s_), resolved_ini(s_),
+              s_.slots_by_id ? SlotLayout::by_id : SlotLayout::compact);
         }
       } catch (const io::OutputError& e) {
         if (!opt_.restart_from.empty()) throw;  // the partial is the run's own: keep it
@@ -141,15 +143,19 @@ class Runner {
     };
     const std::int64_t boundary_every = per(s_.boundary_interval_s);
     const std::int64_t total_steps = static_cast<std::int64_t>(std::llround(s_.duration_s / dt));
-    const std::int64_t frame_every =
-        s_.frame_interval_s > 0 ? per(s_.frame_interval_s) : total_steps;
-    const auto every_or_never = [&](double interval_s) {
-      return interval_s > 0 ? per(interval_s) : std::int64_t{0};
+    // Output happens on grids of simulated time (time_grid.hpp): frames, and the observers. An
+    // observer at the frame interval is sampled with the frames (write_frame), into
+    // observables/; one at another interval on its own grid, into series/.
+    const TimeGrid frames(s_.frame_interval_s, dt);
+    const auto own_grid = [&](double interval_s, bool& at_frames) {
+      at_frames = interval_s > 0 && s_.frame_interval_s > 0 && interval_s == s_.frame_interval_s;
+      return at_frames ? TimeGrid() : TimeGrid(interval_s, dt);
     };
-    const std::int64_t outflow_every = every_or_never(s_.outflow_interval_s);
-    const std::int64_t count_every = every_or_never(s_.count_interval_s);
-    const std::int64_t energy_every = every_or_never(s_.energy_interval_s);
-    const std::int64_t contacts_every = every_or_never(s_.contacts_interval_s);
+    const TimeGrid outflow_grid = own_grid(s_.outflow_interval_s, outflow_at_frames_);
+    const TimeGrid count_grid = own_grid(s_.count_interval_s, counts_at_frames_);
+    const TimeGrid energy_grid = own_grid(s_.energy_interval_s, energy_at_frames_);
+    const TimeGrid contacts_grid = own_grid(s_.contacts_interval_s, contacts_at_frames_);
+    constexpr Sampling own = Sampling::own_interval;
 
     if (!restored_) {
       sim_.prime();
@@ -162,13 +168,14 @@ class Runner {
       // The engine runs uninterrupted to the next step at which anything outside it happens
       // (boundary pass, guard, observer, frame, progress, the half-way mark).
       const std::int64_t guard_every = s_.guard_enabled ? s_.guard_interval_steps : 0;
-      const std::int64_t event_intervals[] = {boundary_every, guard_every,   outflow_every,
-                                              count_every,    energy_every,  contacts_every,
-                                              frame_every,    kProgressEvery};
+      const std::int64_t event_intervals[] = {boundary_every, guard_every, kProgressEvery};
+      const TimeGrid* output_grids[] = {&frames, &outflow_grid, &count_grid, &energy_grid,
+                                        &contacts_grid};
       for (std::int64_t k = sim_.step_count(); k < total_steps;) {
         std::int64_t next = total_steps;
         for (const std::int64_t every : event_intervals)
           if (every > 0) next = std::min(next, (k / every + 1) * every);
+        for (const TimeGrid* grid : output_grids) next = std::min(next, grid->next_after(k));
         if (k < half) next = std::min(next, half);
         sim_.advance(next - k);
         particle_steps_ +=
@@ -178,6 +185,7 @@ class Runner {
           const std::int64_t r = remove_outflow();
           removed_since_pass += r;
           removed_since_outflow_ += r;
+          removed_since_frame_ += r;
           check_lost();
           inflow_.pass(sim_, sim_.time(), removed_since_pass, energy_in_, energy_ref_);
           removed_since_pass = 0;
@@ -191,21 +199,17 @@ class Runner {
           }
         }
         if (s_.guard_enabled && k % s_.guard_interval_steps == 0) guard();
-        if (outflow_every && k % outflow_every == 0) {
-          outflow_rate_ = static_cast<double>(removed_since_outflow_) / (outflow_every * dt);
+        if (outflow_grid.due(k)) {
+          outflow_rate_ = static_cast<double>(removed_since_outflow_) /
+                          (static_cast<double>(k - last_outflow_step_) * dt);
+          last_outflow_step_ = k;
           removed_since_outflow_ = 0;
-          observe("outflow_rate", "s-1", outflow_rate_);
+          observe("outflow_rate", "s-1", outflow_rate_, own);
         }
-        if (count_every && k % count_every == 0) {
-          observe("particle_count", "", static_cast<double>(sim_.particles().size()));
-          observe("inserted_count", "", static_cast<double>(inflow_.inserted()));
-          observe("removed_count", "", static_cast<double>(removed_));
-          observe("inflow_queue", "", inflow_.queued());
-          observe("achieved_inflow_rate", "s-1", achieved_rate());
-        }
-        if (energy_every && k % energy_every == 0) observe_energy();
-        if (contacts_every && k % contacts_every == 0) observe_contacts();
-        if (k % frame_every == 0 || k == total_steps) write_frame();
+        if (count_grid.due(k)) observe_counts(own);
+        if (energy_grid.due(k)) observe_energy(own);
+        if (contacts_grid.due(k)) observe_contacts(own);
+        if (frames.due(k) || k == total_steps) write_frame();
         if (k == half) removed_at_half_ = removed_;
         if (k % kProgressEvery == 0) {
           progress.update(sim_.time(), sim_.particles().size(), outflow_rate_);
@@ -223,7 +227,7 @@ class Runner {
           if (stop) {
             // A last frame off the frame grid: the restarted run cuts it off again (the
             // checkpoint recorded the frames before it).
-            if (k % frame_every != 0) write_frame();
+            if (!frames.due(k)) write_frame();
             out.interrupted = true;
             if (writer_) out.checkpoint = checkpoint_path(s_.output_file);
             break;
@@ -291,6 +295,9 @@ class Runner {
     a.value("run.removed", removed_);
     a.items("run.removal_times", removal_times_);
     a.value("run.removed_since_outflow", removed_since_outflow_);
+    a.value("run.removed_since_frame", removed_since_frame_);
+    a.value("run.last_frame_step", last_frame_step_);
+    a.value("run.last_outflow_step", last_outflow_step_);
     a.value("run.removed_at_half", removed_at_half_);
     a.value("run.outflow_rate", outflow_rate_);
     a.value("run.warned_queue", warned_queue_);
@@ -395,7 +402,7 @@ class Runner {
       energy_out_ += 0.5 * m * p.v[i].squaredNorm() +
                      0.5 * squared_norm(p.w[i]) / p.inv_inertia[i] -
                      m * sim_.config().gravity_m_s2.dot(p.x[i] - energy_ref_);
-      if (writer_) writer_->append_outflow(p.id[i], sim_.time(), p.v[i].data());
+      if (writer_) writer_->append_outflow(p.id[i], sim_.step_count(), sim_.time(), p.v[i].data());
       removal_times_.push_back(sim_.time());
       sim_.remove_particle(i);
       ++n;
@@ -494,31 +501,63 @@ class Runner {
     top_speed_passed_ = std::max(top_speed_passed_, vmax);
   }
 
-  void observe(const char* name, const char* unit, double value) {
-    if (writer_) writer_->append_observable(name, unit, sim_.step_count(), sim_.time(), value);
+  void observe(const char* name, const char* unit, double value, Sampling sampling) {
+    if (writer_)
+      writer_->append_observable(name, unit, sim_.step_count(), sim_.time(), value, sampling);
   }
 
-  void observe_energy() {
+  void observe_counts(Sampling sampling) {
+    observe("particle_count", "", static_cast<double>(sim_.particles().size()), sampling);
+    observe("inserted_count", "", static_cast<double>(inflow_.inserted()), sampling);
+    observe("removed_count", "", static_cast<double>(removed_), sampling);
+    observe("inflow_queue", "", inflow_.queued(), sampling);
+    observe("achieved_inflow_rate", "s-1", achieved_rate(), sampling);
+  }
+
+  void observe_energy(Sampling sampling) {
     const double ke = sim_.kinetic_energy(), pe = sim_.potential_energy(energy_ref_);
     const double el = sim_.contact_stats().elastic_energy_J;
-    observe("kinetic_energy", "J", ke);
-    observe("potential_energy", "J", pe);
-    observe("elastic_energy", "J", el);
+    observe("kinetic_energy", "J", ke, sampling);
+    observe("potential_energy", "J", pe, sampling);
+    observe("elastic_energy", "J", el, sampling);
     // Dissipated energy by balance: what came in, less what left and what is still there.
-    observe("energy_dissipated", "J", energy_initial_ + energy_in_ - energy_out_ - ke - pe - el);
+    observe("energy_dissipated", "J", energy_initial_ + energy_in_ - energy_out_ - ke - pe - el,
+            sampling);
   }
 
-  void observe_contacts() {
+  void observe_contacts(Sampling sampling) {
     const ContactStats cs = sim_.contact_stats();
-    observe("max_overlap_over_radius", "", cs.max_overlap_over_radius);
-    observe("mean_contacts_per_particle", "", cs.mean_contacts_per_particle);
+    observe("max_overlap_over_radius", "", cs.max_overlap_over_radius, sampling);
+    observe("mean_contacts_per_particle", "", cs.mean_contacts_per_particle, sampling);
     const double m = grain_spec(s_).mass(min_radius_);
     const double tc =
         sim_.normal().contact_time(0.5 * m, std::max(cs.max_approach_speed_m_s, kMinImpactSpeed));
-    observe("dt_over_t_contact", "", s_.dt_s / tc);
+    observe("dt_over_t_contact", "", s_.dt_s / tc, sampling);
+  }
+
+  // The observers at the frame interval, at the frame about to be written: a row per frame,
+  // the same steps. The outflow rate is over the time since the previous frame (NaN at the
+  // first frame, which has none).
+  void observe_at_frame() {
+    constexpr Sampling at = Sampling::at_frames;
+    const std::int64_t k = sim_.step_count();
+    if (outflow_at_frames_) {
+      const double rate = k > last_frame_step_
+                              ? static_cast<double>(removed_since_frame_) /
+                                    (static_cast<double>(k - last_frame_step_) * s_.dt_s)
+                              : std::numeric_limits<double>::quiet_NaN();
+      if (k > last_frame_step_) outflow_rate_ = rate;
+      observe("outflow_rate", "s-1", rate, at);
+    }
+    removed_since_frame_ = 0;
+    last_frame_step_ = k;
+    if (counts_at_frames_) observe_counts(at);
+    if (energy_at_frames_) observe_energy(at);
+    if (contacts_at_frames_) observe_contacts(at);
   }
 
   void write_frame() {
+    observe_at_frame();
     if (!writer_) return;
     const auto& p = sim_.particles();
     const std::size_t n = p.size();
@@ -527,35 +566,23 @@ class Runner {
     std::iota(order.begin(), order.end(), 0u);
     std::sort(order.begin(), order.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
     constexpr int sc = SpinTraits<D>::components;
-    std::vector<double> x(n * D), v(n * D), w(n * sc), r(n), mass(n);
-    std::vector<std::int64_t> id(n);
+    FrameBuffers slots(n, D, sc, 0.0);
     for (std::size_t k = 0; k < n; ++k) {
       const auto i = order[k];
       for (int a = 0; a < D; ++a) {
-        x[k * D + a] = p.x[i][a];
-        v[k * D + a] = p.v[i][a];
+        slots.position[k * D + a] = p.x[i][a];
+        slots.velocity[k * D + a] = p.v[i][a];
       }
       if constexpr (D == 2) {
-        w[k] = p.w[i];
+        slots.angular_velocity[k] = p.w[i];
       } else {
-        for (int a = 0; a < 3; ++a) w[k * 3 + a] = p.w[i][a];
+        for (int a = 0; a < 3; ++a) slots.angular_velocity[k * 3 + a] = p.w[i][a];
       }
-      r[k] = p.radius[i];
-      mass[k] = 1.0 / p.inv_mass[i];
-      id[k] = p.id[i];
+      slots.radius[k] = p.radius[i];
+      slots.mass[k] = 1.0 / p.inv_mass[i];
+      slots.id[k] = p.id[i];
     }
-    FrameData f;
-    f.step = sim_.step_count();
-    f.time_s = sim_.time();
-    f.count = n;
-    f.dim = D;
-    f.spin_components = sc;
-    f.position = x.data();
-    f.velocity = v.data();
-    f.angular_velocity = w.data();
-    f.radius = r.data();
-    f.mass = mass.data();
-    f.id = id.data();
+    const FrameData f = slots.view(sim_.step_count(), sim_.time(), D, sc);
     writer_->write_frame(f);
     if (s_.output_contacts) {
       const auto cs = sim_.contacts();
@@ -584,6 +611,10 @@ class Runner {
   bool restored_ = false;  // continued from a checkpoint
   // The run loop's own state between event steps (a checkpoint saves it).
   std::int64_t removed_since_outflow_ = 0, removed_at_half_ = 0;
+  std::int64_t removed_since_frame_ = 0, last_frame_step_ = 0, last_outflow_step_ = 0;
+  // Which observers are sampled with the frames (set at the start of the run loop).
+  bool outflow_at_frames_ = false, counts_at_frames_ = false, energy_at_frames_ = false,
+       contacts_at_frames_ = false;
   double outflow_rate_ = 0.0;
   bool warned_queue_ = false;
   Vec<D> energy_ref_;

@@ -227,6 +227,7 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   s.frame_interval_s = real("output.frame_interval_s");
   s.capacity = integer("output.capacity");
   s.output_contacts = str("output.contacts") == "true";
+  s.slots_by_id = str("output.slots") == "by_id";
   s.outflow_interval_s = real("observers.outflow_interval_s");
   s.count_interval_s = real("observers.count_interval_s");
   s.energy_interval_s = real("observers.energy_interval_s");

@@ -49,6 +49,7 @@ struct Scene {
   double frame_interval_s = 0;
   std::int64_t capacity = 0;
   bool output_contacts = false;
+  bool slots_by_id = false;  // output.slots = by_id
   // observers
   double outflow_interval_s = 0, count_interval_s = 0, energy_interval_s = 0,
          contacts_interval_s = 0;

@@ -174,10 +174,18 @@ std::vector<KeySpec> make_table() {
               "write every contact (force, branch vector) with each frame, for the contact stress"),
       integer("output.capacity", "1", "0", "0 = auto: grows by doubling as N grows", 0, 1e9,
               "particle slots per frame (id = -1 in empty slots)"),
+      choice("output.slots", "compact",
+             "own choice: the smallest file; by_id is what index-following readers need "
+             "(MDAnalysis, OVITO; issue 15)",
+             {"compact", "by_id"},
+             "trajectory slots: compact (a frame's grains in its first slots, in id order; a "
+             "slot may hold another grain in the next frame) or by_id (slot = grain id)"),
       real("observers.outflow_interval_s", "s", "0.01", "own choice", 0, 1e7, true, true,
-           "outflow rate from removals in each interval (0: off)"),
+           "outflow rate from removals in each interval (0: off; at output.frame_interval_s it "
+           "is sampled with the frames, in observables/, otherwise in series/)"),
       real("observers.count_interval_s", "s", "0.01", "own choice", 0, 1e7, true, true,
-           "particle count and achieved insertion rate (0: off)"),
+           "particle count and achieved insertion rate (0: off; observables/ or series/ as "
+           "above)"),
       real("observers.energy_interval_s", "s", "0", "opt-in", 0, 1e7, true, true,
            "kinetic, potential, elastic energy and energy dissipated (by balance) (0: off)"),
       real("observers.contacts_interval_s", "s", "0", "opt-in", 0, 1e7, true, true,

@@ -43,8 +43,10 @@ with tempfile.TemporaryDirectory() as work:
                "--set", "observers.energy_interval_s=0", "--set", "observers.contacts_interval_s=0"]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         with h5py.File(out, "r") as f:
-            t = f["observables/outflow_events/time"][:]
-            n = f["observables/particle_count/value"][:]
+            t = f["outflow_events/id/time"][:]
+            counts = f["series/particle_count"] if "series/particle_count" in f else \
+                f["observables/particle_count"]
+            n = counts["value"][:]
         t0, t1 = a.duration / 2, a.duration
         edges = np.linspace(t0, t1, 9)
         counts = np.histogram(t, bins=edges)[0]

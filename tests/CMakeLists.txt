@@ -24,6 +24,7 @@ granflow_test(test_integrator unit)
 granflow_test(test_planar_kernel unit)
 granflow_test(test_neighbour_list unit)
 granflow_test(test_scene unit)
+granflow_test(test_time_grid unit)
 granflow_test(test_channel_run scene)
 target_link_libraries(test_channel_run PRIVATE ${HDF5_C_LIBRARIES})
 granflow_test(test_cli unit)
@@ -44,6 +45,28 @@ if(GRANFLOW_PVBATCH)
                        ENVIRONMENT "OMP_NUM_THREADS=1")
 else()
   message(STATUS "pvbatch not found: the ParaView test (tests/check_paraview.py) is not built")
+endif()
+# MDAnalysis on a 3D trajectory with slots by id, where Debian's python3-mdanalysis is installed.
+execute_process(COMMAND /usr/bin/python3 -c "import MDAnalysis" RESULT_VARIABLE GRANFLOW_NO_MDA
+                OUTPUT_QUIET ERROR_QUIET)
+if(GRANFLOW_NO_MDA EQUAL 0)
+  add_test(NAME mdanalysis_reads_trajectory
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_mdanalysis.py
+                   $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/data/scenes/huang2006.ini
+                   ${CMAKE_CURRENT_BINARY_DIR}/mdanalysis_check)
+  set_tests_properties(mdanalysis_reads_trajectory PROPERTIES LABELS scene
+                       ENVIRONMENT "OMP_NUM_THREADS=1")
+else()
+  message(STATUS "MDAnalysis not found: tests/check_mdanalysis.py is not run")
+endif()
+# The README's "Open your results in ..." blocks, run as written (they use both tools).
+if(GRANFLOW_PVBATCH AND GRANFLOW_NO_MDA EQUAL 0)
+  add_test(NAME readme_open_results
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_readme.py
+                   $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/readme_check)
+  set_tests_properties(readme_open_results PROPERTIES LABELS scene
+                       ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
 granflow_test(test_faults scene)
 target_link_libraries(test_faults PRIVATE ${HDF5_C_LIBRARIES})

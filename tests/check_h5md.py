@@ -54,8 +54,28 @@ with h5py.File(out, "r") as f:
     inside = x[-1][ids[-1] >= 0]
     check((inside[:, 0] >= 0).all() and (inside[:, 0] <= 0.06).all(), "grains inside walls")
     check((inside[:, 1] <= 0.3).all() and (inside[:, 1] >= -0.01).all(), "grains below lid")
-    for name in ("outflow_rate", "particle_count", "kinetic_energy", "energy_dissipated"):
-        check(name in f["observables"], f"observable {name}")
+    # Energies every 0.05 s = the frame interval: observables/, a row at each frame's step.
+    # Counts and outflow every 0.01 s (the default): series/, their own steps.
+    for name in ("kinetic_energy", "energy_dissipated"):
+        check(name in f["observables"] and
+              np.array_equal(f[f"observables/{name}/step"][:], pos["step"][:]),
+              f"observable {name} at the frames")
+        check(h5py.check_string_dtype(
+            f[f"observables/{name}/value"].attrs.get_id("unit").dtype).length is None,
+            f"observable {name}: unit is a variable-length string")
+    for name in ("outflow_rate", "particle_count"):
+        check(name in f["series"] and name not in f["observables"] and
+              len(f[f"series/{name}/value"]) == 35, f"series {name}: 35 rows (every 0.01 s)")
+    # The box as a time-dependent element, a diagonal 2 x 2 row per frame.
+    edges = f["particles/all/box/edges/value"][:]
+    check(edges.shape == (nframes, 2, 2) and np.allclose(edges[:, 0, 0], 0.06) and
+          np.all(edges[:, 0, 1] == 0), f"box edges per frame: {edges.shape}")
+    # One row per removed grain, an H5MD element each for id and velocity (shared step/time).
+    ev = f["outflow_events"]
+    check(set(ev["id"]) == {"step", "time", "value"} and
+          set(ev["velocity"]) == {"step", "time", "value"}, "outflow events are H5MD elements")
+    check(len(ev["id/value"]) == len(ev["velocity/value"]) == len(ev["id/time"]) and
+          (ev["velocity/value"][:, 1] < 0).all(), "outflow events: a downward velocity a row")
     e = f["observables/energy_dissipated/value"][:]
     check((e >= -1e-9 * abs(e).max()).all(), "dissipated energy is non-negative")
     check(np.all(np.diff(e) >= -1e-9 * abs(e).max()), "dissipated energy never decreases")

@@ -81,15 +81,17 @@ TEST(ChannelRun, MassBalanceAndOutflowLog) {
   EXPECT_GT(r.removed, 50);
   hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   ASSERT_GE(f, 0);
-  const auto n = read_doubles(f, "observables/particle_count/value");
-  const auto ins = read_doubles(f, "observables/inserted_count/value");
-  const auto rem = read_doubles(f, "observables/removed_count/value");
+  // Counts every 0.01 s, frames every 0.02 s: the counts are a series of their own.
+  EXPECT_LE(H5Lexists(f, "observables/particle_count", H5P_DEFAULT), 0);
+  const auto n = read_doubles(f, "series/particle_count/value");
+  const auto ins = read_doubles(f, "series/inserted_count/value");
+  const auto rem = read_doubles(f, "series/removed_count/value");
   ASSERT_EQ(n.size(), ins.size());
   ASSERT_GT(n.size(), 40u);
   for (std::size_t k = 0; k < n.size(); ++k) EXPECT_EQ(ins[k], n[k] + rem[k]) << "sample " << k;
   // One outflow event per removed grain, each below the exit, moving down.
-  const auto ev_t = read_doubles(f, "observables/outflow_events/time");
-  const auto ev_v = read_doubles(f, "observables/outflow_events/velocity");
+  const auto ev_t = read_doubles(f, "outflow_events/id/time");
+  const auto ev_v = read_doubles(f, "outflow_events/velocity/value");
   EXPECT_EQ(static_cast<long long>(ev_t.size()), r.removed);
   for (std::size_t k = 0; k < ev_t.size(); ++k) EXPECT_LT(ev_v[2 * k + 1], 0.0);
   // Frames: the number of occupied slots equals the count at the same time.
@@ -105,6 +107,87 @@ TEST(ChannelRun, MassBalanceAndOutflowLog) {
   EXPECT_EQ(r.particles, 800u);
   EXPECT_NEAR(r.achieved_inflow_per_s, 3000, 30);
   std::filesystem::remove(file);
+}
+
+// Observers at the frame interval are sampled with the frames: a row per frame at the frame's
+// step (readers that pair observables with frames by index, MDAnalysis among them, need it),
+// and the outflow rate over each frame interval adds up to the removals (NaN at the first
+// frame, which has no interval before it).
+TEST(ChannelRun, ObservablesAtTheFrameIntervalPairWithTheFrames) {
+  const std::string file = temp_path("paired.h5");
+  const RunSummary r =
+      quick_run(file, {"run.duration_s=0.37", "observers.count_interval_s=0.02",
+                       "observers.outflow_interval_s=0.02", "observers.energy_interval_s=0.02"});
+  ASSERT_EQ(r.status, "complete");
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  EXPECT_LE(H5Lexists(f, "series", H5P_DEFAULT), 0);
+  const auto frame_steps = read_ints(f, "particles/all/position/step");
+  ASSERT_EQ(frame_steps.size(), 20u);  // 0, 0.02, ..., 0.36 and the last step at 0.37 s
+  for (const char* name :
+       {"particle_count", "removed_count", "outflow_rate", "kinetic_energy", "energy_dissipated"})
+    EXPECT_EQ(read_ints(f, (std::string("observables/") + name + "/step").c_str()), frame_steps)
+        << name;
+  const auto n = read_doubles(f, "observables/particle_count/value");
+  EXPECT_EQ(n.back(), static_cast<double>(r.particles));
+  const auto rate = read_doubles(f, "observables/outflow_rate/value");
+  const auto t = read_doubles(f, "particles/all/position/time");
+  EXPECT_TRUE(std::isnan(rate[0]));
+  double removed = 0;
+  for (std::size_t k = 1; k < rate.size(); ++k) removed += rate[k] * (t[k] - t[k - 1]);
+  EXPECT_NEAR(removed, static_cast<double>(r.removed), 1e-6 * r.removed + 1e-9);
+  // The box pairs with the frames too: one diagonal D x D row per frame.
+  const auto edges = read_doubles(f, "particles/all/box/edges/value");
+  ASSERT_EQ(edges.size(), 4 * frame_steps.size());
+  EXPECT_DOUBLE_EQ(edges[0], 0.06);
+  EXPECT_EQ(edges[1], 0.0);
+  H5Fclose(f);
+  std::filesystem::remove(file);
+}
+
+// output.slots = by_id: grain g sits in slot g in every frame it is in; the same run as the
+// compact layout, grain by grain.
+TEST(ChannelRun, SlotsByIdHoldEachGrainInTheSlotOfItsId) {
+  const std::string a = temp_path("compact.h5"), b = temp_path("by_id.h5");
+  const std::vector<std::string> sets = {"run.duration_s=0.33"};
+  auto with_slots = sets;
+  with_slots.push_back("output.slots=by_id");
+  const RunSummary ra = quick_run(a, sets), rb = quick_run(b, with_slots);
+  ASSERT_GT(rb.removed, 0);  // grains have left: their slots are holes
+  hid_t fa = H5Fopen(a.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t fb = H5Fopen(b.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const auto ida = read_ints(fa, "particles/all/id/value"),
+             idb = read_ints(fb, "particles/all/id/value");
+  const auto xa = read_doubles(fa, "particles/all/position/value"),
+             xb = read_doubles(fb, "particles/all/position/value");
+  const std::size_t frames = read_doubles(fa, "particles/all/position/time").size();
+  const std::size_t ca = ida.size() / frames, cb = idb.size() / frames;
+  std::size_t grains = 0;
+  for (std::size_t k = 0; k < frames; ++k) {
+    for (std::size_t s = 0; s < cb; ++s) {
+      const long long id = idb[k * cb + s];
+      if (id >= 0) {
+        EXPECT_EQ(id, static_cast<long long>(s)) << "frame " << k;
+      }
+    }
+    for (std::size_t s = 0; s < ca; ++s) {
+      const long long id = ida[k * ca + s];
+      if (id < 0) continue;
+      ++grains;
+      ASSERT_LT(static_cast<std::size_t>(id), cb);
+      ASSERT_EQ(idb[k * cb + id], id);
+      for (int d = 0; d < 2; ++d)
+        EXPECT_EQ(xa[(k * ca + s) * 2 + d], xb[(k * cb + id) * 2 + d]) << "grain " << id;
+    }
+  }
+  EXPECT_GT(grains, 1000u);
+  EXPECT_EQ(std::count_if(idb.end() - static_cast<long>(cb), idb.end(),
+                          [](long long i) { return i >= 0; }),
+            static_cast<long>(rb.particles));
+  H5Fclose(fa);
+  H5Fclose(fb);
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
 }
 
 void check_deterministic_across_thread_counts(const std::string& integrator) {
@@ -126,11 +209,10 @@ void check_deterministic_across_thread_counts(const std::string& integrator) {
   hid_t fb = H5Fopen(b.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   ASSERT_GE(fa, 0);
   ASSERT_GE(fb, 0);
-  for (const char* path :
-       {"particles/all/position/value", "particles/all/velocity/value",
-        "particles/all/angular_velocity/value", "particles/all/radius/value",
-        "particles/all/position/time", "observables/particle_count/value",
-        "observables/outflow_events/time", "observables/outflow_events/velocity"}) {
+  for (const char* path : {"particles/all/position/value", "particles/all/velocity/value",
+                           "particles/all/angular_velocity/value", "particles/all/radius/value",
+                           "particles/all/position/time", "series/particle_count/value",
+                           "outflow_events/id/time", "outflow_events/velocity/value"}) {
     const auto va = read_doubles(fa, path), vb = read_doubles(fb, path);
     ASSERT_EQ(va.size(), vb.size()) << path;
     EXPECT_EQ(std::memcmp(va.data(), vb.data(), va.size() * sizeof(double)), 0) << path;
