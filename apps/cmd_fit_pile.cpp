@@ -28,9 +28,9 @@ void print_fit(const FitResult& f, bool json, bool last) {
   if (json) {
     std::printf("    \"%s\": {", f.model.c_str());
     for (std::size_t i = 0; i < f.values.size(); ++i)
-      std::printf("%s\"%s\": [%.10g, %.10g]", i ? ", " : "", f.names[i].c_str(), f.values[i],
+      std::printf("%s\"%s\": [%.17g, %.17g]", i ? ", " : "", f.names[i].c_str(), f.values[i],
                   f.errors[i]);
-    std::printf(", \"chi2_per_dof\": %.6g}%s\n", f.chi2_per_dof, last ? "" : ",");
+    std::printf(", \"chi2_per_dof\": %.17g}%s\n", f.chi2_per_dof, last ? "" : ",");
     return;
   }
   std::printf("  %s\n   ", f.model.c_str());
@@ -143,7 +143,8 @@ int cmd_fit_pile(int argc, char** argv) {
     }
     const double closure = predicted / measured;
     const MeasuredPeak peak_found = measured_peak_flux(kept);
-    const double peak = peak_found.flux_per_s, peak_h = peak_found.h_m, peak_se = peak_found.error_per_s;
+    const double peak = peak_found.flux_per_s, peak_h = peak_found.h_m,
+                 peak_se = peak_found.error_per_s;
     const bool peak_at_edge = peak_found.at_edge;
     // A model-light estimate of d_c: the measured peak carried to other exits as D^(3/2) (a
     // flux n D u with u ~ sqrt(g D) at a fixed exit state, as the floor law and 2D Beverloo
@@ -170,25 +171,25 @@ int cmd_fit_pile(int argc, char** argv) {
                    model_max.h_at_max_m * 1e3, h_lo * 1e3, h_hi * 1e3);
     if (json) {
       std::printf(
-          "{\n  \"exit_width_m\": %.10g, \"arrival_m_s\": %.10g,\n  \"frames\": %zu, "
-          "\"skipped\": %zu, \"bins_fitted\": %zu, \"h_range_m\": [%.6g, %.6g],\n",
+          "{\n  \"exit_width_m\": %.17g, \"arrival_m_s\": %.17g,\n  \"frames\": %zu, "
+          "\"skipped\": %zu, \"bins_fitted\": %zu, \"h_range_m\": [%.17g, %.17g],\n",
           region.exit_width_m, speed, frames, skipped, cal.bins, h_lo, h_hi);
-      std::printf("  \"effusion_over_direct_flux\": %.6g,\n  \"fits\": {\n", closure);
+      std::printf("  \"effusion_over_direct_flux\": %.17g,\n  \"fits\": {\n", closure);
       print_fit(cal.density, true, false);
       print_fit(cal.speed, true, false);
       print_fit(cal.spread, true, true);
       std::printf(
-          "  },\n  \"c\": %.10g, \"q_max_per_s\": %.10g, \"h_at_max_m\": %.10g, "
-          "\"measured_peak_flux_per_s\": %.10g, \"measured_peak_se_per_s\": %.10g, "
-          "\"measured_peak_h_m\": %.10g,\n  \"measured_peak_at_edge\": %s, "
+          "  },\n  \"c\": %.17g, \"q_max_per_s\": %.17g, \"h_at_max_m\": %.17g, "
+          "\"measured_peak_flux_per_s\": %.17g, \"measured_peak_se_per_s\": %.17g, "
+          "\"measured_peak_h_m\": %.17g,\n  \"measured_peak_at_edge\": %s, "
           "\"model_max_within_samples\": %s",
           p.c, model_max.q_max_per_s, model_max.h_at_max_m, peak, peak_se, peak_h,
           peak_at_edge ? "true" : "false", model_max_sampled ? "true" : "false");
       if (vm.count("inflow"))
         std::printf(
-            ",\n  \"critical_exit_m\": %.10g, \"critical_exit_sigma_m\": %.10g,\n"
-            "  \"critical_exit_from_peak_m\": %.10g, "
-            "\"critical_exit_from_peak_sigma_m\": %.10g",
+            ",\n  \"critical_exit_m\": %.17g, \"critical_exit_sigma_m\": %.17g,\n"
+            "  \"critical_exit_from_peak_m\": %.17g, "
+            "\"critical_exit_from_peak_sigma_m\": %.17g",
             dc.d_c_m, dc.sigma_m, have_peak ? d_peak : -1.0,
             have_peak ? d_peak_se : -1.0);  // -1: no estimate
       std::printf("\n}\n");

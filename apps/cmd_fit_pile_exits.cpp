@@ -98,17 +98,17 @@ int cmd_fit_pile_exits(int argc, char** argv) {
     const CriticalFromExits c = critical_exit_size_from_exits(calibrations, inflow);
     const ExitMaximum &a = c.exits[c.lower], &b = c.exits[c.lower + 1];
     if (vm.count("json")) {
-      std::printf("{\n  \"arrival_m_s\": %.10g, \"inflow_per_s\": %.10g,\n  \"exits\": [\n", speed,
+      std::printf("{\n  \"arrival_m_s\": %.17g, \"inflow_per_s\": %.17g,\n  \"exits\": [\n", speed,
                   inflow);
       for (std::size_t k = 0; k < c.exits.size(); ++k)
         std::printf(
-            "    {\"exit_width_m\": %.10g, \"q_max_per_s\": %.10g, \"q_max_sigma_per_s\": %.10g, "
-            "\"h_at_max_m\": %.10g}%s\n",
+            "    {\"exit_width_m\": %.17g, \"q_max_per_s\": %.17g, \"q_max_sigma_per_s\": %.17g, "
+            "\"h_at_max_m\": %.17g}%s\n",
             c.exits[k].exit_m, c.exits[k].q_max_per_s, c.exits[k].sigma_per_s,
             c.exits[k].h_at_max_m, k + 1 < c.exits.size() ? "," : "");
       std::printf(
-          "  ],\n  \"critical_exit_m\": %.10g, \"critical_exit_sigma_m\": %.10g, \"alpha\": %.10g, "
-          "\"between_m\": [%.10g, %.10g], \"extrapolated\": %s\n}\n",
+          "  ],\n  \"critical_exit_m\": %.17g, \"critical_exit_sigma_m\": %.17g, \"alpha\": %.17g, "
+          "\"between_m\": [%.17g, %.17g], \"extrapolated\": %s\n}\n",
           c.d_c_m, c.sigma_m, c.alpha, a.exit_m, b.exit_m, c.extrapolated ? "true" : "false");
       return 0;
     }
