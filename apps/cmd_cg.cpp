@@ -193,7 +193,7 @@ int cmd_cg(int argc, char** argv) {
         std::snprintf(name, sizeof name, "_%04d.h5", w);
         const std::string file = stem + name;
         CgResult r = coarse_grain(*reader, g, k, ow);
-        write_fields(file, r, input);
+        write_fields(file, r, input, reader->channel());
         series.emplace_back(file, std::move(r));
       }
       if (series.empty())
@@ -211,7 +211,7 @@ int cmd_cg(int argc, char** argv) {
     const CgResult r = coarse_grain(*reader, g, k, o);
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    write_fields(out, r, input);
+    write_fields(out, r, input, reader->channel());
     if (vm.count("maps")) {
       const std::string args = "'" + out + "' '" + vm["maps"].as<std::string>() + "'";
       if (run_script_beside_executable("plot_maps.py", args) != 0) {

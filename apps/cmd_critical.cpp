@@ -312,51 +312,60 @@ int cmd_critical(int argc, char** argv) {
       pred.note = "no model prediction: the exit sampler is 2D";
     } else {
       // Every run of this group (any seed) at the dense end of the first finished bracket.
+      // The runs record their channel (the exit's centre and plane); the searched exit is
+      // checked against it.
       cg::ExitRegion region;
-      region.x_centre_m = 0.5 * gs.width_m;
       region.exit_width_m = common_dense;
+      RegionGiven given;
+      given.exit_width = true;
+      given.exit_option = "the searched exit";
       cg::ReaderOptions ro;
       ro.dimension = 2;
       PileSampleSet set;
-      for (const auto& [name, rec] : by_name) {
-        bool in_group = rec.trajectory.size() > 0;
-        for (const auto& [k, v] : groups[g].varied) {
-          bool found = false;
-          for (const auto& [k2, v2] : rec.varied) found |= k2 == k && v2 == v;
-          in_group &= found;
+      try {
+        for (const auto& [name, rec] : by_name) {
+          bool in_group = rec.trajectory.size() > 0;
+          for (const auto& [k, v] : groups[g].varied) {
+            bool found = false;
+            for (const auto& [k2, v2] : rec.varied) found |= k2 == k && v2 == v;
+            in_group &= found;
+          }
+          bool at_dense = false;
+          for (const auto& [k2, v2] : rec.varied)
+            at_dense |= k2 == search_key && v2 == shown(common_dense);
+          if (!in_group || !at_dense || rec.state != "dense") continue;
+          add_pile_samples((fs::path(s.dir) / "runs" / rec.trajectory).string(), false, region,
+                           given, ro, 0, set);
+          ++pred.runs;
         }
-        bool at_dense = false;
-        for (const auto& [k2, v2] : rec.varied)
-          at_dense |= k2 == search_key && v2 == shown(common_dense);
-        if (!in_group || !at_dense || rec.state != "dense") continue;
-        add_pile_samples((fs::path(s.dir) / "runs" / rec.trajectory).string(), false, region, ro, 0,
-                         set);
-        ++pred.runs;
+      } catch (const std::exception& e) {  // a run's file that does not fit the search
+        set = PileSampleSet{};
+        pred.note = std::string("no model prediction: ") + e.what();
       }
       pred.frames = set.samples.size();
-      try {
-        const theory::PileCalibration cal =
-            theory::calibrate_pile(set.samples, common_dense, arrival);
-        const auto dc = theory::critical_exit_size_with_error(
-            cal, gs.inflow_rate_per_s, arrival, 2.5 * gs.radius_m, gs.width_m - gs.radius_m);
-        const auto mx = theory::calibrated_maximum(cal);
-        const MeasuredPeak peak = measured_peak_flux(set.kept);
-        pred.made = true;
-        pred.calibrated_at = common_dense;
-        pred.d_c = dc.d_c_m;
-        pred.d_c_error = dc.sigma_m;
-        pred.q_max_model = mx.flux.q_max_per_s;
-        pred.q_max_measured = peak.flux_per_s;
-        pred.q_max_measured_error = peak.error_per_s;
-        pred.measured_at_edge = peak.at_edge;
-        if (!mx.sampled) pred.note = "the model's maximum lies outside the sampled pile heights";
-        if (peak.at_edge)
-          pred.note +=
-              (pred.note.empty() ? "" : "; ") +
-              std::string("the measured peak is at the highest sampled pile: a lower bound");
-      } catch (const std::exception& e) {
-        pred.note = std::string("no model prediction: the calibration was refused: ") + e.what();
-      }
+      if (pred.note.empty()) try {
+          const theory::PileCalibration cal =
+              theory::calibrate_pile(set.samples, common_dense, arrival);
+          const auto dc = theory::critical_exit_size_with_error(
+              cal, gs.inflow_rate_per_s, arrival, 2.5 * gs.radius_m, gs.width_m - gs.radius_m);
+          const auto mx = theory::calibrated_maximum(cal);
+          const MeasuredPeak peak = measured_peak_flux(set.kept);
+          pred.made = true;
+          pred.calibrated_at = common_dense;
+          pred.d_c = dc.d_c_m;
+          pred.d_c_error = dc.sigma_m;
+          pred.q_max_model = mx.flux.q_max_per_s;
+          pred.q_max_measured = peak.flux_per_s;
+          pred.q_max_measured_error = peak.error_per_s;
+          pred.measured_at_edge = peak.at_edge;
+          if (!mx.sampled) pred.note = "the model's maximum lies outside the sampled pile heights";
+          if (peak.at_edge)
+            pred.note +=
+                (pred.note.empty() ? "" : "; ") +
+                std::string("the measured peak is at the highest sampled pile: a lower bound");
+        } catch (const std::exception& e) {
+          pred.note = std::string("no model prediction: the calibration was refused: ") + e.what();
+        }
     }
     if (est.empty()) ++failed_groups;
     std::string label;

@@ -54,9 +54,10 @@ int cmd_fit_pile(int argc, char** argv) {
   opts.add_options()("help,h", "this help")("trajectory", po::value<std::vector<std::string>>(),
                                             "granflow H5MD files or LAMMPS dumps (runs at "
                                             "different inflows give different pile heights)")(
-      "exit-width", po::value<double>(&region.exit_width_m), "exit width D, m (required)")(
-      "speed", po::value<double>(&speed),
-      "arrival speed at the exit, m/s (required; paper: sqrt(v0^2 + 2 g L))")(
+      "exit-width", po::value<double>(&region.exit_width_m),
+      "exit width D, m (default: the trajectories' channel record; required for LAMMPS dumps "
+      "and --samples)")("speed", po::value<double>(&speed),
+                        "arrival speed at the exit, m/s (required; paper: sqrt(v0^2 + 2 g L))")(
       "from", with_default(&from, 0), "skip frames before this time, s")(
       "inflow", po::value<double>(&inflow), "Q_in, grains/s: also give d_c with its error")(
       "d-min", with_default(&d_lo, d_lo), "d_c search bracket, m")(
@@ -80,9 +81,8 @@ int cmd_fit_pile(int argc, char** argv) {
   opts.add(exit_region_options(region));
   po::variables_map vm;
   if (!parse_command_line(argc, argv, opts, pos, vm, "granflow fit pile")) return 2;
-  if (vm.count("help") || (!vm.count("trajectory") && !vm.count("samples")) ||
-      !vm.count("exit-width") || !vm.count("speed")) {
-    std::cout << "usage: granflow fit pile TRAJECTORY... --exit-width D --speed V [--inflow Q]\n"
+  if (vm.count("help") || (!vm.count("trajectory") && !vm.count("samples")) || !vm.count("speed")) {
+    std::cout << "usage: granflow fit pile TRAJECTORY... --speed V [--exit-width D] [--inflow Q]\n"
                  "       granflow fit pile --samples S.csv... --exit-width D --speed V ...\n\n"
               << opts;
     return vm.count("help") ? 0 : 2;
@@ -98,7 +98,9 @@ int cmd_fit_pile(int argc, char** argv) {
     for (const char* key : {"samples", "trajectory"})
       if (vm.count(key))
         for (const std::string& path : vm[key].as<std::vector<std::string>>())
-          add_pile_samples(path, std::string(key) == "samples", region, ro, from, set);
+          add_pile_samples(path, std::string(key) == "samples", region, region_given(vm), ro, from,
+                           set);
+    region.exit_width_m = set.exit_width_m;
     const std::vector<PileSample>& samples = set.samples;
     const std::vector<cg::ExitSample>& kept = set.kept;
     const std::size_t frames = set.frames, skipped = set.skipped;
@@ -247,6 +249,9 @@ int cmd_fit_pile(int argc, char** argv) {
   } catch (const FitRefused& e) {
     std::cerr << "granflow fit pile: refused: " << e.what() << "\n";
     return 4;
+  } catch (const std::invalid_argument& e) {  // an option that disagrees with the files
+    std::cerr << "granflow fit pile: " << e.what() << "\n";
+    return 2;
   } catch (const std::domain_error& e) {
     std::cerr << "granflow fit pile: " << e.what() << "\n";
     return 4;

@@ -89,9 +89,12 @@ int cmd_fit_pile_exits(int argc, char** argv) {
       const ExitFiles e = parse_exit(text);
       cg::ExitRegion r = region;
       r.exit_width_m = e.exit_m;
+      RegionGiven given = region_given(vm);
+      given.exit_width = true;
+      given.exit_option = "--exit";
       PileSampleSet set;
       for (const std::string& path : e.files)
-        add_pile_samples(path, is_csv(path), r, ro, from, set);
+        add_pile_samples(path, is_csv(path), r, given, ro, from, set);
       calibrations.push_back(
           calibrate_pile(set.samples, e.exit_m, speed, PileParameters{}, fit_options));
     }

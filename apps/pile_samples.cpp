@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
 
 #include "apps/app_util.hpp"
 #include "theory/table.hpp"
@@ -11,8 +13,10 @@ namespace granflow::app {
 boost::program_options::options_description exit_region_options(cg::ExitRegion& region) {
   boost::program_options::options_description o("exit region");
   o.add_options()("x-centre", with_default(&region.x_centre_m, region.x_centre_m),
-                  "exit centre, m (paper's channel: W/2)")(
-      "plate-y", with_default(&region.plate_y_m, region.plate_y_m), "height of the bottom plate, m")(
+                  "exit centre, m (default: the trajectory's channel record; without one, the "
+                  "paper's W/2)")(
+      "plate-y", with_default(&region.plate_y_m, region.plate_y_m),
+      "height of the bottom plate, m (default: the trajectory's channel record, else 0)")(
       "band", with_default(&region.band_height_m, region.band_height_m),
       "height of the exit band where n, u, sigma are measured, m")(
       "column", with_default(&region.column_height_m, region.column_height_m),
@@ -22,13 +26,66 @@ boost::program_options::options_description exit_region_options(cg::ExitRegion& 
   return o;
 }
 
+RegionGiven region_given(const boost::program_options::variables_map& vm) {
+  RegionGiven g;
+  // with_default options are always in the map: given means not defaulted.
+  auto given = [&](const char* name) { return vm.count(name) && !vm[name].defaulted(); };
+  g.exit_width = given("exit-width");
+  g.x_centre = given("x-centre");
+  g.plate_y = given("plate-y");
+  return g;
+}
+
+namespace {
+
+// The region for one file: the options given, the rest from the file's channel record.
+cg::ExitRegion region_for(const std::string& path, const cg::TrajectoryReader* trajectory,
+                          cg::ExitRegion r, const RegionGiven& given) {
+  const auto channel = trajectory ? trajectory->channel() : std::nullopt;
+  if (!channel) {
+    if (!given.exit_width)
+      throw std::invalid_argument(
+          "'" + path + "' records no channel (" +
+          (trajectory ? "a LAMMPS dump, or a trajectory written before 2026-12" : "a samples CSV") +
+          "): give the exit width (" + given.exit_option + ")");
+    return r;
+  }
+  const std::string source = "'" + path + "'";
+  if (given.exit_width)
+    io::check_agrees(given.exit_option.c_str(), r.exit_width_m, "exit width (m)",
+                     channel->exit_width_m(), source);
+  if (given.x_centre)
+    io::check_agrees("--x-centre", r.x_centre_m, "exit centre (m)", channel->exit_centre_x_m(),
+                     source);
+  if (given.plate_y)
+    io::check_agrees("--plate-y", r.plate_y_m, "exit plane (m)", channel->exit_plane_y_m, source);
+  r.exit_width_m = channel->exit_width_m();
+  r.x_centre_m = channel->exit_centre_x_m();
+  r.plate_y_m = channel->exit_plane_y_m;
+  return r;
+}
+
+void join_exit(const std::string& path, double exit_width_m, PileSampleSet& out) {
+  if (out.exit_width_m > 0 && std::abs(out.exit_width_m - exit_width_m) > 1e-9 * exit_width_m) {
+    std::ostringstream o;
+    o << "'" << path << "' has an exit of " << exit_width_m << " m where the files before it have "
+      << out.exit_width_m << " m: one calibration needs one exit (fit pile-exits takes several)";
+    throw std::invalid_argument(o.str());
+  }
+  out.exit_width_m = exit_width_m;
+}
+
+}  // namespace
+
 void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitRegion& region,
-                      const cg::ReaderOptions& reader, double from_s, PileSampleSet& out) {
+                      const RegionGiven& given, const cg::ReaderOptions& reader, double from_s,
+                      PileSampleSet& out) {
   auto keep = [&out](const cg::ExitSample& s) {
     out.kept.push_back(s);
     out.samples.push_back({s.pile_height_m, s.n_per_m2, s.u_m_s, s.sigma_m_s});
   };
   if (samples_csv) {
+    join_exit(path, region_for(path, nullptr, region, given).exit_width_m, out);
     const theory::Table t = theory::read_csv(path);
     const auto &time = t.column("time_s"), &h = t.column("pile_height_m"),
                &n = t.column("n_per_m2"), &u = t.column("u_m_s"), &sig = t.column("sigma_m_s"),
@@ -48,11 +105,13 @@ void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitR
     return;
   }
   auto trajectory = cg::open_trajectory(path, reader);
+  const cg::ExitRegion r = region_for(path, trajectory.get(), region, given);
+  join_exit(path, r.exit_width_m, out);
   cg::Frame f;
   while (trajectory->next(f)) {
     if (f.time_s < from_s) continue;
     ++out.frames;
-    if (const auto s = cg::sample_exit(f, region))
+    if (const auto s = cg::sample_exit(f, r))
       keep(*s);
     else
       ++out.skipped;

@@ -16,12 +16,24 @@ struct PileSampleSet {
   std::vector<theory::PileSample> samples;  // what the calibration fits
   std::vector<cg::ExitSample> kept;         // the same frames with their measured flux
   std::size_t frames = 0, skipped = 0;      // frames read from `from` on; too few grains in band
+  double exit_width_m = 0;                  // the exit all the set's files share
 };
 
+// Which region options the user gave; the others come from each trajectory's channel record.
+struct RegionGiven {
+  bool exit_width = false, x_centre = false, plate_y = false;
+  std::string exit_option = "--exit-width";  // how the user gives it, for messages
+};
+RegionGiven region_given(const boost::program_options::variables_map& vm);
+
 // Appends the frames at t >= from_s of `path`: a samples CSV when `samples_csv`, else a
-// trajectory (granflow H5MD or LAMMPS dump) sampled over `region`.
+// trajectory (granflow H5MD or LAMMPS dump) sampled over `region`. A granflow trajectory's own
+// channel fills what `given` lacks, and a given option that disagrees with it is an error naming
+// both values (std::invalid_argument); without a record (LAMMPS dumps, samples CSV) the exit
+// width must be given. Every file of a set must have the same exit.
 void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitRegion& region,
-                      const cg::ReaderOptions& reader, double from_s, PileSampleSet& out);
+                      const RegionGiven& given, const cg::ReaderOptions& reader, double from_s,
+                      PileSampleSet& out);
 
 // The measured downward flux against pile height, in bins of h (bins with at least min_frames
 // frames): its largest bin mean, that bin's standard error and centre. Runs whose piles never

@@ -19,7 +19,7 @@
 namespace granflow::cg {
 
 struct ExitRegion {
-  double x_centre_m = 0.03;  // paper's channel: W = 60 mm, exit centred
+  double x_centre_m = 0.03;  // without a channel record (LAMMPS dumps): the paper's W / 2
   double exit_width_m = 0.0;
   double plate_y_m = 0.0;
   double band_height_m = 4e-3;    // own choice: two grain diameters of the paper

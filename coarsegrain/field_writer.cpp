@@ -134,7 +134,8 @@ std::vector<double> padded_to_3d(const std::vector<double>& v, int rank) {
   return out;
 }
 
-void write_fields_to(const std::string& tmp, const CgResult& r, const std::string& source) {
+void write_fields_to(const std::string& tmp, const CgResult& r, const std::string& source,
+                     const std::optional<io::ChannelGeometry>& channel) {
   const Grid& g = r.grid;
   const int dim = g.dim;
   OpenFile file(tmp);
@@ -148,6 +149,7 @@ void write_fields_to(const std::string& tmp, const CgResult& r, const std::strin
   attr_num(f, "t_last_s", r.t_last);
   attr_num(f, "frames", static_cast<double>(r.frames));
   attr_num(f, "blocks", static_cast<double>(r.blocks));
+  if (channel) io::write_channel_geometry(f, *channel);
   attr_str(
       f, "conventions",
       "time-averaged additive fields, derived fields from the averages; stderr from block "
@@ -263,11 +265,12 @@ std::string xdmf_path_for(const std::string& h5_path) {
   return (h5 ? h5_path.substr(0, h5_path.size() - 3) : h5_path) + ".xdmf";
 }
 
-void write_fields(const std::string& path, const CgResult& r, const std::string& source) {
+void write_fields(const std::string& path, const CgResult& r, const std::string& source,
+                  const std::optional<io::ChannelGeometry>& channel) {
   // Write to a temporary name and rename: a failed write leaves no file called a result.
   const std::string tmp = io::partial_path(path);
   try {
-    write_fields_to(tmp, r, source);
+    write_fields_to(tmp, r, source, channel);
   } catch (const io::OutputError& e) {
     std::remove(tmp.c_str());
     throw io::OutputError("writing '" + tmp + "': " + e.what() + " ('" + path + "' is untouched)");

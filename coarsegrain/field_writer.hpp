@@ -7,6 +7,7 @@
 // in 2D); it names the .h5 relative to itself, so the two move together.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "coarsegrain/fields.hpp"
@@ -16,7 +17,10 @@ namespace granflow::cg {
 // The XDMF file written beside a fields file: a trailing ".h5" replaced by ".xdmf".
 std::string xdmf_path_for(const std::string& h5_path);
 
-void write_fields(const std::string& path, const CgResult& r, const std::string& source);
+// `channel`, when the source trajectory records it, goes on the root as its attributes
+// (io/channel_geometry.hpp), for the maps.
+void write_fields(const std::string& path, const CgResult& r, const std::string& source,
+                  const std::optional<io::ChannelGeometry>& channel = std::nullopt);
 
 // The XDMF <Grid> element of one result (fields in `h5name`), with a <Time> at the window's
 // middle when with_time.

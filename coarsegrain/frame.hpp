@@ -3,9 +3,12 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "io/channel_geometry.hpp"
 
 namespace granflow::cg {
 
@@ -46,6 +49,9 @@ class TrajectoryReader {
   // Non-empty when the data can be used but deserve a look (a dimension in doubt, a damaged
   // last frame left out).
   virtual std::string warning() const { return {}; }
+  // The channel the trajectory was run in, when the file records it (granflow's trajectories);
+  // nullopt for a LAMMPS dump, where the user gives the geometry or none is drawn.
+  virtual std::optional<io::ChannelGeometry> channel() const { return std::nullopt; }
 };
 
 // Frames held in memory (tests, and programs that coarse-grain their own simulation on line).

@@ -207,6 +207,16 @@ void H5mdReader::read_layout() {
     }
   }
   H5Gclose(box);
+  if (H5Lexists(file_, "parameters", H5P_DEFAULT) > 0) {
+    const hid_t params = ok(H5Gopen2(file_, "parameters", H5P_DEFAULT), "opening /parameters");
+    try {
+      channel_ = io::read_channel_geometry(params, path + ":/parameters");
+    } catch (const std::runtime_error& e) {
+      H5Gclose(params);
+      throw TrajectoryError(e.what());
+    }
+    H5Gclose(params);
+  }
   hi_.resize(dim_);
   for (int a = 0; a < dim_; ++a) {
     hi_[a] = lo_[a] + e[a];

@@ -44,6 +44,7 @@ class H5mdReader : public TrajectoryReader {
   std::vector<double> frame_times() override { return times_; }
   void rewind() override { frame_ = 0; }
   std::string warning() const override { return warning_; }
+  std::optional<io::ChannelGeometry> channel() const override { return channel_; }
 
  private:
   void read_layout();  // the frames' times, steps, shape, box and contact index
@@ -57,6 +58,7 @@ class H5mdReader : public TrajectoryReader {
   int dim_ = 2;
   std::vector<double> lo_, hi_;
   bool contacts_ = false;
+  std::optional<io::ChannelGeometry> channel_;
   std::vector<long long> c_offset_, c_count_;
 };
 

@@ -410,7 +410,8 @@ void H5mdWriter::create(const std::string& path, const std::vector<double>& box_
               "id = -1 and NaN in float elements; slots: see the attribute slots; observables/ "
               "are sampled at the frames (same steps), series/ holds observables sampled at an "
               "interval of their own; outflow_events/{id, velocity} has a row per removed grain; "
-              "parameters/scene_* hold the scene as INI text; positions are absolute: the box "
+              "parameters/scene_* hold the scene as INI text and parameters' attributes the "
+              "channel (channel_*, exit_*); positions are absolute: the box "
               "spans [granflow_offset, granflow_offset + edges] (particles/all/box attribute)");
   attr_string(gf, "slots",
               slots_ == SlotLayout::by_id
@@ -661,6 +662,18 @@ void H5mdWriter::write_contacts(std::int64_t step, double time_s, std::size_t n,
     write_block(c_branch_, H5T_NATIVE_DOUBLE, contact_rows_, n, 0, branch);
     contact_rows_ += n;
   }
+  flush();
+}
+
+void H5mdWriter::set_channel(const io::ChannelGeometry& g) {
+  hid_t params = checked(H5Gopen2(file_, "parameters", H5P_DEFAULT), "group open");
+  try {
+    io::write_channel_geometry(params, g);
+  } catch (...) {
+    H5Gclose(params);
+    throw;
+  }
+  H5Gclose(params);
   flush();
 }
 

@@ -21,7 +21,8 @@
 //   series/<name>/{step, time, value}        an observable sampled at its own interval, when
 //                         that is not the frame interval
 //   outflow_events/{id, velocity}/{step, time, value}   a row per removed grain
-//   parameters/scene_given, parameters/scene_resolved   INI text
+//   parameters/scene_given, parameters/scene_resolved   INI text; parameters' attributes: the
+//                         channel's geometry (io/channel_geometry.hpp)
 //   h5md/granflow_status attribute: "complete" or the reason the run stopped
 // Version 1 (before 2026-12) had a time-independent box/edges [D], observables at their own
 // intervals and observables/outflow_events/{id, time, velocity}; the readers accept both.
@@ -33,6 +34,8 @@
 #include <map>
 #include <string>
 #include <vector>
+
+#include "io/channel_geometry.hpp"
 
 namespace granflow {
 
@@ -103,6 +106,8 @@ class H5mdWriter {
   // other < 0: a wall, index -1 - other.
   void write_contacts(std::int64_t step, double time_s, std::size_t n, const std::int64_t* id,
                       const std::int64_t* other, const double* force, const double* branch);
+  // The channel's geometry as typed attributes of /parameters (io/channel_geometry.hpp).
+  void set_channel(const io::ChannelGeometry& g);
   void set_status(const std::string& status);
   void flush();
   // Closes the file; throws io::OutputError when the last writes or the close failed.

@@ -4,6 +4,7 @@ add_library(granflow_io
   output_file.cpp
   hdf5_errors.cpp
   system_memory.cpp
+  channel_geometry.cpp
 )
 target_include_directories(granflow_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -89,6 +89,12 @@ with h5py.File(out, "r") as f:
     k0, k1 = c["offset"][-1], c["offset"][-1] + c["count"][-1]
     pairs = int((c["other"][k0:k1] >= 0).sum())
     check(pairs == int(overl.sum()), f"grain-grain contacts {pairs} = overlapping pairs {int(overl.sum())}")
+    # The channel as typed attributes: W = 60 mm, L = 300 mm, the 18 mm exit centred at y = 0.
+    p = f["parameters"].attrs
+    check(p["channel_dimension"] == 2 and p["channel_width_m"] == 0.06 and
+          p["channel_height_m"] == 0.3 and p["exit_plane_y_m"] == 0 and
+          np.isclose(p["exit_lo_x_m"], 0.021) and np.isclose(p["exit_hi_x_m"], 0.039),
+          f"channel attributes {dict(p)}")
     text = f["parameters/scene_resolved"][()].decode()
     check("stiffness_scale = 100" in text, "resolved scene records the override")
 

@@ -433,6 +433,34 @@ TEST(Cli, FitPileExitsInterpolatesBetweenCalibratedExits) {
   std::filesystem::remove(b);
 }
 
+// A granflow trajectory records its channel (io/channel_geometry.hpp): fit pile takes the exit
+// from it, a --exit-width that disagrees is refused naming both widths, and one that agrees
+// is accepted; the fields cg makes from it carry the same record.
+TEST(Cli, FitPileTakesTheExitFromTheTrajectorysChannel) {
+  const std::string out = tmp("channel.h5"), fields = tmp("channel_fields.h5");
+  ASSERT_EQ(run("run -q -o " + out +
+                " --set contact.stiffness_scale=100 --set run.duration_s=0.45 "
+                "--set channel.exit_width_m=0.016 --set output.frame_interval_s=0.01")
+                .code,
+            0);
+  const Result own = run("fit pile " + out + " --from 0.3 --speed 2.42 --json");
+  ASSERT_EQ(own.code, 0) << own.output;
+  EXPECT_NE(own.output.find("\"exit_width_m\": 0.016"), std::string::npos) << own.output;
+  const Result other = run("fit pile " + out + " --from 0.3 --speed 2.42 --exit-width 0.02");
+  EXPECT_EQ(other.code, 2) << other.output;
+  EXPECT_NE(other.output.find("--exit-width 0.02 disagrees"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("exit width (m) is 0.016"), std::string::npos) << other.output;
+  EXPECT_EQ(run("fit pile " + out + " --from 0.3 --speed 2.42 --exit-width 0.016 --json").code, 0);
+  ASSERT_EQ(run("cg " + out + " --from 0.3 -o " + fields).code, 0);
+  const Result dump =
+      granflow::testing::shell_command("h5dump -a /exit_lo_x_m -a /exit_hi_x_m " + fields);
+  EXPECT_NE(dump.output.find("0.022"), std::string::npos) << dump.output;  // (60 - 16) / 2 mm
+  EXPECT_NE(dump.output.find("0.038"), std::string::npos) << dump.output;
+  std::filesystem::remove(out);
+  std::filesystem::remove(fields);
+  std::filesystem::remove(fields.substr(0, fields.size() - 3) + ".xdmf");
+}
+
 TEST(Cli, InflowShortfallIsReported) {
   const std::string out = tmp("crowded.h5");
   const Result r = run("run -q -o " + out +
