@@ -74,8 +74,9 @@ int cmd_cg(int argc, char** argv) {
       "contact-columns", po::value<std::string>(&ro.contact_columns),
       "LAMMPS: ENTRIES names of id1,id2,fx,fy[,fz], e.g. c_ids[1],c_ids[2],c_pl[1],c_pl[2]")(
       "maps", po::value<std::string>(),
-      "also write PREFIX_density.png and PREFIX_speed.png (scripts/plot_maps.py, "
-      "matplotlib)")("window", po::value<double>(),
+      "also write PREFIX_area_fraction.png (3D: _volume_fraction) and PREFIX_speed.png, each "
+      "with a CSV of its values (scripts/plot_maps.py, matplotlib; run it directly for --crop, "
+      "--arrows, --dpi)")("window", po::value<double>(),
                      "running window: length, s (one fields file per window)")(
       "stride", po::value<double>(), "running window: stride, s (default: the window length)")(
       "path", po::value<std::string>(&path)->default_value("auto"),

@@ -112,6 +112,44 @@ with h5py.File(fields, "r") as f:
     check("stress" in f["fields"] and "wall_force_density" in f["fields"], "contact stress from contacts")
     s = f["fields/stress/mean"][:]
     check(s.shape[-2:] == (2, 2), "stress is a 2x2 tensor per point")
+# Maps of the same fields (cg --maps, scripts/plot_maps.py): each PNG 4.2 in x 150 dpi wide, and
+# the CSV beside it holds what was drawn: fields.h5's values on its grid (the whole grid).
+import struct  # noqa: E402
+maps = os.path.join(workdir, "maps")
+subprocess.run([binary, "cg", out, "-o", fields, "--from", "0.2", "--maps", maps], check=True,
+               stdout=subprocess.DEVNULL)
+with h5py.File(fields, "r") as f:
+    want = {"area_fraction": f["fields/volume_fraction/mean"][:],
+            "speed": f["fields/speed/mean"][:]}
+    gx, gy = f["grid/x"][:] * 1e3, f["grid/y"][:] * 1e3
+    check(f.attrs["exit_lo_x_m"] == 0.021 or np.isclose(f.attrs["exit_lo_x_m"], 0.021),
+          "fields.h5 carries the channel record")
+for name, values in want.items():
+    png = open(f"{maps}_{name}.png", "rb").read(24)
+    w, h = struct.unpack(">II", png[16:24])
+    check(png[:8] == b"\x89PNG\r\n\x1a\n" and w == 630 and h >= 450, f"{name}.png {w} x {h}")
+    drawn = np.loadtxt(f"{maps}_{name}.csv", delimiter=",", skiprows=1)
+    xx, yy = np.meshgrid(gx, gy)
+    check(drawn.shape == (values.size, 3) and np.allclose(drawn[:, 0], xx.ravel()) and
+          np.allclose(drawn[:, 1], yy.ravel()) and
+          np.allclose(drawn[:, 2], values.ravel(), equal_nan=True, rtol=1e-15, atol=0),
+          f"{name}.csv holds fields.h5's values")
+# A 3D field: drawn on the plane nearest mid-depth, as its CSV shows.
+lmp = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data/lammps_2d/falling.dump")
+f3 = os.path.join(workdir, "fields3d.h5")
+subprocess.run([binary, "cg", lmp, "--dt", "4e-7", "--dimension", "3", "--spacing",
+                "0.002,0.002,0.0005", "-o", f3], check=True, stdout=subprocess.DEVNULL)
+r3 = subprocess.run(["/usr/bin/python3", os.path.join(os.path.dirname(binary), "plot_maps.py"), f3,
+                     os.path.join(workdir, "maps3d"), "--crop", "0:40"], capture_output=True, text=True)
+check(r3.returncode == 0, f"3D maps: {r3.stderr[-500:]}")
+if r3.returncode == 0:
+    with h5py.File(f3, "r") as f:
+        z, y3 = f["grid/z"][:], f["grid/y"][:] * 1e3
+        k = int(np.argmin(np.abs(z - 0.5 * (z[0] + z[-1]))))
+        plane = f["fields/volume_fraction/mean"][k][(y3 >= 0) & (y3 <= 40)]
+    drawn = np.loadtxt(os.path.join(workdir, "maps3d_volume_fraction.csv"), delimiter=",", skiprows=1)
+    check(np.allclose(drawn[:, 2], plane.ravel(), equal_nan=True, rtol=1e-15, atol=0),
+          "3D map: the mid-depth plane, cropped to y = 0-40 mm")
 # Running window: [0.2, 0.3] and [0.25, 0.35] s, frames every 0.05 s, ends included.
 series = os.path.join(workdir, "series.h5")
 subprocess.run([binary, "cg", out, "-o", series, "--from", "0.2", "--window", "0.1", "--stride", "0.05"],
