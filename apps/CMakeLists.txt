@@ -6,6 +6,7 @@ add_executable(granflow
   cmd_bench.cpp
   cpu_clock.cpp
   cmd_fit.cpp
+  fit_legend.cpp
   cmd_fit_pile.cpp
   cmd_fit_pile_exits.cpp
   pile_samples.cpp

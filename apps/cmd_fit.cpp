@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "apps/app_util.hpp"
+#include "apps/fit_legend.hpp"
 #include "apps/subcommands.hpp"
 #include "theory/beverloo.hpp"
 #include "theory/hou_scaling.hpp"
@@ -74,42 +75,50 @@ void print_fit(const FitResult& r, bool json, std::ostream& out) {
   out << "\n";
 }
 
-// Data and sampled fits for plot_fit.py.
+// How a plot shows the table's axes: labels with units, and the factor from the table's x
+// units to the plotted ones (exits in m are drawn in mm).
+struct PlotAxes {
+  std::string x_label, y_label;
+  double x_scale = 1;
+};
+
+// Data and the fits sampled over the data's range (no further), in plotted units, for
+// plot_fit.py: the figure's data, kept beside it. Each fit is named by its legend.
 void write_curves(const std::string& path, const std::vector<double>& x,
                   const std::vector<double>& y, const std::vector<double>& sigma,
-                  const std::vector<std::pair<Model, FitResult>>& fits, const std::string& axes) {
+                  const std::vector<std::pair<Model, FitResult>>& fits, const PlotAxes& axes) {
   std::ofstream o(path);
-  o.precision(12);
+  o.precision(17);
   o << "kind,name,x,y,sigma\n";
-  for (std::size_t i = 0; i < x.size(); ++i)
-    o << "data," << axes << "," << x[i] << "," << y[i] << ","
-      << (sigma.empty() ? "" : std::to_string(sigma[i])) << "\n";
+  const std::string label = axes.x_label + "|" + axes.y_label;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    o << "data,\"" << label << "\"," << x[i] * axes.x_scale << "," << y[i] << ",";
+    if (!sigma.empty()) o << sigma[i];
+    o << "\n";
+  }
   const double lo = *std::min_element(x.begin(), x.end()),
                hi = *std::max_element(x.begin(), x.end());
-  for (const auto& [m, r] : fits) {
-    std::ostringstream name;
-    name << r.model;
-    for (std::size_t k = 0; k < r.values.size(); ++k)
-      name << " " << r.names[k] << "=" << r.values[k];
+  for (const auto& [m, r] : fits)
     for (int i = 0; i <= 200; ++i) {
       const double xi = lo + (hi - lo) * i / 200.0;
-      o << "fit," << name.str() << "," << xi << "," << m.value(xi, r.values) << ",\n";
+      o << "fit,\"" << fit_legend(r) << "\"," << xi * axes.x_scale << "," << m.value(xi, r.values)
+        << ",\n";
     }
-  }
+  if (!o.flush()) throw std::runtime_error("cannot write '" + path + "'");
 }
 
 std::vector<double> optional_column(const Table& t, const std::string& name) {
   return t.has(name) ? t.column(name) : std::vector<double>{};
 }
 
-// Data and fits through plot_fit.py into `png`; 0 when written.
+// Data and fits through plot_fit.py into `png`, with PNG.curves.csv (what it draws) beside it;
+// 0 when written.
 int plot_fits(const std::string& png, const std::vector<double>& x, const std::vector<double>& y,
               const std::vector<double>& sigma,
-              const std::vector<std::pair<Model, FitResult>>& fits, const std::string& axes) {
+              const std::vector<std::pair<Model, FitResult>>& fits, const PlotAxes& axes) {
   const std::string curves = png + ".curves.csv";
   write_curves(curves, x, y, sigma, fits, axes);
   const int rc = run_script_beside_executable("plot_fit.py", "'" + curves + "' '" + png + "'");
-  std::remove(curves.c_str());
   if (rc != 0) {
     std::cerr << "granflow fit: the plot was not written (plot_fit.py failed)\n";
     return 1;
@@ -212,7 +221,7 @@ int cmd_fit(int argc, char** argv) {
           qc.push_back(p.critical_rate);
         }
         return plot_fits(vm["plot"].as<std::string>(), lam, qc, {}, fits,
-                         "lambda = (D/d) D/(W - D)|critical rate Q_c");
+                         {"lambda = (D/d) D/(W - D) (1)", "critical inflow Q_c (grains/s)", 1});
       }
       return 0;
     }
@@ -262,8 +271,10 @@ int cmd_fit(int argc, char** argv) {
     add("janda", janda_model(s), fit_janda);
     for (const auto& [m, r] : fits) print_fit(r, json, std::cout);
     if (vm.count("plot")) {
-      const int rc =
-          plot_fits(vm["plot"].as<std::string>(), x, y, sigma, fits, "exit size D (m)|rate Q");
+      const PlotAxes axes{
+          "exit size D (mm)",
+          number_density > 0 ? "outflow rate Q (grains/s)" : "outflow rate Q (kg/s)", 1e3};
+      const int rc = plot_fits(vm["plot"].as<std::string>(), x, y, sigma, fits, axes);
       if (rc != 0) return rc;
     }
     return 0;

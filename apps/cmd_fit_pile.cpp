@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "apps/app_util.hpp"
+#include "apps/fit_legend.hpp"
 #include "apps/pile_samples.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/exit_sampler.hpp"
@@ -121,17 +122,31 @@ int cmd_fit_pile(int argc, char** argv) {
         calibrate_pile(samples, region.exit_width_m, speed, PileParameters{}, fit_options);
     int plot_rc = 0;
     if (!plot_png.empty()) {
+      // Beside the PNG, what it draws: the frames (PNG.samples.csv) and the fitted laws sampled
+      // over the frames' pile heights (PNG.curves.csv), so the script only draws.
       const std::string csv = samples_csv.empty() ? plot_png + ".samples.csv" : samples_csv;
       if (samples_csv.empty()) write_samples(csv);
-      const PileParameters& q = cal.parameters;
+      const std::string curves = plot_png + ".curves.csv";
+      {
+        double h_max = 0;
+        for (const auto& s : samples) h_max = std::max(h_max, s.h_m);
+        std::ofstream c(curves);
+        c.precision(17);
+        // The laws' legends first, as comment lines the script reads.
+        c << "# n: " << fit_legend(cal.density) << "\n# u: " << fit_legend(cal.speed)
+          << "\n# sigma: " << fit_legend(cal.spread) << "\n";
+        c << "pile_height_m,n_per_m2,u_m_s,sigma_m_s,flux_per_s\n";
+        for (int k = 0; k <= 200; ++k) {
+          const double h = h_max * k / 200.0;
+          const PileState st = pile_state(cal.parameters, h, region.exit_width_m, speed);
+          c << h << "," << st.n_per_m2 << "," << st.u_m_s << "," << st.sigma_m_s << ","
+            << dilute_flux(cal.parameters, h, region.exit_width_m, speed) << "\n";
+        }
+      }
       std::ostringstream args;
-      args.precision(10);
-      args << "'" << csv << "' '" << plot_png << "'";
-      for (double x : {region.exit_width_m, speed, q.n_sat_per_m2, q.h_n_m, q.a, q.h_u_m, q.c, q.b,
-                       q.h_r_m, q.h_d_m, q.s, q.h_s_m, q.sigma_floor_m_s, q.a_p, q.h_p_m})
-        args << " " << x;
+      args << "'" << csv << "' '" << curves << "' '" << plot_png << "' " << region.exit_width_m
+           << " " << speed;
       plot_rc = run_script_beside_executable("plot_pile.py", args.str() + " >/dev/null");
-      if (samples_csv.empty()) std::remove(csv.c_str());
       if (plot_rc != 0)
         std::cerr << "granflow fit pile: the plot was not written (plot_pile.py failed)\n";
     }

@@ -6,6 +6,7 @@
 
 #include <sys/wait.h>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include <iomanip>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "apps/cpu_clock.hpp"
@@ -32,6 +34,19 @@ std::string tmp(const std::string& name) {
   return (std::filesystem::temp_directory_path() /
           ("granflow_cli_" + std::to_string(getpid()) + "_" + name))
       .string();
+}
+
+// A PNG's width and height in pixels, from its IHDR chunk; {0, 0} when the file is not a PNG.
+std::pair<unsigned, unsigned> png_size(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char h[24] = {};
+  in.read(reinterpret_cast<char*>(h), 24);
+  if (in.gcount() != 24 || h[0] != 0x89 || h[1] != 'P' || h[2] != 'N' || h[3] != 'G') return {0, 0};
+  auto be = [&](int k) {
+    return (unsigned{h[k]} << 24) | (unsigned{h[k + 1]} << 16) | (unsigned{h[k + 2]} << 8) |
+           h[k + 3];
+  };
+  return {be(16), be(20)};
 }
 
 // A convergence CSV: the header, and per row the numbers after the knob name.
@@ -433,6 +448,45 @@ TEST(Cli, FitPileExitsInterpolatesBetweenCalibratedExits) {
   std::filesystem::remove(b);
 }
 
+// fit --plot: a PNG of 6 x 4.6 in at 150 dpi, and beside it what it draws: the table with the
+// exits in mm, each fit sampled over the data's exits only, named by its legend (parameters
+// with standard errors and chi^2/dof).
+TEST(Cli, FitPlotDrawsTheDataAndFitsInPlottedUnits) {
+  const std::string csv = tmp("bev.csv"), png = tmp("bev.png");
+  std::ofstream(csv) << "D_m,Q,sigma_Q\n0.010,1500,40\n0.012,2100,50\n0.014,2800,60\n"
+                        "0.016,3500,60\n0.018,4400,70\n";
+  const Result r =
+      run("fit beverloo " + csv + " --number-density 2e5 --grain-diameter 0.002 --plot " + png);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(png_size(png), (std::pair<unsigned, unsigned>{900, 690}));
+  std::ifstream curves(png + ".curves.csv");
+  std::string line;
+  std::getline(curves, line);
+  EXPECT_EQ(line, "kind,name,x,y,sigma");
+  std::vector<double> data_x, fit_x;
+  std::string legend;
+  while (std::getline(curves, line)) {
+    const auto close = line.find("\",");
+    const std::string name = line.substr(line.find('"') + 1, close - line.find('"') - 1);
+    const double x = std::stod(line.substr(close + 2));
+    if (line.rfind("data,", 0) == 0) {
+      data_x.push_back(x);
+      EXPECT_EQ(name, "exit size D (mm)|outflow rate Q (grains/s)");
+    } else {
+      fit_x.push_back(x);
+      legend = name;
+    }
+  }
+  EXPECT_EQ(data_x, (std::vector<double>{10, 12, 14, 16, 18}));
+  ASSERT_EQ(fit_x.size(), 201u);
+  EXPECT_DOUBLE_EQ(fit_x.front(), 10);
+  EXPECT_DOUBLE_EQ(fit_x.back(), 18);
+  EXPECT_EQ(legend.rfind("beverloo: C = ", 0), 0u) << legend;
+  EXPECT_NE(legend.find(" +- "), std::string::npos) << legend;
+  EXPECT_NE(legend.find("(chi2/dof "), std::string::npos) << legend;
+  for (const std::string& f : {csv, png, png + ".curves.csv"}) std::filesystem::remove(f);
+}
+
 // A granflow trajectory records its channel (io/channel_geometry.hpp): fit pile takes the exit
 // from it, a --exit-width that disagrees is refused naming both widths, and one that agrees
 // is accepted; the fields cg makes from it carry the same record.
@@ -443,9 +497,37 @@ TEST(Cli, FitPileTakesTheExitFromTheTrajectorysChannel) {
                 "--set channel.exit_width_m=0.016 --set output.frame_interval_s=0.01")
                 .code,
             0);
-  const Result own = run("fit pile " + out + " --from 0.3 --speed 2.42 --json");
+  const std::string png = tmp("pile.png");
+  const Result own = run("fit pile " + out + " --from 0.3 --speed 2.42 --json --plot " + png);
   ASSERT_EQ(own.code, 0) << own.output;
   EXPECT_NE(own.output.find("\"exit_width_m\": 0.016"), std::string::npos) << own.output;
+  // The plot (18 x 4.4 in at 120 dpi) and what it draws beside it: the frames, and the laws
+  // over the frames' pile heights with their legends.
+  EXPECT_EQ(png_size(png), (std::pair<unsigned, unsigned>{2160, 528}));
+  std::ifstream curves(png + ".curves.csv");
+  std::string line, legends;
+  double h_last = -1;
+  while (std::getline(curves, line)) {
+    if (line.rfind("# ", 0) == 0)
+      legends += line + "\n";
+    else if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])))
+      h_last = std::stod(line);
+  }
+  for (const char* law : {"# n: ", "# u: ", "# sigma: "})
+    EXPECT_NE(legends.find(law), std::string::npos) << legends;
+  EXPECT_NE(legends.find(" +- "), std::string::npos) << legends;
+  double h_max = 0;
+  {
+    std::ifstream samples(png + ".samples.csv");
+    std::getline(samples, line);  // header: the pile height is the second column
+    while (std::getline(samples, line))
+      h_max = std::max(h_max, std::stod(line.substr(line.find(',') + 1)));
+  }
+  EXPECT_GT(h_max, 0.0);
+  // The laws drawn over the data's range, no further (the samples CSV holds 10 digits).
+  EXPECT_NEAR(h_last, h_max, 1e-9 * h_max);
+  for (const std::string& f : {png, png + ".curves.csv", png + ".samples.csv"})
+    std::filesystem::remove(f);
   const Result other = run("fit pile " + out + " --from 0.3 --speed 2.42 --exit-width 0.02");
   EXPECT_EQ(other.code, 2) << other.output;
   EXPECT_NE(other.output.find("--exit-width 0.02 disagrees"), std::string::npos) << other.output;
