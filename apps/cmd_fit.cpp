@@ -184,7 +184,8 @@ int cmd_fit(int argc, char** argv) {
       std::vector<HouPoint> pts;
       const auto &e = t.column("D_m"), &d = t.column("d_m"), &w = t.column("W_m"),
                  &q = t.column("Qc");
-      for (std::size_t i = 0; i < t.rows(); ++i) pts.push_back({e[i], d[i], w[i], q[i]});
+      for (std::size_t i = 0; i < t.rows(); ++i)
+        pts.push_back({e[i], d[i], w[i], q[i], t.lines[i]});
       const std::vector<std::string> forms =
           form == "all" ? hou_forms() : std::vector<std::string>{form};
       std::map<std::string, double> start;
@@ -248,6 +249,7 @@ int cmd_fit(int argc, char** argv) {
     s.grain_diameter_m = grain;
     s.prefactor = (number_density > 0 ? number_density : density) * std::sqrt(g);
     s.free_exponent = vm.count("free-exponent");
+    s.source_lines = t.lines;
     const auto& x = t.column(exit_col);
     const auto& y = t.column(rate_col);
     const auto sigma = optional_column(t, sigma_col);

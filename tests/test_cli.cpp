@@ -448,6 +448,23 @@ TEST(Cli, FitPileExitsInterpolatesBetweenCalibratedExits) {
   std::filesystem::remove(b);
 }
 
+// A bad point is named by its line in the file, as the table's own errors are (the header and
+// comments are lines too): here line 4, the second data row.
+TEST(Cli, FitNamesABadPointByItsFileLine) {
+  const std::string csv = tmp("bad_point.csv");
+  std::ofstream(csv) << "D_m,Q\n# a comment\n0.01,1500\n-0.01,2000\n0.014,2800\n0.016,3500\n";
+  const Result r = run("fit beverloo " + csv + " --number-density 2e5 --grain-diameter 0.002");
+  EXPECT_EQ(r.code, 4) << r.output;
+  EXPECT_NE(r.output.find("line 4: exit size -0.01 m is not positive"), std::string::npos)
+      << r.output;
+  std::ofstream(csv) << "D_m,d_m,W_m,Qc\n0.01,0.002,0.06,1500\n\n0.07,0.002,0.06,2000\n"
+                        "0.014,0.002,0.06,2800\n0.016,0.002,0.06,3500\n";
+  const Result h = run("fit hou " + csv);
+  EXPECT_EQ(h.code, 4) << h.output;
+  EXPECT_NE(h.output.find("line 4: need 0 < D < W"), std::string::npos) << h.output;
+  std::filesystem::remove(csv);
+}
+
 // fit --plot: a PNG of 6 x 4.6 in at 150 dpi, and beside it what it draws: the table with the
 // exits in mm, each fit sampled over the data's exits only, named by its legend (parameters
 // with standard errors and chi^2/dof).

@@ -65,8 +65,8 @@ namespace {
 
 // `parameters`: the form's count; one point more is needed to test the fit, and the starting
 // values read the table's largest exit, which an empty table does not have.
-void check_table(const std::vector<double>& x, const std::vector<double>& y,
-                 std::size_t parameters) {
+void check_table(const std::vector<double>& x, const std::vector<double>& y, std::size_t parameters,
+                 const std::vector<std::size_t>& lines) {
   if (x.size() <= parameters)
     throw FitRefused("too few points: " + std::to_string(x.size()) + " for " +
                      std::to_string(parameters) + " parameters (need at least " +
@@ -74,12 +74,12 @@ void check_table(const std::vector<double>& x, const std::vector<double>& y,
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!(x[i] > 0)) {
       std::ostringstream o;
-      o << "data row " << i + 1 << ": exit size " << x[i] << " m is not positive";
+      o << point_label(lines, i) << ": exit size " << x[i] << " m is not positive";
       throw FitRefused(o.str());
     }
     if (!(y[i] > 0)) {
       std::ostringstream o;
-      o << "data row " << i + 1 << ": rate " << y[i]
+      o << point_label(lines, i) << ": rate " << y[i]
         << " is not positive (a blocked exit is not on "
         << "the dense branch)";
       throw FitRefused(o.str());
@@ -91,7 +91,7 @@ void check_table(const std::vector<double>& x, const std::vector<double>& y,
 
 FitResult fit_beverloo(const DischargeSetup& s, const std::vector<double>& x,
                        const std::vector<double>& y, const std::vector<double>& sigma) {
-  check_table(x, y, s.free_exponent ? 3 : 2);
+  check_table(x, y, s.free_exponent ? 3 : 2, s.source_lines);
   const double e = beverloo_exponent(s.dimension);
   // Start: straight line through (D, Q^{1/p}) by least squares.
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
@@ -127,7 +127,7 @@ FitResult fit_beverloo(const DischargeSetup& s, const std::vector<double>& x,
 
 FitResult fit_mankoc(const DischargeSetup& s, const std::vector<double>& x,
                      const std::vector<double>& y, const std::vector<double>& sigma) {
-  check_table(x, y, 2);
+  check_table(x, y, 2, s.source_lines);
   for (double xi : x)
     if (xi <= s.grain_diameter_m)
       throw FitRefused("an exit no wider than a grain (D <= d) is outside the Mankoc form");
@@ -140,7 +140,7 @@ FitResult fit_mankoc(const DischargeSetup& s, const std::vector<double>& x,
 
 FitResult fit_janda(const DischargeSetup& s, const std::vector<double>& x,
                     const std::vector<double>& y, const std::vector<double>& sigma) {
-  check_table(x, y, 3);
+  check_table(x, y, 3, s.source_lines);
   // Start: C from the largest exit as if the deficit had vanished there, alpha1 = 0.5 and
   // alpha2 = 2 d (a few grain diameters, physics.md 3).
   const auto imax = static_cast<std::size_t>(std::max_element(x.begin(), x.end()) - x.begin());

@@ -19,6 +19,8 @@ struct DischargeSetup {
   double grain_diameter_m = 2e-3;
   double prefactor = 1;  // A: n sqrt(g) [m^-(D) m^1/2 s^-1] or rho sqrt(g)
   bool free_exponent = false;
+  // The file line of each point, for messages ("line 4: ..."); empty: "data row k" (1-based).
+  std::vector<std::size_t> source_lines;
 };
 
 double beverloo_exponent(int dimension);

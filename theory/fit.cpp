@@ -11,6 +11,11 @@
 
 namespace granflow::theory {
 
+std::string point_label(const std::vector<std::size_t>& lines, std::size_t i) {
+  return i < lines.size() ? "line " + std::to_string(lines[i])
+                          : "data row " + std::to_string(i + 1);
+}
+
 namespace {
 
 struct Data {

@@ -24,6 +24,10 @@ struct Model {
   std::function<void(double x, const std::vector<double>& p, std::vector<double>& grad)> gradient;
 };
 
+// "line L" when the points' file lines are known, else "data row k" (1-based): how a message
+// names point i.
+std::string point_label(const std::vector<std::size_t>& lines, std::size_t i);
+
 struct FitResult {
   std::string model;
   std::vector<std::string> names;

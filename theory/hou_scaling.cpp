@@ -65,8 +65,10 @@ CollapseResult fit_hou(const std::string& form, const std::vector<HouPoint>& pts
     const auto& p = pts[i];
     if (!(p.exit_m > 0 && p.grain_m > 0 && p.width_m > p.exit_m && p.critical_rate > 0)) {
       std::ostringstream o;
-      o << "data row " << i + 1 << ": need 0 < D < W, d > 0 and Q_c > 0 (D = " << p.exit_m
-        << ", d = " << p.grain_m << ", W = " << p.width_m << ", Q_c = " << p.critical_rate << ")";
+      o << (p.source_line ? "line " + std::to_string(p.source_line)
+                          : "data row " + std::to_string(i + 1))
+        << ": need 0 < D < W, d > 0 and Q_c > 0 (D = " << p.exit_m << ", d = " << p.grain_m
+        << ", W = " << p.width_m << ", Q_c = " << p.critical_rate << ")";
       throw FitRefused(o.str());
     }
     lam.push_back(hou_lambda(p.exit_m, p.grain_m, p.width_m));

@@ -25,6 +25,7 @@ std::vector<std::string> hou_forms();
 
 struct HouPoint {
   double exit_m, grain_m, width_m, critical_rate;
+  std::size_t source_line = 0;  // the file line, for messages (0: "data row k")
 };
 
 struct CollapseResult {

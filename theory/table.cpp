@@ -73,6 +73,7 @@ Table parse_csv(const std::string& text, const std::string& origin) {
                          "': '" + cells[c] + "' is not a finite number");
       t.columns[c].push_back(v);
     }
+    t.lines.push_back(row);
     std::vector<double> values;
     for (const auto& col : t.columns) values.push_back(col.back());
     const auto [it, fresh] = first_line_of.emplace(values, row);

@@ -22,6 +22,7 @@ struct Table {
   // What can still be used but deserves a look: rows repeated exactly (each copy counts as an
   // independent measurement and shrinks the fitted errors by sqrt(copies)).
   std::vector<std::string> warnings;
+  std::vector<std::size_t> lines;  // the file line of each data row (the header is a line too)
 
   std::size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
   bool has(const std::string& name) const;
