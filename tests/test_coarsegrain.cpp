@@ -162,6 +162,59 @@ TEST(CoarseGrain, MaxwellianGasTemperatureAndDrift) {
   }
 }
 
+// Slots by id (output.slots = by_id): grains 7, 2 and 12 in frame 0, grain 2 gone and 30 new
+// in frame 1 (the capacity grows past 30). The reader gives back each frame's grains with their
+// own values, the box from the per-frame edges element, and the channel record.
+TEST(CoarseGrain, SlotsByIdRoundTripThroughTheH5mdReader) {
+  const std::string h5 = (std::filesystem::temp_directory_path() / "granflow_cg_by_id.h5").string();
+  std::vector<std::vector<std::int64_t>> ids = {{2, 7, 12}, {7, 12, 30}};
+  {
+    granflow::H5mdWriter w(h5, 2, 4, {0, -0.01}, {0.06, 0.3}, "", "", granflow::SlotLayout::by_id);
+    granflow::io::ChannelGeometry g;
+    g.width_m = 0.06;
+    g.height_m = 0.3;
+    g.exit_lo_x_m = 0.021;
+    g.exit_hi_x_m = 0.039;
+    w.set_channel(g);
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const std::size_t n = ids[k].size();
+      granflow::FrameBuffers b(n, 2, 1, 0.0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double id = static_cast<double>(ids[k][i]);
+        b.position[2 * i] = 1e-3 * id;
+        b.position[2 * i + 1] = 1e-2 * k;
+        b.velocity[2 * i] = -id;
+        b.velocity[2 * i + 1] = static_cast<double>(k);
+        b.radius[i] = 1e-3;
+        b.mass[i] = 1e-5 * id;
+        b.id[i] = ids[k][i];
+      }
+      w.write_frame(b.view(static_cast<std::int64_t>(1000 * k), 0.01 * k, 2, 1));
+    }
+    w.set_status("complete");
+    w.close();
+  }
+  H5mdReader r(h5);
+  ASSERT_TRUE(r.channel().has_value());
+  EXPECT_DOUBLE_EQ(r.channel()->exit_width_m(), 0.018);
+  EXPECT_DOUBLE_EQ(r.channel()->exit_centre_x_m(), 0.03);
+  Frame f;
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    ASSERT_TRUE(r.next(f));
+    EXPECT_EQ(f.id, ids[k]);
+    EXPECT_EQ(f.box_lo, (std::vector<double>{0, -0.01}));
+    EXPECT_EQ(f.box_hi, (std::vector<double>{0.06, 0.3}));
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const double id = static_cast<double>(ids[k][i]);
+      EXPECT_EQ(f.x[2 * i], 1e-3 * id);
+      EXPECT_EQ(f.v[2 * i], -id);
+      EXPECT_EQ(f.mass[i], 1e-5 * id);
+    }
+  }
+  EXPECT_FALSE(r.next(f));
+  std::filesystem::remove(h5);
+}
+
 TEST(CoarseGrain, SameFieldsFromH5mdAndLammpsDump) {
   const auto dir = std::filesystem::temp_directory_path();
   const std::string h5 = (dir / "granflow_cg_same.h5").string(),
