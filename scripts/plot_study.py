@@ -22,6 +22,8 @@ import argparse
 import csv
 import glob
 import math
+
+import numpy as np
 import os
 import sys
 
@@ -41,34 +43,46 @@ def number(text):
 
 
 def plot_maps(paths, exit_mm, out_dir, ymax_mm=100.0):
+    """The paper's Figs. 5-6: the maps of each speed side by side on one colour scale, the walls
+    and exit from each fields file's channel record (granflow cg copies it from the run), no-grain
+    regions grey."""
     import h5py
+    import matplotlib.patheffects as pe
     fields = []
     for p in paths:
         with h5py.File(p, "r") as f:
             x, y = f["grid/x"][:] * 1e3, f["grid/y"][:] * 1e3
+            walls = None
+            if "exit_lo_x_m" in f.attrs:
+                walls = (f.attrs["channel_width_m"] * 1e3, f.attrs["exit_lo_x_m"] * 1e3,
+                         f.attrs["exit_hi_x_m"] * 1e3, f.attrs["exit_plane_y_m"] * 1e3)
             fields.append((os.path.basename(p)[len("fields_v"):-3], x, y,
-                           f["fields/volume_fraction/mean"][:], f["fields/speed/mean"][:]))
-    width_mm = max(x.max() for _, x, _, _, _ in fields) + min(x.min() for _, x, _, _, _ in fields)
+                           f["fields/volume_fraction/mean"][:], f["fields/speed/mean"][:], walls))
+    halo = [pe.Stroke(linewidth=4, foreground="white"), pe.Normal()]
     for name, index, label, cmap in (("fig5_density_maps", 3, "area fraction", "viridis"),
                                      ("fig6_speed_maps", 4, "speed |V| (m/s)", "magma")):
-        top = max(float(fd[index][(fd[2] >= 0) & (fd[2] <= ymax_mm)].max()) for fd in fields)
+        colours = plt.get_cmap(cmap).copy()
+        colours.set_bad("0.55")
+        top = max(float(np.nanmax(fd[index][(fd[2] >= 0) & (fd[2] <= ymax_mm)])) for fd in fields)
         fig, axes = plt.subplots(1, len(fields), figsize=(3.0 * len(fields) + 1, 5.2),
                                  sharey=True, squeeze=False)
-        for ax, (v, x, y, *data) in zip(axes[0], fields):
+        for ax, (v, x, y, nu, speed, walls) in zip(axes[0], fields):
             sel = (y >= 0) & (y <= ymax_mm)
-            m = ax.pcolormesh(x, y[sel], data[index - 3][sel], shading="nearest", cmap=cmap,
-                              vmin=0, vmax=top)
-            w, e = width_mm, exit_mm
-            ax.plot([0, 0], [0, ymax_mm], "w-", lw=2)
-            ax.plot([w, w], [0, ymax_mm], "w-", lw=2)
-            ax.plot([0, (w - e) / 2], [0, 0], "w-", lw=3)
-            ax.plot([(w + e) / 2, w], [0, 0], "w-", lw=3)
+            data = (nu, speed)[index - 3]
+            m = ax.pcolormesh(x, y[sel], np.ma.masked_invalid(data[sel]), shading="nearest",
+                              cmap=colours, vmin=0, vmax=top)
+            if walls is not None:
+                w, lo, hi, y0 = walls
+                for xs, ys in (([0, 0], [y0, ymax_mm]), ([w, w], [y0, ymax_mm]),
+                               ([0, lo], [y0, y0]), ([hi, w], [y0, y0])):
+                    ax.plot(xs, ys, color="black", lw=2, path_effects=halo)
             ax.set_title(f"v0 = {v} m/s")
             ax.set_xlabel("x (mm)")
             ax.set_aspect("equal")
         axes[0][0].set_ylabel("y (mm)")
         fig.colorbar(m, ax=axes[0].tolist(), label=label, shrink=0.8)
-        fig.suptitle(f"D = {exit_mm:g} mm, the lowest {ymax_mm:g} mm of the channel", fontsize=10)
+        fig.suptitle(f"D = {exit_mm:g} mm, the lowest {ymax_mm:g} mm of the channel; grey: no grains",
+                     fontsize=10)
         fig.savefig(os.path.join(out_dir, name + ".png"), dpi=140)
         plt.close(fig)
 
