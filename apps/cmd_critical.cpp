@@ -343,7 +343,8 @@ int cmd_critical(int argc, char** argv) {
         pred.note = std::string("no model prediction: ") + e.what();
       }
       pred.frames = set.samples.size();
-      if (pred.note.empty()) try {
+      if (pred.note.empty()) {
+        try {
           const theory::PileCalibration cal =
               theory::calibrate_pile(set.samples, common_dense, arrival);
           const auto dc = theory::critical_exit_size_with_error(
@@ -366,6 +367,7 @@ int cmd_critical(int argc, char** argv) {
         } catch (const std::exception& e) {
           pred.note = std::string("no model prediction: the calibration was refused: ") + e.what();
         }
+      }
     }
     if (est.empty()) ++failed_groups;
     std::string label;
