@@ -16,6 +16,8 @@ add_executable(granflow
   cmd_sweep.cpp
   cmd_critical.cpp
   cmd_study.cpp
+  cmd_export.cpp
+  lammps_export.cpp
   sweep_runner.cpp
   child_process.cpp
   sweep_options.cpp

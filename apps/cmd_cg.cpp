@@ -77,11 +77,13 @@ int cmd_cg(int argc, char** argv) {
       "also write PREFIX_area_fraction.png (3D: _volume_fraction) and PREFIX_speed.png, each "
       "with a CSV of its values (scripts/plot_maps.py, matplotlib; run it directly for --crop, "
       "--arrows, --dpi)")("window", po::value<double>(),
-                     "running window: length, s (one fields file per window)")(
+                          "running window: length, s (one fields file per window)")(
       "stride", po::value<double>(), "running window: stride, s (default: the window length)")(
       "path", po::value<std::string>(&path)->default_value("auto"),
       "accumulation: direct | fft (cloud-in-cell on a 3x finer grid, FFTW convolution) | auto")(
-      "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s (time = TIMESTEP * dt)")(
+      "dt", po::value<double>(&ro.dump_dt_s),
+      "LAMMPS dumps: time step, s (time = TIMESTEP * dt; default: from DUMP.granflow, which "
+      "granflow export lammps writes beside the dump it asks for)")(
       "dimension", po::value<int>(&ro.dimension)->default_value(0),
       "LAMMPS dumps: 2 or 3 forces the dimension; 0 decides from the data (z constant and vz "
       "zero in every frame: 2D, as a LAMMPS 'dimension 2' run writes them)")(

@@ -56,9 +56,10 @@ int cmd_fit_pile(int argc, char** argv) {
                                             "granflow H5MD files or LAMMPS dumps (runs at "
                                             "different inflows give different pile heights)")(
       "exit-width", po::value<double>(&region.exit_width_m),
-      "exit width D, m (default: the trajectories' channel record; required for LAMMPS dumps "
-      "and --samples)")("speed", po::value<double>(&speed),
-                        "arrival speed at the exit, m/s (required; paper: sqrt(v0^2 + 2 g L))")(
+      "exit width D, m (default: the trajectories' channel record, or for a LAMMPS dump the "
+      "DUMP.granflow that granflow export lammps writes; required for other dumps and for "
+      "--samples)")("speed", po::value<double>(&speed),
+                    "arrival speed at the exit, m/s (required; paper: sqrt(v0^2 + 2 g L))")(
       "from", with_default(&from, 0), "skip frames before this time, s")(
       "inflow", po::value<double>(&inflow), "Q_in, grains/s: also give d_c with its error")(
       "d-min", with_default(&d_lo, d_lo), "d_c search bracket, m")(
@@ -75,7 +76,8 @@ int cmd_fit_pile(int argc, char** argv) {
       po::value<std::size_t>(&fit_options.min_bin_frames)
           ->default_value(fit_options.min_bin_frames),
       "frames a bin needs to be fitted and to count for the measured peak")(
-      "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s")(
+      "dt", po::value<double>(&ro.dump_dt_s),
+      "LAMMPS dumps: time step, s (default: from DUMP.granflow, when there is one)")(
       "json", "machine-readable output");
   po::positional_options_description pos;
   pos.add("trajectory", -1);

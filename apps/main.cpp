@@ -8,20 +8,22 @@
 
 namespace {
 void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: granflow <command> [options]\n\n"
-               "commands:\n"
-               "  run     run a DEM scene, write an H5MD trajectory (granflow run --help)\n"
-               "  bench   engine throughput in particle-steps per second per core\n"
-               "  check-stability  a scene's time step and contact law on its own extreme impacts\n"
-               "  convergence  error against run time for dt, stiffness softening, ...\n"
-               "  cg      coarse-grained density, velocity, temperature, stress fields\n"
-               "  fit     Beverloo / Mankoc / Hou-scaling fits of (exit, rate) tables\n"
-               "  predict critical exit size from the pile-height flux model\n"
-               "  sweep   run a scene over a grid of keys and seeds, side by side; dilute or dense\n"
-               "  critical  the critical exit size (or inflow) by bisection, beside the model's\n"
-               "  study   the paper's study from a study file: sweep, d_c, figures, summary\n"
-               "\n'granflow <command> --help' describes each command.\n");
+  std::fprintf(
+      out,
+      "usage: granflow <command> [options]\n\n"
+      "commands:\n"
+      "  run     run a DEM scene, write an H5MD trajectory (granflow run --help)\n"
+      "  bench   engine throughput in particle-steps per second per core\n"
+      "  check-stability  a scene's time step and contact law on its own extreme impacts\n"
+      "  convergence  error against run time for dt, stiffness softening, ...\n"
+      "  cg      coarse-grained density, velocity, temperature, stress fields\n"
+      "  fit     Beverloo / Mankoc / Hou-scaling fits of (exit, rate) tables\n"
+      "  predict critical exit size from the pile-height flux model\n"
+      "  sweep   run a scene over a grid of keys and seeds, side by side; dilute or dense\n"
+      "  critical  the critical exit size (or inflow) by bisection, beside the model's\n"
+      "  study   the paper's study from a study file: sweep, d_c, figures, summary\n"
+      "  export  a LAMMPS input deck for a scene (granflow export lammps SCENE -o DIR)\n"
+      "\n'granflow <command> --help' describes each command.\n");
 }
 }  // namespace
 
@@ -51,6 +53,7 @@ int main(int argc, char** argv) {
   if (cmd == "study") return granflow::app::cmd_study(argc - 1, argv + 1);
   if (cmd == "critical") return granflow::app::cmd_critical(argc - 1, argv + 1);
   if (cmd == "sweep") return granflow::app::cmd_sweep(argc - 1, argv + 1);
+  if (cmd == "export") return granflow::app::cmd_export(argc - 1, argv + 1);
   if (cmd == "predict") return granflow::app::cmd_predict(argc - 1, argv + 1);
   std::fprintf(stderr, "granflow: unknown command '%s'\n\n", cmd.c_str());
   usage(stderr);

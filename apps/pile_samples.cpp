@@ -44,10 +44,12 @@ cg::ExitRegion region_for(const std::string& path, const cg::TrajectoryReader* t
   const auto channel = trajectory ? trajectory->channel() : std::nullopt;
   if (!channel) {
     if (!given.exit_width)
-      throw std::invalid_argument(
-          "'" + path + "' records no channel (" +
-          (trajectory ? "a LAMMPS dump, or a trajectory written before 2026-12" : "a samples CSV") +
-          "): give the exit width (" + given.exit_option + ")");
+      throw std::invalid_argument("'" + path + "' records no channel (" +
+                                  (trajectory ? "a LAMMPS dump without the DUMP.granflow of "
+                                                "granflow export lammps beside it, or a "
+                                                "trajectory written before 2026-12"
+                                              : "a samples CSV") +
+                                  "): give the exit width (" + given.exit_option + ")");
     return r;
   }
   const std::string source = "'" + path + "'";

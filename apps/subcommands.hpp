@@ -13,4 +13,5 @@ int cmd_predict(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
 int cmd_critical(int argc, char** argv);
 int cmd_study(int argc, char** argv);
+int cmd_export(int argc, char** argv);
 }  // namespace granflow::app

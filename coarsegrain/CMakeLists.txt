@@ -1,6 +1,7 @@
 add_library(granflow_coarsegrain
   text_lines.cpp
   lammps_dump_reader.cpp
+  dump_sidecar.cpp
   h5md_reader.cpp
   open_trajectory.cpp
   fields.cpp

@@ -1,5 +1,7 @@
 #include "coarsegrain/lammps_dump_reader.hpp"
 
+#include "coarsegrain/dump_sidecar.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -27,7 +29,13 @@ std::array<AxisColumn, 3> position_columns(const std::map<std::string, int>& col
 
 LammpsDumpReader::LammpsDumpReader(const std::string& path, const ReaderOptions& o)
     : path_(path), opt_(o), in_(path) {
-  if (!(o.dump_dt_s > 0))
+  if (const auto side = read_sidecar(path)) {
+    channel_ = side->channel;
+    if (opt_.dump_dt_s > 0)
+      io::check_agrees("--dt", opt_.dump_dt_s, "time step", side->timestep_s, sidecar_path(path));
+    opt_.dump_dt_s = side->timestep_s;
+  }
+  if (!(opt_.dump_dt_s > 0))
     throw TrajectoryError(path +
                           ": a LAMMPS dump stores steps, not times: give the time step "
                           "(--dt, > 0 s)");

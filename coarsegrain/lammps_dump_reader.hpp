@@ -1,5 +1,6 @@
 // LAMMPS / LIGGGHTS `dump custom` text files, plain or gzip-compressed, read frame by frame
-// (memory: one frame). Positions from x|xu|xs|xsu (and y, z alike), the first present in that
+// (memory: one frame); the time step and channel from the sidecar DUMP.granflow when there is one
+// (dump_sidecar.hpp). Positions from x|xu|xs|xsu (and y, z alike), the first present in that
 // order: wrapped, unwrapped, scaled, scaled unwrapped.
 #pragma once
 
@@ -31,6 +32,8 @@ class LammpsDumpReader : public TrajectoryReader {
   void rewind() override;
   std::string dimension_note() const override { return dim_note_; }
   std::string warning() const override { return dim_warning_; }
+  // From the sidecar DUMP.granflow that `granflow export lammps` writes (dump_sidecar.hpp).
+  std::optional<io::ChannelGeometry> channel() const override { return channel_; }
 
  private:
   [[noreturn]] void fail(const std::string& what) const;
@@ -49,6 +52,7 @@ class LammpsDumpReader : public TrajectoryReader {
   std::string dim_note_, dim_warning_;
   std::optional<TextLines> contacts_;
   std::vector<std::string> contact_names_;
+  std::optional<io::ChannelGeometry> channel_;
 };
 
 }  // namespace granflow::cg

@@ -7,6 +7,7 @@
 
 #include "dem/scene.hpp"
 #include "dem/walls.hpp"
+#include "io/channel_geometry.hpp"
 
 namespace granflow {
 
@@ -55,6 +56,20 @@ Channel<D> build_channel(double width_m, double height_m, double exit_m, double 
   c.lo = vec_of<D>(0, 0, 0);
   c.hi = vec_of<D>(w, l, depth_m);
   return c;
+}
+
+// The channel as the record that travels with the files (the trajectory's /parameters, an
+// exported LAMMPS run's dump sidecar): the one place the exit edges come from the scene.
+inline io::ChannelGeometry channel_geometry(const Scene& s) {
+  io::ChannelGeometry g;
+  g.dimension = s.dimension;
+  g.width_m = s.width_m;
+  g.height_m = s.height_m;
+  g.depth_m = s.dimension == 3 ? s.depth_m : 0.0;
+  g.exit_plane_y_m = 0;
+  g.exit_lo_x_m = 0.5 * (s.width_m - s.exit_width_m);
+  g.exit_hi_x_m = 0.5 * (s.width_m + s.exit_width_m);
+  return g;
 }
 
 }  // namespace granflow

@@ -113,15 +113,7 @@ class Runner {
           writer = std::make_unique<H5mdWriter>(
               partial_, D, cap, lo, hi, given_ini(s_), resolved_ini(s_),
               s_.slots_by_id ? SlotLayout::by_id : SlotLayout::compact);
-          io::ChannelGeometry g;
-          g.dimension = D;
-          g.width_m = channel_.hi[0] - channel_.lo[0];
-          g.height_m = channel_.hi[1] - channel_.lo[1];
-          g.depth_m = D == 3 ? channel_.hi[D - 1] - channel_.lo[D - 1] : 0.0;
-          g.exit_plane_y_m = channel_.lo[1];
-          g.exit_lo_x_m = channel_.exit_lo_x;
-          g.exit_hi_x_m = channel_.exit_hi_x;
-          writer->set_channel(g);
+          writer->set_channel(channel_geometry(s_));
         }
       } catch (const io::OutputError& e) {
         if (!opt_.restart_from.empty()) throw;  // the partial is the run's own: keep it

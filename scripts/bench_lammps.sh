@@ -10,7 +10,7 @@ build=${1:-build}
 steps=${2:-5000}
 packing=()
 [ -n "${3:-}" ] && packing=(--packing "$3")
-command -v lmp >/dev/null || GRANFLOW_WITH_LAMMPS=1 bash scripts/install-deps.sh
+command -v lmp >/dev/null || bash scripts/install-deps.sh
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 

@@ -14,9 +14,11 @@ packages=(
   paraview python3-paraview python3-mdanalysis
   # clang's libFuzzer and OpenMP runtime, for the fuzz targets (scripts/fuzz.sh)
   clang libclang-rt-14-dev libomp-dev
+  # LAMMPS: the suite runs the deck of `granflow export lammps` (scripts/bench_lammps.sh too)
+  lammps
+  # Open MPI: `mpirun granflow sweep` (optional at build time; the suite tests it)
+  libopenmpi-dev openmpi-bin
 )
-# LAMMPS is only needed for the side-by-side benchmark (scripts/bench_lammps.sh).
-if [[ "${GRANFLOW_WITH_LAMMPS:-0}" == "1" ]]; then packages+=(lammps); fi
 
 missing=()
 for p in "${packages[@]}"; do

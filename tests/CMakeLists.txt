@@ -71,6 +71,22 @@ if(GRANFLOW_PVBATCH AND GRANFLOW_NO_MDA EQUAL 0)
   set_tests_properties(readme_open_results PROPERTIES LABELS scene
                        ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
+granflow_test(test_lammps_export unit)
+target_sources(test_lammps_export PRIVATE ${PROJECT_SOURCE_DIR}/apps/lammps_export.cpp)
+target_link_libraries(test_lammps_export PRIVATE granflow_coarsegrain)
+# The exported deck run by Debian's LAMMPS and compared with granflow's run of the same scene
+# (scripts/install-deps.sh installs lammps).
+find_program(GRANFLOW_LMP lmp)
+if(GRANFLOW_LMP)
+  add_test(NAME lammps_runs_exported_deck
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_lammps_export.py
+                   $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/lammps_export_check)
+  set_tests_properties(lammps_runs_exported_deck PROPERTIES LABELS scene COST 500
+                       ENVIRONMENT "OMP_NUM_THREADS=1")
+else()
+  message(STATUS "lmp not found: the LAMMPS bridge test (tests/check_lammps_export.py) is not run")
+endif()
 granflow_test(test_faults scene)
 target_link_libraries(test_faults PRIVATE ${HDF5_C_LIBRARIES})
 add_dependencies(test_faults granflow)
