@@ -66,6 +66,11 @@ find_package(Boost REQUIRED COMPONENTS program_options)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 find_package(ZLIB REQUIRED)
+# Sweeps over MPI ranks (apps/mpi_runs.hpp): with Open MPI where it is installed, else local only.
+option(GRANFLOW_MPI "Spread sweeps over MPI ranks when MPI is found" ON)
+if(GRANFLOW_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
 add_subdirectory(io)

@@ -20,10 +20,20 @@ add_executable(granflow
   lammps_export.cpp
   sweep_runner.cpp
   child_process.cpp
+  run_pool.cpp
+  mpi_runs.cpp
   sweep_options.cpp
 )
 target_link_libraries(granflow PRIVATE granflow_dem granflow_theory granflow_coarsegrain granflow_study)
 target_include_directories(granflow PRIVATE ${PROJECT_SOURCE_DIR})
+if(MPI_C_FOUND)
+  # The C API only: mpi.h would otherwise pull in the deprecated C++ bindings (libmpi_cxx).
+  target_compile_definitions(granflow PRIVATE GRANFLOW_HAVE_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
+  target_link_libraries(granflow PRIVATE MPI::MPI_C)
+  message(STATUS "MPI found: mpirun granflow sweep spreads its runs over the ranks")
+else()
+  message(STATUS "MPI not found (or GRANFLOW_MPI=OFF): sweeps run on one machine")
+endif()
 # `granflow cg --maps` runs the map script found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY_DIR}/plot_maps.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_fit.py ${CMAKE_CURRENT_BINARY_DIR}/plot_fit.py COPYONLY)

@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "apps/mpi_runs.hpp"
+
 namespace granflow::app {
 
 std::string path_beside_executable(const std::string& name) {
@@ -26,6 +28,7 @@ int run_script_beside_executable(const std::string& script, const std::string& a
 }
 
 int exit_after_output_failure() {
+  abort_other_ranks(5);
   std::cout.flush();
   std::cerr.flush();
   std::fflush(nullptr);

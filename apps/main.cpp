@@ -1,8 +1,11 @@
 // granflow: one command with subcommands, like git.
 #include <cstdio>
 #include <cstring>
+#include <optional>
+#include <stdexcept>
 #include <string>
 
+#include "apps/mpi_runs.hpp"
 #include "apps/subcommands.hpp"
 #include "io/hdf5_errors.hpp"
 
@@ -50,9 +53,20 @@ int main(int argc, char** argv) {
   if (cmd == "convergence") return granflow::app::cmd_convergence(argc - 1, argv + 1);
   if (cmd == "cg") return granflow::app::cmd_cg(argc - 1, argv + 1);
   if (cmd == "fit") return granflow::app::cmd_fit(argc - 1, argv + 1);
-  if (cmd == "study") return granflow::app::cmd_study(argc - 1, argv + 1);
-  if (cmd == "critical") return granflow::app::cmd_critical(argc - 1, argv + 1);
-  if (cmd == "sweep") return granflow::app::cmd_sweep(argc - 1, argv + 1);
+  if (cmd == "study" || cmd == "critical" || cmd == "sweep") {
+    // Under mpirun, rank 0 runs the command and the other ranks run what it hands them.
+    std::optional<granflow::app::MpiRuns> mpi;
+    try {
+      mpi.emplace();
+    } catch (const std::runtime_error& e) {
+      std::fprintf(stderr, "granflow %s: %s\n", cmd.c_str(), e.what());
+      return 2;
+    }
+    if (mpi->serves_runs()) return mpi->serve();
+    if (cmd == "study") return granflow::app::cmd_study(argc - 1, argv + 1);
+    if (cmd == "critical") return granflow::app::cmd_critical(argc - 1, argv + 1);
+    return granflow::app::cmd_sweep(argc - 1, argv + 1);
+  }
   if (cmd == "export") return granflow::app::cmd_export(argc - 1, argv + 1);
   if (cmd == "predict") return granflow::app::cmd_predict(argc - 1, argv + 1);
   std::fprintf(stderr, "granflow: unknown command '%s'\n\n", cmd.c_str());

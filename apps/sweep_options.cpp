@@ -4,6 +4,7 @@
 
 #include "apps/app_util.hpp"
 #include "apps/child_process.hpp"
+#include "apps/mpi_runs.hpp"
 
 namespace po = boost::program_options;
 
@@ -18,7 +19,9 @@ po::options_description sweep_options(SweepArguments& a, const char* keep_defaul
       "runs per point, with run.seed = the scene's seed, +1, ...")(
       "jobs,j", po::value<int>(&a.jobs)->default_value(0),
       "runs side by side, one thread each; 0: the cores this process may use. Never more "
-      "than the free cores: a run that shares its core with another goes 5-10x slower")(
+      "than the free cores: a run that shares its core with another goes 5-10x slower. Under "
+      "mpirun (mpirun -np N granflow sweep ...): runs per rank, 0 meaning 1; start one rank "
+      "per core, or ranks x jobs = the cores of each node where ranks are fewer")(
       "keep", po::value<std::string>(&a.keep)->default_value(keep_default),
       "what each run leaves in DIR/runs: all (the trajectory), observables (the file without "
       "its frames; what the classifier reads), none (the table's row and the log only)")(
@@ -51,7 +54,7 @@ std::string sweep_settings(const po::variables_map& vm, const SweepArguments& a,
   if (a.keep != "all" && a.keep != "observables" && a.keep != "none")
     return "--keep '" + a.keep + "': allowed all, observables, none";
   const int cores = available_cores();
-  const int jobs = a.jobs == 0 ? cores : a.jobs;
+  const int jobs = a.jobs == 0 ? (mpi_ranks() > 1 ? 1 : cores) : a.jobs;
   if (jobs < 1 || jobs > 1024)
     return "--jobs " + std::to_string(a.jobs) + ": allowed 1 to 1024 (0: the " +
            std::to_string(cores) + " cores available)";

@@ -1,11 +1,9 @@
 #include "apps/sweep_runner.hpp"
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -13,6 +11,7 @@
 #include <thread>
 
 #include "apps/child_process.hpp"
+#include "apps/run_pool.hpp"
 #include "coarsegrain/frame.hpp"
 #include "dem/checkpoint.hpp"
 #include "dem/scene.hpp"
@@ -184,17 +183,19 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
     out.rows.clear();
     for (const auto& [i, r] : done) out.rows.push_back(r);
   };
+  const std::unique_ptr<RunPool> pool = make_run_pool(s_.jobs);
   std::fprintf(stderr,
                "granflow sweep: %zu points in %s: %zu finished before (reused), %zu to run "
-               "(%zu continue from their checkpoints), %d at a time, one thread each\n",
-               prepared.size(), s_.dir.c_str(), out.reused, pending.size(), resumed, s_.jobs);
+               "(%zu continue from their checkpoints), %s\n",
+               prepared.size(), s_.dir.c_str(), out.reused, pending.size(), resumed,
+               pool->describe().c_str());
   if (out.reused > 0) write_tables();
 
   struct Running {
     std::size_t index;
     Clock::time_point started;
   };
-  std::map<pid_t, Running> running;
+  std::map<long, Running> running;  // by ticket: the point's index in `prepared`
   std::size_t next = 0;
   bool stopping = false;
   double cost_wall_s = 0, cost_sim_s = 0;  // of the points finished in this session
@@ -224,7 +225,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
     double per_sim = cost_sim_s > 0 ? cost_wall_s / cost_sim_s : 0;
     if (per_sim == 0) {
       double w = 0, t = 0;
-      for (const auto& [pid, r] : running) {
+      for (const auto& [ticket, r] : running) {
         const double f = done_fraction(prepared[r.index]);
         if (f > 0.05) w += seconds_since(r.started), t += f * prepared[r.index].duration_s;
       }
@@ -233,7 +234,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
     bool known = per_sim > 0 || remaining_sim == 0;
     double running_left = 0;
     std::string now;
-    for (const auto& [pid, r] : running) {
+    for (const auto& [ticket, r] : running) {
       const double f = done_fraction(prepared[r.index]);
       const double elapsed = seconds_since(r.started);
       now += (now.empty() ? "" : ", ") + prepared[r.index].point.label() + " (" +
@@ -246,8 +247,9 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
         known = false;
     }
     // Pending points at the cost per simulated second of those finished so far.
-    const std::string eta = known ? minutes_text((remaining_sim * per_sim + running_left) / s_.jobs)
-                                  : std::string("after the first point");
+    const std::string eta =
+        known ? minutes_text((remaining_sim * per_sim + running_left) / pool->slots())
+              : std::string("after the first point");
     clear_progress();
     std::fprintf(stderr, "sweep: %zu/%zu done, running %s; ETA %s%s", done.size(), prepared.size(),
                  now.empty() ? "none" : now.c_str(), eta.c_str(), tty ? "" : "\n");
@@ -260,18 +262,17 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
       out.stop_signal = stop_->load();
       clear_progress();
       std::fprintf(stderr, "granflow sweep: stopping; each running point writes its checkpoint\n");
-      for (const auto& [pid, r] : running) kill(pid, SIGTERM);
+      pool->stop_all();
     }
-    while (!stopping && !out.output_failed && running.size() < static_cast<std::size_t>(s_.jobs) &&
-           next < pending.size()) {
+    while (!stopping && !out.output_failed &&
+           running.size() < static_cast<std::size_t>(pool->slots()) && next < pending.size()) {
       const std::size_t i = pending[next++];
-      const pid_t pid = spawn_self(run_arguments(prepared[i]), prepared[i].log);
-      running[pid] = {i, Clock::now()};
+      pool->start(static_cast<long>(i), run_arguments(prepared[i]), prepared[i].log);
+      running[static_cast<long>(i)] = {i, Clock::now()};
     }
     if (running.empty()) break;
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid <= 0) {
+    const std::optional<FinishedRun> finished = pool->poll();
+    if (!finished) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       if (seconds_since(last_progress) >= progress_every_s) {
         show_progress();
@@ -279,13 +280,13 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
       }
       continue;
     }
-    const auto it = running.find(pid);
+    const auto it = running.find(finished->ticket);
     if (it == running.end()) continue;
     const Running r = it->second;
     running.erase(it);
     const Prepared p = prepared[r.index];  // a copy: an extended point grows `prepared`
     const double wall = seconds_since(r.started);
-    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    const int code = finished->code;
     clear_progress();
     std::string line;
     try {
@@ -347,11 +348,12 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
       line = std::string(": its trajectory cannot be read: ") + e.what();
     }
     if (!s_.quiet || code != 0)
-      std::fprintf(stderr, "[%zu/%zu] %s%s\n", done.size(), prepared.size(),
-                   p.point.label().c_str(), line.c_str());
+      std::fprintf(stderr, "[%zu/%zu] %s%s%s\n", done.size(), prepared.size(),
+                   p.point.label().c_str(),
+                   finished->where.empty() ? "" : (" on " + finished->where).c_str(), line.c_str());
     if (out.output_failed && !stopping) {
       stopping = true;
-      for (const auto& [q, rr] : running) kill(q, SIGTERM);
+      pool->stop_all();
     }
   }
   clear_progress();

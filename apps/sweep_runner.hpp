@@ -1,5 +1,6 @@
 // Runs the points of a sweep side by side, one thread each, as child processes of this program
-// (`granflow run`, apps/child_process.hpp), and keeps what each leaves in DIR:
+// (`granflow run`, apps/child_process.hpp) here or, under mpirun, on every rank (apps/
+// run_pool.hpp), and keeps what each leaves in DIR:
 //   DIR/runs/NAME.h5          the trajectory (--keep all), its observables (observables), or
 //                             nothing (none); NAME = the point's label and its scene key
 //   DIR/runs/NAME.log         the run's own output
@@ -29,7 +30,7 @@ struct SweepSettings {
   std::string scene_path;         // "" for the defaults
   std::vector<std::string> sets;  // the user's --set overrides, for every point
   std::string dir;
-  int jobs = 1;
+  int jobs = 1;  // runs at a time; under mpirun, on each rank (apps/mpi_runs.hpp)
   Keep keep = Keep::observables;
   study::ClassifierRule rule;
   double extend_undecided_to_s = 0;  // > 0: rerun an undecided point with twice the duration,

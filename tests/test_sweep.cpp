@@ -436,3 +436,72 @@ TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
   EXPECT_NE(r.output.find("no model prediction for the inflow search"), std::string::npos)
       << r.output;
 }
+
+#ifdef GRANFLOW_MPIEXEC
+namespace {
+
+// Open MPI's mpirun as root (CI's machines) and on a machine with fewer cores than ranks.
+std::string mpirun(int ranks) {
+  return "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " GRANFLOW_MPIEXEC
+         " --oversubscribe -np " +
+         std::to_string(ranks) + " ";
+}
+
+// The `granflow sweep` process that is MPI rank `rank` of the job writing into `dir`.
+pid_t sweep_rank(int rank, const std::string& dir) {
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream cmd(e.path() / "cmdline"), env(e.path() / "environ");
+    std::stringstream c, v;
+    c << cmd.rdbuf();
+    v << env.rdbuf();
+    const std::string args = c.str(), vars = v.str();
+    if (args.find(std::string("sweep") + '\0') == std::string::npos ||
+        args.find(dir) == std::string::npos)
+      continue;
+    if (vars.find(std::string("OMPI_COMM_WORLD_RANK=") + std::to_string(rank) + '\0') !=
+        std::string::npos)
+      return static_cast<pid_t>(std::stol(name));
+  }
+  return 0;
+}
+
+}  // namespace
+
+TEST(SweepOverMpi, TwoRanksWriteTheSerialTableBitForBit) {
+  const std::string dir = scratch("mpi");
+  fs::remove_all(dir);
+  const auto r = shell_command(mpirun(2) + sweep_args(dir, "--keep all"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 at a time over 2 MPI ranks"), std::string::npos) << r.output;
+  // Each rank ran one of the two points (the narrow exit's run outlasts the wide one's).
+  EXPECT_NE(r.output.find("on rank 0:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("on rank 1:"), std::string::npos) << r.output;
+  expect_same_rows(reference(), read_table(dir + "/sweep.csv"));
+}
+
+// mpirun ends the whole job when a rank dies; the run the dead rank had started dies with it
+// (mpirun inherits it and kills it at once, before it can write a checkpoint), so its point
+// starts again, while every finished point is kept.
+TEST(SweepOverMpi, AKilledRankCostsOnlyItsRunningPointAndTheSameCommandCompletes) {
+  const std::string dir = scratch("mpi_killed");
+  fs::remove_all(dir);
+  const pid_t job =
+      granflow::testing::spawn_command(mpirun(2) + sweep_args(dir, "--keep all"), dir + ".log");
+  // The wide exit's point finishes first; then rank 1, running the narrow one, is killed.
+  ASSERT_TRUE(wait_for([&] { return files_ending(dir + "/runs", ".row") == 1; }, 300));
+  const pid_t rank1 = sweep_rank(1, dir);
+  ASSERT_GT(rank1, 0) << "no process of rank 1 found";
+  kill(rank1, SIGKILL);
+  int status = 0;
+  waitpid(job, &status, 0);
+  EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "mpirun reported success";
+  EXPECT_EQ(read_table(dir + "/sweep.csv").rows.size(), 1u);
+  const auto again = shell_command(mpirun(2) + sweep_args(dir, "--keep all"));
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("1 finished before (reused), 1 to run"), std::string::npos)
+      << again.output;
+  expect_same_rows(reference(), read_table(dir + "/sweep.csv"));
+}
+#endif
