@@ -10,7 +10,8 @@ Debian's LAMMPS runs it, and granflow runs the same scene. Checks, each with its
     DUMP.granflow sidecar), fields.h5 records the scene's channel, and the pile's packing
     fraction above the exit agrees with granflow's within 3 combined standard errors (each the
     mean of its cells' block standard errors, an upper bound on the region mean's);
-  - granflow fit pile takes the exit width from the sidecar.
+  - granflow fit pile takes the exit width from the sidecar;
+  - in 3D (a 10 mm deep channel, 0.3 s) the grains removed agree within 3 Poisson errors.
 Usage: check_lammps_export.py GRANFLOW_BINARY SOURCE_DIR WORKDIR"""
 import os
 import shutil
@@ -112,6 +113,31 @@ check(abs(pl - pg) < 3 * np.hypot(el, eg),
 pile = run(binary, "fit", "pile", os.path.join(deck, "dump.lammpstrj"), "--speed", "1.7",
            "--from", "0.3")
 check("D = 10 mm" in pile.stdout, "fit pile takes the exit (D = 10 mm) from the sidecar")
+
+# 3D: the same channel 10 mm deep, 0.3 s; the grains removed by then agree within 3 Poisson
+# errors of the two counts.
+three_d = ["--set", "scene.dimension=3", "--set", "channel.depth_m=0.01", "--set",
+           "run.duration_s=0.3"]
+deck3 = os.path.join(work, "deck3")
+run(binary, "export", "lammps", scene, *three_d, "-o", deck3)
+check("zplane 0 0.01" in open(os.path.join(deck3, "in.granflow")).read(),
+      "the 3D deck has front and back walls")
+run("lmp", "-in", "in.granflow", "-log", "log.lammps", "-screen", "none", cwd=deck3)
+removed3 = None
+for line in open(os.path.join(deck3, "log.lammps")):
+    p = line.split()
+    if len(p) == 4 and p[0].isdigit():
+        removed3 = float(p[3])
+gf3 = run(binary, "run", scene, *three_d, "-o", os.path.join(work, "g3.h5"), "--set",
+          "run.threads=1", "-q").stdout
+gf_removed3 = float(gf3.split("inserted, ")[1].split()[0])
+check(removed3 > 50 and abs(removed3 - gf_removed3) < 3 * np.sqrt(removed3 + gf_removed3),
+      f"3D: removed by 0.3 s: LAMMPS {removed3:.0f}, granflow {gf_removed3:.0f}")
+cg3 = run(binary, "cg", os.path.join(deck3, "dump.lammpstrj"), "--from", "0.2", "-o",
+          os.path.join(work, "fields3.h5"))
+with h5py.File(os.path.join(work, "fields3.h5")) as f:
+    check(f["fields/number_density/mean"].ndim == 3 and f.attrs["channel_dimension"] == 3,
+          "granflow cg reads the 3D dump as 3D, with its channel")
 
 if failures:
     sys.exit(f"{len(failures)} check(s) failed")
