@@ -23,6 +23,7 @@
 #include "coarsegrain/fields.hpp"
 #include "dem/channel.hpp"
 #include "dem/inflow.hpp"
+#include "dem/law_registry.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 #include "dem/simulation.hpp"
@@ -35,38 +36,47 @@ namespace {
 
 using PaperSim = Simulation<2, KuwabaraKonoNormal, ViscousCoulombTangential>;
 
-// The paper's law and grains (Sec. 3; density physics.md 1.3); dt = t_c(2.42 m/s)/50 (the run
-// command's auto step for the paper's channel).
+// The default scene (the paper's, data/scenes/huang2006.ini, whose defaults the key table
+// holds): its law (from the law registry), grains, gravity, channel and its auto dt,
+// t_c(2.42 m/s)/50.
 struct Paper {
   Scene scene = scene_from_text("", {});
   double dt = 0;
-  GrainSpec grain{1e-3, 1e-3, 3840, false, 0};
+  GrainSpec grain = grain_spec(scene);
   Paper() { dt = check_time_step(scene).dt_s; }
-  // Steps between insertion passes: the scene's boundary interval, 1e-5 s.
-  std::int64_t inflow_pass_steps() const { return static_cast<std::int64_t>(1e-5 / dt); }
+  // Steps between insertion passes: the scene's boundary interval.
+  std::int64_t inflow_pass_steps() const {
+    return static_cast<std::int64_t>(scene.boundary_interval_s / dt);
+  }
+  // The closed channel (exit_m = 0) or one with an exit.
+  Channel<2> channel(double exit_m = 0) const {
+    return build_channel<2>(scene.width_m, scene.height_m, exit_m, 0.0);
+  }
   PaperSim make(const Channel<2>& ch) const {
     SimulationConfig<2> c;
     c.dt_s = dt;
-    c.gravity_m_s2 = Vec<2>(0, -9.8);
+    c.gravity_m_s2 = Vec<2>(0, -scene.g_m_s2);
     c.skin_m = scene.skin_m;
-    return PaperSim(KuwabaraKonoNormal{scene.k_n, scene.kappa_n},
-                    ViscousCoulombTangential{scene.kappa_t, scene.mu}, c, ch.walls);
+    return PaperSim(std::get<KuwabaraKonoNormal>(make_normal(scene)),
+                    std::get<ViscousCoulombTangential>(make_tangential(scene)), c, ch.walls);
   }
 };
 
 // The default scene's insertion: 3000 grains/s at v0 = 0, at random in the 20 mm band under
-// the lid of the paper channel (data/scenes/huang2006.ini), seed 1.
+// the lid, with the scene's seed (fixed-N mode off: the pour fills a closed channel).
 Inflow<2> paper_inflow(const Paper& paper) {
+  const Scene& s = paper.scene;
   Inflow<2>::Config ic;
-  ic.rate_per_s = 3000;
-  ic.band_lo = Vec<2>(0, 0.28);
-  ic.band_hi = Vec<2>(0.06, 0.3);
-  return Inflow<2>(ic, paper.grain, 1);
+  ic.rate_per_s = s.inflow_rate_per_s;
+  ic.band_lo = Vec<2>(0, s.height_m - s.band_height_m);
+  ic.band_hi = Vec<2>(s.width_m, s.height_m);
+  ic.max_attempts = s.max_attempts;
+  return Inflow<2>(ic, paper.grain, s.seed);
 }
 
 // Hexagonal packing of n grains resting in a closed box of width w (rows touching, 1e-7 m gaps).
 void fill_hex(PaperSim& sim, const Paper& paper, std::size_t n, double w) {
-  const double r = 1e-3, dx = 2 * r + 1e-7, dy = std::sqrt(3.0) * r + 1e-7;
+  const double r = paper.scene.radius_m, dx = 2 * r + 1e-7, dy = std::sqrt(3.0) * r + 1e-7;
   const auto per_row = static_cast<std::size_t>((w - 2 * r) / dx);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t row = k / per_row, col = k % per_row;
@@ -110,9 +120,8 @@ void report(const char* name, std::size_t n, const Timing& one, const Timing& al
 }
 
 PaperSim dense_packing(const Paper& paper) {
-  const Channel<2> ch = build_channel<2>(0.06, 0.3, 0.0, 0.0);
-  PaperSim sim = paper.make(ch);
-  fill_hex(sim, paper, 3000, 0.06);
+  PaperSim sim = paper.make(paper.channel());
+  fill_hex(sim, paper, 3000, paper.scene.width_m);
   sim.prime();
   for (int k = 0; k < 20000; ++k) sim.step();  // let the lattice take its weight
   return sim;
@@ -123,7 +132,7 @@ PaperSim dense_packing(const Paper& paper) {
 // 0.6 s more: a random pile, unlike the lattice, whose contacts hold still while it is timed.
 // Written as CSV (x, y, vx, vy, w; SI units; 17 digits) for --packing.
 int pour_packing(const Paper& paper, const std::string& path) {
-  PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.0, 0.0));
+  PaperSim sim = paper.make(paper.channel());
   Inflow<2> inflow = paper_inflow(paper);
   double e = 0;
   sim.prime();
@@ -183,7 +192,7 @@ std::vector<PackingRow> read_packing(const std::string& path) {
 
 // Paper grains at those positions and velocities in the closed paper channel.
 PaperSim packing_sim(const Paper& paper, const std::vector<PackingRow>& rows) {
-  PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.0, 0.0));
+  PaperSim sim = paper.make(paper.channel());
   const double r = paper.grain.radius_min_m;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const PackingRow& c = rows[k];
@@ -412,7 +421,7 @@ int cmd_bench(int argc, char** argv) {
   if (which == "all" || which == "dilute") {
     // The channel after 0.3 s of the paper's inflow at v0 = 0 (exit 18 mm): a dilute stream.
     auto make = [&] {
-      PaperSim sim = paper.make(build_channel<2>(0.06, 0.3, 0.018, 0.0));
+      PaperSim sim = paper.make(paper.channel(paper.scene.exit_width_m));
       Inflow<2> inflow = paper_inflow(paper);
       double e = 0;
       sim.prime();

@@ -13,6 +13,7 @@
 #include "apps/subcommands.hpp"
 #include "dem/binary_collision.hpp"
 #include "dem/collision_reference.hpp"
+#include "dem/law_registry.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 
@@ -55,8 +56,6 @@ int cmd_check_stability(int argc, char** argv) {
     } else {
       std::printf("  ok: dt is %.3g of the limit\n", t.dt_s / t.dt_limit_s);
     }
-    if (s.normal_law != "kuwabara_kono" && s.normal_law != "hertz" && s.normal_law != "linear")
-      throw SceneError("unknown normal law");
     const double r = s.min_radius();
     const double m = grain_spec(s).mass(r);
     auto check_law = [&](const auto& law) {
@@ -91,12 +90,7 @@ int cmd_check_stability(int argc, char** argv) {
                       std::abs(o.duration_s / ref.duration_s - 1), ov, good ? "ok" : "FAIL");
         }
     };
-    if (s.normal_law == "hertz")
-      check_law(HertzNormal{s.k_n});
-    else if (s.normal_law == "linear")
-      check_law(LinearNormal{s.linear_k_n, s.linear_gamma_n});
-    else
-      check_law(KuwabaraKonoNormal{s.k_n, s.kappa_n});
+    std::visit(check_law, make_normal(s));
     std::printf(
         "%s (restitution tolerance %.3g, overlap threshold guard.max_overlap_fraction = %.3g)\n",
         ok ? "all checks passed" : "some checks FAILED", tolerance, s.max_overlap_fraction);

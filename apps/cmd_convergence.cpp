@@ -26,7 +26,9 @@
 #include "coarsegrain/exit_sampler.hpp"
 #include "coarsegrain/fields.hpp"
 #include "dem/binary_collision.hpp"
+#include "dem/channel.hpp"
 #include "dem/collision_reference.hpp"
+#include "dem/law_registry.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 
@@ -70,7 +72,17 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
       vm["speed"].defaulted() ? check_time_step(paper).impact_speed_m_s : vm["speed"].as<double>();
   const double m = grain_spec(paper).mass(paper.min_radius());
   const double m_eff = wall ? m : 0.5 * m;
-  const KuwabaraKonoNormal law{paper.k_n, paper.kappa_n};
+  // The scene's law, and the same scene softened f times more: the law registry and the scene's
+  // own softening rule make both (physics.md 7), so the ladder cannot drift from what runs.
+  auto softened = [&](double f) {
+    std::vector<std::string> more = sets;
+    char v[40];
+    std::snprintf(v, sizeof v, "%.17g", paper.stiffness_scale * f);
+    more.push_back(std::string("contact.stiffness_scale=") + v);
+    return std::get<KuwabaraKonoNormal>(
+        make_normal(load_scene(vm.count("scene") ? vm["scene"].as<std::string>() : "", more)));
+  };
+  const KuwabaraKonoNormal law = std::get<KuwabaraKonoNormal>(make_normal(paper));
   auto reference = [&](const KuwabaraKonoNormal& l) {
     return reference_collision([&](double x, double xd) { return l.force(x, xd); }, m_eff, v,
                                l.contact_time(m_eff, v));
@@ -119,8 +131,7 @@ int collision_ladder(const po::variables_map& vm, std::ostream& csv) {
   // like velocity Verlet, so the same steps cost the same).
   for (double s : steps) row("steps_gear5", s, law, s, 1.0, Integrator::gear5);
   for (double f : scales) {
-    const KuwabaraKonoNormal soft{paper.k_n / f, paper.kappa_n * std::pow(f, -0.6)};
-    row("stiffness_scale", f, soft, 50);
+    row("stiffness_scale", f, softened(f), 50);
   }
   return 0;
 }
@@ -164,8 +175,9 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   auto reader = cg::open_trajectory(out, rop);
   cg::Grid g;
   g.dim = s.dimension;
-  g.lo = {0.5 * (s.width_m - s.exit_width_m), 0.0, 0.0};
-  g.hi = {0.5 * (s.width_m + s.exit_width_m), 0.02, s.depth_m};
+  const io::ChannelGeometry ch = channel_geometry(s);
+  g.lo = {ch.exit_lo_x_m, ch.exit_plane_y_m, 0.0};
+  g.hi = {ch.exit_hi_x_m, ch.exit_plane_y_m + 0.02, s.depth_m};
   g.n = {std::max(1, static_cast<int>(s.exit_width_m / 1e-3)), 20, s.dimension == 3 ? 5 : 1};
   cg::CgOptions o;
   o.t_from = 0.5 * s.duration_s;
@@ -178,9 +190,7 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   // column reaching the top of the channel (2D scenes).
   double pile = std::numeric_limits<double>::quiet_NaN();
   if (s.dimension == 2) {
-    cg::ExitRegion er;
-    er.x_centre_m = 0.5 * s.width_m;
-    er.exit_width_m = s.exit_width_m;
+    cg::ExitRegion er = cg::exit_region(ch);
     er.column_height_m = s.height_m;
     reader->rewind();
     cg::Frame f;

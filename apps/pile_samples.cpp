@@ -12,9 +12,9 @@ namespace granflow::app {
 
 boost::program_options::options_description exit_region_options(cg::ExitRegion& region) {
   boost::program_options::options_description o("exit region");
-  o.add_options()("x-centre", with_default(&region.x_centre_m, region.x_centre_m),
-                  "exit centre, m (default: the trajectory's channel record; without one, the "
-                  "paper's W/2)")(
+  o.add_options()("x-centre", boost::program_options::value<double>(&region.x_centre_m),
+                  "exit centre, m (default: the trajectory's channel record; required for a "
+                  "file without one)")(
       "plate-y", with_default(&region.plate_y_m, region.plate_y_m),
       "height of the bottom plate, m (default: the trajectory's channel record, else 0)")(
       "band", with_default(&region.band_height_m, region.band_height_m),
@@ -50,6 +50,9 @@ cg::ExitRegion region_for(const std::string& path, const cg::TrajectoryReader* t
                                                 "trajectory written before 2026-12"
                                               : "a samples CSV") +
                                   "): give the exit width (" + given.exit_option + ")");
+    if (trajectory && !given.x_centre)
+      throw std::invalid_argument("'" + path +
+                                  "' records no channel: give the exit centre (--x-centre)");
     return r;
   }
   const std::string source = "'" + path + "'";

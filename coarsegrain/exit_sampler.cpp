@@ -1,12 +1,20 @@
 #include "coarsegrain/exit_sampler.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
 #include <vector>
-#include <algorithm>
 
 namespace granflow::cg {
+
+ExitRegion exit_region(const io::ChannelGeometry& channel) {
+  ExitRegion r;
+  r.x_centre_m = channel.exit_centre_x_m();
+  r.exit_width_m = channel.exit_width_m();
+  r.plate_y_m = channel.exit_plane_y_m;
+  return r;
+}
 
 double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m) {
   if (f.dim != 2)

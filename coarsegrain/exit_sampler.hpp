@@ -12,14 +12,18 @@
 // packing phi_dense.
 #pragma once
 
+#include <limits>
 #include <optional>
 
 #include "coarsegrain/frame.hpp"
+#include "io/channel_geometry.hpp"
 
 namespace granflow::cg {
 
 struct ExitRegion {
-  double x_centre_m = 0.03;  // without a channel record (LAMMPS dumps): the paper's W / 2
+  // From the trajectory's channel record (io/channel_geometry.hpp), else given: no default, so
+  // no second copy of a channel's geometry lives here.
+  double x_centre_m = std::numeric_limits<double>::quiet_NaN();
   double exit_width_m = 0.0;
   double plate_y_m = 0.0;
   double band_height_m = 4e-3;    // own choice: two grain diameters of the paper
@@ -28,6 +32,10 @@ struct ExitRegion {
   double dense_area_fraction = 0.82;
   std::size_t min_band_grains = 3;  // fewer: no spread to measure, the frame is skipped
 };
+
+// The region over a channel's exit: centre, width and plate from the channel record; the band
+// and column keep their defaults.
+ExitRegion exit_region(const io::ChannelGeometry& channel);
 
 struct ExitSample {
   double time_s = 0;

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "dem/scene.hpp"
+#include "dem/scene_geometry.hpp"
 #include "dem/walls.hpp"
-#include "io/channel_geometry.hpp"
 
 namespace granflow {
 
@@ -31,8 +31,9 @@ template <int D>
 Channel<D> build_channel(double width_m, double height_m, double exit_m, double depth_m) {
   Channel<D> c;
   const double w = width_m, l = height_m;
-  c.exit_lo_x = 0.5 * (w - exit_m);
-  c.exit_hi_x = 0.5 * (w + exit_m);
+  const ExitEdges e = centred_exit(w, exit_m);
+  c.exit_lo_x = e.lo_x_m;
+  c.exit_hi_x = e.hi_x_m;
   auto add = [&](Vec<D> origin, Vec<D> e1, const char* name) {
     std::array<Vec<D>, D - 1> edges;
     edges[0] = e1;
@@ -56,20 +57,6 @@ Channel<D> build_channel(double width_m, double height_m, double exit_m, double 
   c.lo = vec_of<D>(0, 0, 0);
   c.hi = vec_of<D>(w, l, depth_m);
   return c;
-}
-
-// The channel as the record that travels with the files (the trajectory's /parameters, an
-// exported LAMMPS run's dump sidecar): the one place the exit edges come from the scene.
-inline io::ChannelGeometry channel_geometry(const Scene& s) {
-  io::ChannelGeometry g;
-  g.dimension = s.dimension;
-  g.width_m = s.width_m;
-  g.height_m = s.height_m;
-  g.depth_m = s.dimension == 3 ? s.depth_m : 0.0;
-  g.exit_plane_y_m = 0;
-  g.exit_lo_x_m = 0.5 * (s.width_m - s.exit_width_m);
-  g.exit_hi_x_m = 0.5 * (s.width_m + s.exit_width_m);
-  return g;
 }
 
 }  // namespace granflow

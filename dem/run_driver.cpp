@@ -18,6 +18,7 @@
 #include "dem/contact_laws.hpp"
 #include "dem/h5md_writer.hpp"
 #include "dem/inflow.hpp"
+#include "dem/law_registry.hpp"
 #include "dem/progress.hpp"
 #include "dem/simulation.hpp"
 #include "dem/time_grid.hpp"
@@ -35,24 +36,6 @@ constexpr double kAutoStepsPerContact = 50.0;
 
 // Steps between progress-line updates (the line itself throttles to its interval in seconds).
 constexpr std::int64_t kProgressEvery = 1024;
-
-using NormalVariant = std::variant<KuwabaraKonoNormal, HertzNormal, LinearNormal>;
-using TangentialVariant =
-    std::variant<NoTangential, ViscousCoulombTangential, CundallStrackTangential>;
-
-NormalVariant make_normal(const Scene& s) {
-  if (s.normal_law == "hertz") return HertzNormal{s.k_n};
-  if (s.normal_law == "linear") return LinearNormal{s.linear_k_n, s.linear_gamma_n};
-  return KuwabaraKonoNormal{s.k_n, s.kappa_n};
-}
-
-// A scene pays only for what it uses: friction that can do no work compiles to no code.
-TangentialVariant make_tangential(const Scene& s) {
-  if (s.tangential_law == "none" || s.mu == 0.0) return NoTangential{};
-  if (s.tangential_law == "cundall_strack") return CundallStrackTangential{s.k_t, s.gamma_t, s.mu};
-  if (s.kappa_t == 0.0) return NoTangential{};
-  return ViscousCoulombTangential{s.kappa_t, s.mu};
-}
 
 // The largest expected impact speed, sqrt(v0^2 + 2 g L): a grain inserted at v0 falling the
 // channel's height (physics.md 1.6).
@@ -650,7 +633,7 @@ TimeStepCheck check_time_step(Scene& s) {
   TimeStepCheck c;
   c.impact_speed_m_s = expected_impact_speed(s);
   const double m_eff = 0.5 * grain_spec(s).mass(s.min_radius());
-  const NormalVariant law = make_normal(s);
+  const NormalLaw law = make_normal(s);
   c.contact_time_s =
       std::visit([&](const auto& l) { return l.contact_time(m_eff, c.impact_speed_m_s); }, law);
   // An explicit dashpot overshoots once dt exceeds m_eff / gamma (gamma = dF/dxi_dot at the
@@ -677,8 +660,8 @@ RunSummary run_scene(Scene s, const RunOptions& opt) {
   const TimeStepCheck tc = check_time_step(s);
   if (opt.log) *opt.log << "granflow: " << tc.explain() << "\n";
   if (s.threads > 0) omp_set_num_threads(s.threads);
-  const NormalVariant normal = make_normal(s);
-  const TangentialVariant tangential = make_tangential(s);
+  const NormalLaw normal = make_normal(s);
+  const TangentialLaw tangential = make_tangential(s);
   return std::visit(
       [&](const auto& n, const auto& t) -> RunSummary {
         using N = std::decay_t<decltype(n)>;

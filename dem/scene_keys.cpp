@@ -3,6 +3,8 @@
 #include <limits>
 #include <sstream>
 
+#include "dem/law_registry.hpp"
+
 namespace granflow {
 
 namespace {
@@ -93,9 +95,7 @@ std::vector<KeySpec> make_table() {
       real("particles.disc_thickness_m", "m", "0.002", "own choice: one diameter", 0, 1, false,
            true, "thickness t of a disc (shape = disc only)"),
       choice("contact.normal_law", "kuwabara_kono", paper + ", Eq. (1) (Kuwabara-Kono)",
-             {"kuwabara_kono", "hertz", "linear"},
-             "kuwabara_kono: max(0, k_n xi^1.5 + kappa_n xi^0.5 dxi/dt); hertz: k_n xi^1.5; "
-             "linear: max(0, linear_k_n xi + linear_gamma_n dxi/dt)"),
+             normal_law_names(), normal_law_help()),
       real("contact.k_n", "N m-3/2", "5.0e9", paper + ", reading A of physics.md 1.2", 0, 1e16,
            false, true, "Hertz stiffness (kuwabara_kono, hertz)"),
       real("contact.kappa_n", "N s m-3/2", "300", paper + ", reading A of physics.md 1.2", 0, 1e12,
@@ -107,9 +107,7 @@ std::vector<KeySpec> make_table() {
            "own choice: restitution about 0.95 at the default linear_k_n for R = 1 mm grains", 0,
            1e9, true, true, "linear dashpot (linear only)"),
       choice("contact.tangential_law", "viscous_coulomb", paper + ", Eq. (2)",
-             {"viscous_coulomb", "none", "cundall_strack"},
-             "viscous_coulomb: |F_t| = min(kappa_t |v_t|, mu F_n), no history; none; "
-             "cundall_strack: spring k_t with history, dashpot gamma_t, Coulomb cap"),
+             tangential_law_names(), tangential_law_help()),
       real("contact.kappa_t", "N s m-1", "0.3", paper + ": kappa_t = 0.3 N s/m", 0, 1e9, true, true,
            "tangential viscous coefficient (viscous_coulomb)"),
       real("contact.mu", "1", "0.2", paper + ": mu = 0.2", 0, 100, true, true,

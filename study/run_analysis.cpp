@@ -2,6 +2,7 @@
 
 #include "coarsegrain/exit_sampler.hpp"
 #include "coarsegrain/h5md_reader.hpp"
+#include "dem/scene_geometry.hpp"
 
 namespace granflow::study {
 
@@ -31,10 +32,7 @@ RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
   // A file without its frames (`sweep --keep observables`) has no pile to measure.
   if (scene.dimension == 2 && observables.has_frames()) {
     cg::H5mdReader reader(trajectory);
-    cg::ExitRegion region;
-    region.x_centre_m = 0.5 * scene.width_m;
-    region.exit_width_m = scene.exit_width_m;
-    region.plate_y_m = 0;
+    const cg::ExitRegion region = cg::exit_region(channel_geometry(scene));
     const double from = rule.window_start_fraction * scene.duration_s;
     cg::Frame f;
     double sum = 0;

@@ -335,7 +335,7 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
     }
   }
   const Result r = run("fit pile " + dump +
-                       " --dt 1e-3 --exit-width 0.04 --band 0.01 --speed 2.42 "
+                       " --dt 1e-3 --exit-width 0.04 --x-centre 0.03 --band 0.01 --speed 2.42 "
                        "--inflow 3000 --json");
   ASSERT_EQ(r.code, 0) << r.output;
   auto value = [&](const std::string& key) {
@@ -363,7 +363,8 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
   EXPECT_GT(scalar("measured_peak_se_per_s"), 0.0);
   // The per-frame samples written out and read back give the same calibration.
   const std::string csv = tmp("pile_samples.csv");
-  ASSERT_EQ(run("fit pile " + dump + " --dt 1e-3 --exit-width 0.04 --band 0.01 --speed 2.42 " +
+  ASSERT_EQ(run("fit pile " + dump +
+                " --dt 1e-3 --exit-width 0.04 --x-centre 0.03 --band 0.01 --speed 2.42 " +
                 "--samples-csv " + csv)
                 .code,
             0);
@@ -378,7 +379,8 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
   std::filesystem::remove(csv);
   // Missing required options and a bad speed are refused with a non-zero exit.
   EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --speed 2").code, 2);
-  EXPECT_EQ(run("fit pile " + dump + " --dt 1e-3 --exit-width 0.04 --speed -1").code, 2);
+  EXPECT_EQ(
+      run("fit pile " + dump + " --dt 1e-3 --exit-width 0.04 --x-centre 0.03 --speed -1").code, 2);
   if (!HasFailure()) std::filesystem::remove(dump);
 }
 

@@ -746,6 +746,7 @@ TEST(CoarseGrain, ExitSamplerAgainstHandCounts) {
   for (int k = 0; k < 10; ++k) add(0.03, 0.01 + 0.003 * k, 0.0, -3.0);
   for (int k = 0; k < 5; ++k) add(0.005, 1e-3, 0.0, -3.0);  // beside the exit, on the plate
   ExitRegion r;
+  r.x_centre_m = 0.03;
   r.exit_width_m = D;
   r.band_height_m = band;
   const auto s = sample_exit(f, r);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "dem/law_registry.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 #include "dem/scene_keys.hpp"
@@ -104,4 +105,52 @@ TEST(Scene, KeySetTwiceIsAnError) {
               std::string::npos)
         << e.what();
   }
+}
+
+// The law registry (dem/law_registry.hpp): one row per law, and everything that names a law
+// goes through it.
+TEST(LawRegistry, EveryRowMakesItsOwnLawAndNamesRealKeys) {
+  const KeySpec* normal_key = find_key("contact.normal_law");
+  const KeySpec* tangential_key = find_key("contact.tangential_law");
+  ASSERT_TRUE(normal_key && tangential_key);
+  EXPECT_EQ(normal_key->choices, normal_law_names());
+  EXPECT_EQ(tangential_key->choices, tangential_law_names());
+  for (const auto& row : normal_laws()) {
+    const Scene s = scene_from_text(
+        "", {std::string("contact.normal_law=") + row.name, "contact.tangential_law=none"});
+    std::visit([&](const auto& law) { EXPECT_STREQ(law.name, row.name); }, make_normal(s));
+    for (const char* k : row.keys) EXPECT_NE(find_key(k), nullptr) << row.name << ": " << k;
+  }
+  for (const auto& row : tangential_laws()) {
+    const Scene s = scene_from_text("", {std::string("contact.tangential_law=") + row.name});
+    std::visit(
+        [&](const auto& law) {
+          EXPECT_STREQ(law.name, row.name);
+          EXPECT_EQ(std::decay_t<decltype(law)>::has_history, row.has_history) << row.name;
+        },
+        make_tangential(s));
+    EXPECT_EQ(row.has_history, row.history[0] != '\0') << row.name << " says what it keeps";
+    for (const char* k : row.keys) EXPECT_NE(find_key(k), nullptr) << row.name << ": " << k;
+  }
+}
+
+TEST(LawRegistry, FrictionThatCanDoNoWorkIsNoCodeAndAnUnknownNameIsAnError) {
+  EXPECT_TRUE(
+      std::holds_alternative<NoTangential>(make_tangential(scene_from_text("", {"contact.mu=0"}))));
+  EXPECT_TRUE(std::holds_alternative<NoTangential>(
+      make_tangential(scene_from_text("", {"contact.kappa_t=0"}))));
+  EXPECT_TRUE(
+      std::holds_alternative<ViscousCoulombTangential>(make_tangential(scene_from_text("", {}))));
+  Scene s = scene_from_text("", {});
+  s.normal_law = "hookean";  // past the parser, which refuses it already
+  try {
+    (void)make_normal(s);
+    ADD_FAILURE() << "an unknown law was made";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("allowed: kuwabara_kono, hertz, linear"),
+              std::string::npos)
+        << e.what();
+  }
+  s.tangential_law = "coulomb";
+  EXPECT_THROW((void)make_tangential(s), SceneError);
 }
