@@ -116,6 +116,22 @@ struct ViscousCoulombTangential {
     if (viscous <= cap) return kappa_t;
     return v_t_norm > 0.0 ? cap / v_t_norm : 0.0;
   }
+  // The force for tangential relative velocity v_t (any vector type with norm() and scaling).
+  template <class V>
+  V force(const V& v_t, double f_n) const {
+    return -factor(v_t.norm(), f_n) * v_t;
+  }
+  // The same law in the plane, where v_t is a scalar along the tangent and the cap a clamp:
+  // the force along the tangent. The paper's 2D kernel (Simulation::planar_viscous_force) uses
+  // this form: a branch, not min/max, so that where the contact sticks (nearly all of a pile's)
+  // the friction does not wait for F_n, which ends the longest chain of the pair force.
+  double planar_force(double v_t, double f_n) const {
+    const double cap = mu * f_n;
+    const double viscous = kappa_t * v_t;
+    double f_t = -viscous;
+    if (__builtin_expect(std::abs(viscous) > cap, 0)) f_t = viscous > 0 ? -cap : cap;
+    return f_t;
+  }
 };
 
 // Cundall-Strack tangential spring with a dashpot and Coulomb cap; the spring elongation is the
@@ -127,6 +143,27 @@ struct CundallStrackTangential {
   static constexpr bool has_force = true;
   static constexpr bool has_history = true;
   static constexpr const char* name = "cundall_strack";
+
+  // The force for tangential relative velocity v_t at a contact of normal n, with the contact's
+  // spring elongation `spring` (its history). kAdvance: the spring is first turned into the
+  // current tangent plane and stretched by dt v_t (a step); false evaluates it as it stands
+  // (reports between steps). Past the Coulomb cap the force is scaled onto it and the spring
+  // shortened to match (Cundall & Strack 1979).
+  template <bool kAdvance, class V>
+  V force(const V& v_t, const V& n, double f_n, V& spring, double dt_s) const {
+    if constexpr (kAdvance) {
+      spring -= spring.dot(n) * n;
+      spring += dt_s * v_t;
+    }
+    V f_t = -k_t * spring - gamma_t * v_t;
+    const double cap = mu * f_n;
+    const double norm = f_t.norm();
+    if (norm > cap) {
+      f_t *= (norm > 0.0 ? cap / norm : 0.0);
+      spring = -(f_t + gamma_t * v_t) / k_t;
+    }
+    return f_t;
+  }
 };
 
 // Effective mass and radius of a contact: the single mixing path for particle-particle and

@@ -341,14 +341,8 @@ class Simulation {
     const double inv_r = r * (1.0 / r2);
     const double nx = dx * inv_r, ny = dy * inv_r;
     const double fn = normal_.force(ri + rj - r, -dv_n * inv_r);
-    // In 2D v_t is a scalar and -min(kappa_t |v_t|, mu F_n) sign(v_t) a clamp.
-    const double vt = dv_t * inv_r - (si + sj);
-    const double cap = tangential_.mu * fn;
-    // A branch, not min/max: where the contact sticks (nearly all of a pile's) the friction
-    // then does not wait for F_n, which ends the longest chain of the pair force.
-    const double viscous = tangential_.kappa_t * vt;
-    double ft = -viscous;
-    if (__builtin_expect(std::abs(viscous) > cap, 0)) ft = viscous > 0 ? -cap : cap;
+    // In 2D v_t is a scalar: the law's planar form.
+    const double ft = tangential_.planar_force(dv_t * inv_r - (si + sj), fn);
     return {fn * nx - ft * ny, fn * ny + ft * nx, ft};
   }
 
@@ -395,25 +389,11 @@ class Simulation {
   template <bool kAdvance = true>
   Vec<D> tangential_force(const Vec<D>& vc, const Vec<D>& n, double fn, Vec<D>* hist) const {
     const Vec<D> vt = vc - vc.dot(n) * n;
-    if constexpr (std::is_same_v<Tangential, ViscousCoulombTangential>) {
-      (void)hist;
-      return -tangential_.factor(vt.norm(), fn) * vt;
-    } else if constexpr (std::is_same_v<Tangential, CundallStrackTangential>) {
-      Vec<D>& xi_t = *hist;
-      if constexpr (kAdvance) {
-        xi_t -= xi_t.dot(n) * n;  // keep the spring in the current tangent plane
-        xi_t += cfg_.dt_s * vt;
-      }
-      Vec<D> ft = -tangential_.k_t * xi_t - tangential_.gamma_t * vt;
-      const double cap = tangential_.mu * fn;
-      const double ftn = ft.norm();
-      if (ftn > cap) {
-        ft *= (ftn > 0.0 ? cap / ftn : 0.0);
-        xi_t = -(ft + tangential_.gamma_t * vt) / tangential_.k_t;
-      }
-      return ft;
+    if constexpr (Tangential::has_history) {
+      return tangential_.template force<kAdvance>(vt, n, fn, *hist, cfg_.dt_s);
     } else {
-      static_assert(sizeof(Tangential) == 0, "unknown tangential law");
+      (void)hist;
+      return tangential_.force(vt, fn);
     }
   }
 

@@ -6,6 +6,7 @@
 
 #include "dem/collision_reference.hpp"
 #include "dem/contact_laws.hpp"
+#include "dem/vec.hpp"
 
 using namespace granflow;
 
@@ -64,4 +65,46 @@ TEST(ContactLaws, PadeReproducesSeriesCoefficients) {
   const double x = 1e-3;  // beta^{1/2} v^{1/10} with v = 1
   const double e = granflow::restitution_pade(x * x, 1.0);
   EXPECT_NEAR((1.0 - e) / (x * x), c1, 1e-3);
+}
+
+// The tangential laws as values, without a simulation (dem/contact_laws.hpp).
+TEST(ContactLaws, ViscousCoulombPlanarFormIsTheVectorLawAlongTheTangent) {
+  const ViscousCoulombTangential law{0.3, 0.2};
+  const Vec<2> t(-0.6, 0.8);  // a unit tangent
+  for (double v : {-3.0, -0.4, -1e-3, 0.0, 2e-4, 0.05, 1.7})
+    for (double fn : {0.0, 1e-3, 0.02, 0.5, 4.0}) {
+      const double planar = law.planar_force(v, fn);
+      const Vec<2> vec = law.force(Vec<2>(v * t), fn);
+      // Sticking: -kappa_t v exactly; sliding: mu F_n against v (the vector form divides by |v|).
+      EXPECT_NEAR(planar, vec.dot(t), 1e-15 * (1 + std::abs(planar))) << v << " " << fn;
+      EXPECT_EQ(std::abs(planar), std::min(0.3 * std::abs(v), 0.2 * fn)) << v << " " << fn;
+      EXPECT_LE(planar * v, 0.0) << "friction opposes the slip";
+    }
+}
+
+TEST(ContactLaws, CundallStrackSpringSticksThenSlidesAtTheCap) {
+  const CundallStrackTangential law{2e6, 0.0, 0.2};
+  const Vec<3> n(0, 0, 1), v(0.01, 0, 0);
+  const double dt = 1e-6, fn = 1.0;
+  Vec<3> spring = Vec<3>::Zero();
+  // Sticking: the spring grows by dt v a step and pushes back with k_t times it.
+  for (int k = 1; k <= 5; ++k) {
+    const Vec<3> f = law.force<true>(v, n, fn, spring, dt);
+    EXPECT_NEAR(spring.x(), k * dt * 0.01, 1e-18);
+    EXPECT_NEAR(f.x(), -2e6 * k * dt * 0.01, 1e-12);
+  }
+  // Evaluated without advancing, the spring stays.
+  const Vec<3> before = spring;
+  (void)law.force<false>(v, n, fn, spring, dt);
+  EXPECT_EQ(spring, before);
+  // Stretched past mu F_n / k_t = 1e-7 m it slides: the force is the cap, the spring shortened to
+  // carry exactly that.
+  for (int k = 0; k < 100; ++k) (void)law.force<true>(v, n, fn, spring, dt);
+  const Vec<3> f = law.force<true>(v, n, fn, spring, dt);
+  EXPECT_NEAR(f.norm(), 0.2 * fn, 1e-12);
+  EXPECT_NEAR(spring.norm(), 0.2 * fn / 2e6, 1e-18);
+  // A spring out of the tangent plane is turned into it first.
+  Vec<3> tilted(1e-8, 0, 1e-8);
+  (void)law.force<true>(Vec<3>::Zero().eval(), n, fn, tilted, dt);
+  EXPECT_EQ(tilted.z(), 0.0);
 }
