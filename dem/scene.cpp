@@ -174,70 +174,15 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   Scene s;
   for (const auto& k : scene_keys())
     s.values[k.name] = given.count(k.name) ? given[k.name] : k.default_value;
-  auto real = [&](const char* n) { return std::strtod(s.values.at(n).c_str(), nullptr); };
-  auto integer = [&](const char* n) {
-    return static_cast<std::int64_t>(std::strtod(s.values.at(n).c_str(), nullptr));
-  };
-  auto str = [&](const char* n) { return s.values.at(n); };
-
-  s.dimension = static_cast<int>(integer("scene.dimension"));
-  s.width_m = real("channel.width_m");
-  s.height_m = real("channel.height_m");
-  s.exit_width_m = real("channel.exit_width_m");
-  s.depth_m = real("channel.depth_m");
-  s.removal_depth_m = real("channel.removal_depth_m");
-  s.radius_m = real("particles.radius_m");
-  s.radius_distribution = str("particles.radius_distribution");
-  s.radius_min_m = real("particles.radius_min_m");
-  s.radius_max_m = real("particles.radius_max_m");
-  s.density_kg_m3 = real("particles.density_kg_m3");
-  s.shape = str("particles.shape");
-  s.disc_thickness_m = real("particles.disc_thickness_m");
-  s.normal_law = str("contact.normal_law");
-  s.tangential_law = str("contact.tangential_law");
-  s.stiffness_scale = real("contact.stiffness_scale");
-  // Softening that keeps every binary collision's restitution (physics.md 7):
-  // e depends on beta ~ kappa_n k_n^{-3/5}.
+  for (const auto& k : scene_keys()) k.assign(s, s.values.at(k.name));
+  // Softening that keeps every binary collision's restitution (physics.md 7): e depends on
+  // beta ~ kappa_n k_n^{-3/5}; each stiffness-like key's exponent is in the key table.
   const double f = s.stiffness_scale;
-  s.k_n = real("contact.k_n") / f;
-  s.kappa_n = real("contact.kappa_n") * std::pow(f, -0.6);
-  s.linear_k_n = real("contact.linear_k_n") / f;
-  s.linear_gamma_n = real("contact.linear_gamma_n") * std::pow(f, -0.5);
-  s.kappa_t = real("contact.kappa_t") * std::pow(f, -0.4);
-  s.mu = real("contact.mu");
-  s.k_t = real("contact.k_t") / f;
-  s.gamma_t = real("contact.gamma_t") * std::pow(f, -0.5);
-  s.g_m_s2 = real("gravity.g_m_s2");
-  s.inflow_rate_per_s = real("inflow.rate_per_s");
-  s.inflow_speed_m_s = real("inflow.speed_m_s");
-  s.band_height_m = real("inflow.band_height_m");
-  s.max_attempts = integer("inflow.max_attempts");
-  s.fixed_n = integer("inflow.fixed_n");
-  s.duration_s = real("run.duration_s");
-  s.dt_s = real("run.dt_s");
-  s.seed = static_cast<std::uint64_t>(std::strtoull(s.values.at("run.seed").c_str(), nullptr, 10));
-  s.threads = static_cast<int>(integer("run.threads"));
-  s.skin_m = real("run.skin_m");
-  s.velocity_prediction = real("run.velocity_prediction");
-  s.integrator = str("run.integrator");
-  s.boundary_interval_s = real("run.boundary_interval_s");
-  s.progress_interval_s = real("run.progress_interval_s");
-  s.checkpoint_interval_s = real("run.checkpoint_interval_s");
-  s.output_file = str("output.file");
-  s.frame_interval_s = real("output.frame_interval_s");
-  s.capacity = integer("output.capacity");
-  s.output_contacts = str("output.contacts") == "true";
-  s.slots_by_id = str("output.slots") == "by_id";
-  s.outflow_interval_s = real("observers.outflow_interval_s");
-  s.count_interval_s = real("observers.count_interval_s");
-  s.energy_interval_s = real("observers.energy_interval_s");
-  s.contacts_interval_s = real("observers.contacts_interval_s");
-  s.guard_enabled = str("guard.enabled") == "true";
-  s.min_steps_per_contact = real("guard.min_steps_per_contact");
-  s.max_overlap_fraction = real("guard.max_overlap_fraction");
-  s.energy_growth_tolerance = real("guard.energy_growth_tolerance");
-  s.max_step_travel_fraction = real("guard.max_step_travel_fraction");
-  s.guard_interval_steps = integer("guard.interval_steps");
+  for (const auto& k : scene_keys()) {
+    if (k.softening_exponent == 0) continue;
+    double& x = s.*(k.real_member);
+    x = k.softening_exponent == -1 ? x / f : x * std::pow(f, k.softening_exponent);
+  }
 
   // Cross-key checks.
   if (s.radius_distribution == "uniform" && s.radius_min_m > s.radius_max_m)

@@ -154,3 +154,27 @@ TEST(LawRegistry, FrictionThatCanDoNoWorkIsNoCodeAndAnUnknownNameIsAnError) {
   s.tangential_law = "coulomb";
   EXPECT_THROW((void)make_tangential(s), SceneError);
 }
+
+// Every key of the table goes to a Scene member through its own row (dem/scene_keys.hpp): a
+// value set on the command line arrives in the member, and a softened key's member gets f^e.
+TEST(Scene, EveryKeyIsBoundToItsMember) {
+  for (const auto& k : scene_keys()) {
+    EXPECT_TRUE(static_cast<bool>(k.assign)) << k.name << " is read into no member";
+    if (k.softening_exponent != 0) {
+      EXPECT_NE(k.real_member, nullptr) << k.name;
+    }
+  }
+  const Scene s =
+      scene_from_text("", {"channel.width_m=0.07", "run.seed=12345678901", "output.slots=by_id",
+                           "output.contacts=true", "inflow.fixed_n=17", "scene.dimension=3",
+                           "contact.stiffness_scale=32", "contact.kappa_t=0.5"});
+  EXPECT_EQ(s.width_m, 0.07);
+  EXPECT_EQ(s.seed, 12345678901u);
+  EXPECT_TRUE(s.slots_by_id);
+  EXPECT_TRUE(s.output_contacts);
+  EXPECT_EQ(s.fixed_n, 17);
+  EXPECT_EQ(s.dimension, 3);
+  EXPECT_EQ(s.k_n, 5.0e9 / 32);                      // e = -1: a division
+  EXPECT_EQ(s.kappa_t, 0.5 * std::pow(32.0, -0.4));  // physics.md 7
+  EXPECT_EQ(s.kappa_n, 300 * std::pow(32.0, -0.6));
+}
