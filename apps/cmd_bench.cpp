@@ -270,7 +270,7 @@ int bench_cg() {
     const Grid g = grid(h);
     const Kernel k = Kernel::make("gaussian", w, 2);
     double rate[2];
-    const char* paths[2] = {"direct", "fft"};
+    const cg::CgPath paths[2] = {cg::CgPath::direct, cg::CgPath::fft};
     for (int p = 0; p < 2; ++p) {
       Frames frames(n, 100);
       CgOptions o;

@@ -104,6 +104,7 @@ int cmd_cg(int argc, char** argv) {
   try {
     if (blocks < 2)
       throw std::invalid_argument("--blocks " + std::to_string(blocks) + " must be >= 2");
+    const CgPath accumulation = parse_cg_path(path);  // before any file is read
     const std::string input = vm["input"].as<std::string>();
     // Running windows write STEM_0000.h5 ... and STEM_series.xdmf.
     const std::string stem =
@@ -176,7 +177,7 @@ int cmd_cg(int argc, char** argv) {
     o.t_from = t_from;
     o.t_to = t_to;
     o.blocks = blocks;
-    o.path = path;
+    o.path = accumulation;
     for (int a = 0; a < 3; ++a) o.resolve[a] = resolve.find("xyz"[a]) != std::string::npos;
     if (vm.count("window")) {
       // Running window: one fields file per window, and a temporal XDMF collection over them.
@@ -206,7 +207,7 @@ int cmd_cg(int argc, char** argv) {
       std::printf(
           "coarse-grained %zu windows of %.4g s every %.4g s (%s path); wrote %s_0000.h5 ... and "
           "%s_series.xdmf\n",
-          series.size(), win, stride, series.front().second.path.c_str(), stem.c_str(),
+          series.size(), win, stride, cg_path_name(series.front().second.path), stem.c_str(),
           stem.c_str());
       return 0;
     }
@@ -228,9 +229,9 @@ int cmd_cg(int argc, char** argv) {
         "width "
         "%.3g m "
         "onto %d x %d%s points in %.2f s\nwrote %s and its .xdmf\n",
-        r.frames, r.t_first, r.t_last, r.blocks, r.path.c_str(), k.name(), k.width_m, r.grid.n[0],
-        r.grid.n[1], dim == 3 ? (" x " + std::to_string(r.grid.n[2])).c_str() : "", secs,
-        out.c_str());
+        r.frames, r.t_first, r.t_last, r.blocks, cg_path_name(r.path), k.name(), k.width_m,
+        r.grid.n[0], r.grid.n[1], dim == 3 ? (" x " + std::to_string(r.grid.n[2])).c_str() : "",
+        secs, out.c_str());
     return 0;
   } catch (const TrajectoryError& e) {
     std::cerr << "granflow cg: " << e.what() << "\n";

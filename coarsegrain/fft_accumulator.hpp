@@ -13,7 +13,9 @@
 
 #include <vector>
 
-#include "coarsegrain/fields.hpp"
+#include "coarsegrain/frame.hpp"
+#include "coarsegrain/kernels.hpp"
+#include "coarsegrain/raw_fields.hpp"
 
 namespace granflow::cg {
 

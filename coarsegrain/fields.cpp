@@ -225,6 +225,25 @@ void stderr_into(std::vector<double>& se, const std::vector<std::vector<double>>
 
 }  // namespace
 
+CgPath parse_cg_path(const std::string& name) {
+  if (name == "auto") return CgPath::automatic;
+  if (name == "direct") return CgPath::direct;
+  if (name == "fft") return CgPath::fft;
+  throw std::invalid_argument("accumulation path '" + name + "'; allowed: auto|direct|fft");
+}
+
+const char* cg_path_name(CgPath p) {
+  switch (p) {
+    case CgPath::automatic:
+      return "auto";
+    case CgPath::direct:
+      return "direct";
+    case CgPath::fft:
+      return "fft";
+  }
+  return "?";
+}
+
 double memory_bytes(const Grid& g, std::size_t blocks, const CgOptions& o) {
   const double d = g.dim, points = static_cast<double>(g.points());
   // Additive fields (number, mass, volume, momentum, flux, contact, boundary) per block, for the
@@ -232,7 +251,7 @@ double memory_bytes(const Grid& g, std::size_t blocks, const CgOptions& o) {
   // finer deposition grid, real and complex, for one field at a time.
   const double raw = 3 + d + d * d + d * d + d;
   const double derived = 3 + 2 * d + 3 * d * d;
-  const double fine = o.path == "direct" ? 0.0 : 3.0 * std::pow(o.refine, d);
+  const double fine = o.path == CgPath::direct ? 0.0 : 3.0 * std::pow(o.refine, d);
   return 8.0 * points * (raw * (static_cast<double>(blocks) + 2) + 2 * derived + fine);
 }
 
@@ -293,14 +312,12 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
                             " differs from the grid's");
     if (seen == 0) {
       res.path = o.path;
-      if (o.path == "auto")
+      if (o.path == CgPath::automatic)
         res.path = direct_over_fft_cost(g, k, static_cast<double>(f.size()),
                                         static_cast<double>(nf), o.refine) > 1
-                       ? "fft"
-                       : "direct";
-      if (res.path != "direct" && res.path != "fft")
-        throw std::invalid_argument("accumulation path '" + o.path + "'; allowed: auto|direct|fft");
-      if (res.path == "fft") fft = std::make_unique<FftAccumulator>(g, k, o.refine);
+                       ? CgPath::fft
+                       : CgPath::direct;
+      if (res.path == CgPath::fft) fft = std::make_unique<FftAccumulator>(g, k, o.refine);
     }
     const std::size_t bi = std::min(nb - 1, seen * nb / nf);
     if (fft) {

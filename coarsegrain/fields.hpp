@@ -18,36 +18,9 @@
 
 #include "coarsegrain/frame.hpp"
 #include "coarsegrain/kernels.hpp"
+#include "coarsegrain/raw_fields.hpp"
 
 namespace granflow::cg {
-
-struct Grid {
-  int dim = 2;
-  std::array<double, 3> lo{}, hi{};
-  std::array<int, 3> n{1, 1, 1};
-  double h(int a) const { return (hi[a] - lo[a]) / n[a]; }
-  // Points at cell midpoints (MercuryCG's convention).
-  double coord(int a, int k) const { return lo[a] + (k + 0.5) * h(a); }
-  std::size_t points() const {
-    return static_cast<std::size_t>(n[0]) * n[1] * (dim == 3 ? n[2] : 1);
-  }
-  // Flat index; x fastest.
-  std::size_t index(int i, int j, int k = 0) const {
-    return (static_cast<std::size_t>(k) * n[1] + j) * n[0] + i;
-  }
-};
-
-// Additive fields of one frame or a sum of frames.
-struct RawFields {
-  std::vector<double> number, mass, volume;  // sum phi, sum m phi, sum V_i phi
-  std::vector<double> momentum;              // points * dim
-  std::vector<double> flux;                  // points * dim * dim (symmetric, stored full)
-  std::vector<double> contact;               // points * dim * dim: sum f (x) b psi (if contacts)
-  std::vector<double> boundary;              // points * dim: wall force density sum f phi(r - c)
-  void resize(std::size_t points, int dim);
-  void add(const RawFields& o);
-  void scale(double s);
-};
 
 // Deposits one frame onto the grid (direct path: each particle onto the points within the cutoff).
 void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out);
@@ -72,13 +45,20 @@ struct DerivedFields {
 // Grid points with no mass get velocity and temperature NaN (undefined, not zero).
 DerivedFields derive(const RawFields& r, int dim);
 
+// How the additive fields are deposited: each particle onto the points within the cutoff
+// (direct), or cloud-in-cell on a finer grid convolved by FFTW (fft, fft_accumulator.hpp); auto
+// takes the faster for the window (direct_over_fft_cost). Chosen when the options are parsed.
+enum class CgPath { automatic, direct, fft };
+// "auto" | "direct" | "fft"; throws std::invalid_argument naming the allowed values.
+CgPath parse_cg_path(const std::string& name);
+const char* cg_path_name(CgPath p);
+
 struct CgOptions {
   // Window [t_from, t_to], s; frames within 1e-4 of the frame spacing of an end are in it.
   double t_from = -1e300, t_to = 1e300;
   int blocks = 10;                                // for standard errors (fewer if fewer frames)
   std::array<bool, 3> resolve{true, true, true};  // false: averaged over that axis
-  // "direct", "fft" or "auto" (the faster by direct_over_fft_cost, fft_accumulator.hpp).
-  std::string path = "auto";
+  CgPath path = CgPath::automatic;
   int refine = 3;  // FFT deposition grid: this many fine cells per output cell (odd)
 };
 
@@ -87,7 +67,7 @@ struct CgResult {
   Kernel kernel;
   DerivedFields mean, stderr_;
   std::size_t frames = 0, blocks = 0;
-  std::string path;  // the accumulation path used
+  CgPath path = CgPath::direct;  // the accumulation path used (never automatic)
   double t_first = 0, t_last = 0;
 };
 

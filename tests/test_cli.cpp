@@ -74,6 +74,20 @@ TEST(Cli, HelpListsEveryKey) {
     EXPECT_NE(r.output.find(key), std::string::npos) << key;
 }
 
+// The accumulation path is checked with the options, before the trajectory is opened: a file
+// that does not exist is not even looked at.
+TEST(Cli, BadAccumulationPathIsRefusedBeforeAnyFileIsRead) {
+  const std::string out = tmp("path.h5");
+  std::filesystem::remove(out);
+  const Result r = run("cg /nonexistent/run.h5 --path fastest -o " + out);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("accumulation path 'fastest'; allowed: auto|direct|fft"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("nonexistent"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
 TEST(Cli, BadInputExitsNonZeroAndWritesNothing) {
   const std::string out = tmp("bad.h5");
   std::filesystem::remove(out);

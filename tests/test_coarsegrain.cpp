@@ -608,10 +608,10 @@ TEST(CoarseGrain, FftPathEqualsDirectOnGridPoints) {
       const Kernel k = Kernel::make(kname, 2.05e-3, dim);
       MemoryReader a({f}), b({f});
       CgOptions od, of;
-      od.path = "direct";
-      of.path = "fft";
+      od.path = CgPath::direct;
+      of.path = CgPath::fft;
       const CgResult rd = coarse_grain(a, g, k, od), rf = coarse_grain(b, g, k, of);
-      EXPECT_EQ(rf.path, "fft");
+      EXPECT_EQ(rf.path, CgPath::fft);
       double scale = 0;
       for (double m : rd.mean.mass_density) scale = std::max(scale, m);
       for (std::size_t q = 0; q < g.points(); ++q) {
@@ -632,8 +632,8 @@ TEST(CoarseGrain, FftPathOffGridIsCloseAndConservesMass) {
   const Kernel k = Kernel::make("gaussian", 2e-3, 2);
   MemoryReader a({f}), b({f});
   CgOptions od, of;
-  od.path = "direct";
-  of.path = "fft";
+  od.path = CgPath::direct;
+  of.path = CgPath::fft;
   const CgResult rd = coarse_grain(a, g, k, od), rf = coarse_grain(b, g, k, of);
   double worst = 0;
   for (int j = 8; j < 42; ++j)
