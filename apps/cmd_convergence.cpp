@@ -290,7 +290,7 @@ int cg_ladder(const po::variables_map& vm, std::ostream& csv) {
               "rms SE(nu)");
   auto run = [&](double width, double window, cg::CgResult& out) {
     cg::CgOptions o;
-    o.t_from = t_end - window * (1 + 1e-4);  // frame times are whole steps off the nominal
+    o.t_from = t_end - window;  // coarse_grain takes frames a rounding off the window's ends
     const auto t0 = std::chrono::steady_clock::now();
     out = cg::coarse_grain(*reader, g, cg::Kernel::make("gaussian", width, g.dim), o);
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -131,14 +132,11 @@ class Runner {
     // observer at the frame interval is sampled with the frames (write_frame), into
     // observables/; one at another interval on its own grid, into series/.
     const TimeGrid frames(s_.frame_interval_s, dt);
-    const auto own_grid = [&](double interval_s, bool& at_frames) {
-      at_frames = interval_s > 0 && s_.frame_interval_s > 0 && interval_s == s_.frame_interval_s;
-      return at_frames ? TimeGrid() : TimeGrid(interval_s, dt);
-    };
-    const TimeGrid outflow_grid = own_grid(s_.outflow_interval_s, outflow_at_frames_);
-    const TimeGrid count_grid = own_grid(s_.count_interval_s, counts_at_frames_);
-    const TimeGrid energy_grid = own_grid(s_.energy_interval_s, energy_at_frames_);
-    const TimeGrid contacts_grid = own_grid(s_.contacts_interval_s, contacts_at_frames_);
+    for (Observer& o : observers_) {
+      const double interval_s = s_.*o.interval_s;
+      o.at_frames = interval_s > 0 && s_.frame_interval_s > 0 && interval_s == s_.frame_interval_s;
+      o.grid = o.at_frames ? TimeGrid() : TimeGrid(interval_s, dt);
+    }
     constexpr Sampling own = Sampling::own_interval;
 
     if (!restored_) {
@@ -153,8 +151,8 @@ class Runner {
       // (boundary pass, guard, observer, frame, progress, the half-way mark).
       const std::int64_t guard_every = s_.guard_enabled ? s_.guard_interval_steps : 0;
       const std::int64_t event_intervals[] = {boundary_every, guard_every, kProgressEvery};
-      const TimeGrid* output_grids[] = {&frames, &outflow_grid, &count_grid, &energy_grid,
-                                        &contacts_grid};
+      std::vector<const TimeGrid*> output_grids{&frames};
+      for (const Observer& o : observers_) output_grids.push_back(&o.grid);
       for (std::int64_t k = sim_.step_count(); k < total_steps;) {
         std::int64_t next = total_steps;
         for (const std::int64_t every : event_intervals)
@@ -183,16 +181,8 @@ class Runner {
           }
         }
         if (s_.guard_enabled && k % s_.guard_interval_steps == 0) guard();
-        if (outflow_grid.due(k)) {
-          outflow_rate_ = static_cast<double>(removed_since_outflow_) /
-                          (static_cast<double>(k - last_outflow_step_) * dt);
-          last_outflow_step_ = k;
-          removed_since_outflow_ = 0;
-          observe("outflow_rate", "s-1", outflow_rate_, own);
-        }
-        if (count_grid.due(k)) observe_counts(own);
-        if (energy_grid.due(k)) observe_energy(own);
-        if (contacts_grid.due(k)) observe_contacts(own);
+        for (const Observer& o : observers_)
+          if (o.grid.due(k)) (this->*o.sample)(own);
         if (frames.due(k) || k == total_steps) write_frame();
         if (k == half) removed_at_half_ = removed_;
         if (k % kProgressEvery == 0) {
@@ -490,6 +480,26 @@ class Runner {
       writer_->append_observable(name, unit, sim_.step_count(), sim_.time(), value, sampling);
   }
 
+  // The outflow rate: on its own grid, over the time since its previous sample; with the
+  // frames, over the time since the previous frame (NaN at the first frame, which has none).
+  void observe_outflow(Sampling sampling) {
+    const std::int64_t k = sim_.step_count();
+    if (sampling == Sampling::own_interval) {
+      outflow_rate_ = static_cast<double>(removed_since_outflow_) /
+                      (static_cast<double>(k - last_outflow_step_) * s_.dt_s);
+      last_outflow_step_ = k;
+      removed_since_outflow_ = 0;
+      observe("outflow_rate", "s-1", outflow_rate_, sampling);
+      return;
+    }
+    const double rate = k > last_frame_step_
+                            ? static_cast<double>(removed_since_frame_) /
+                                  (static_cast<double>(k - last_frame_step_) * s_.dt_s)
+                            : std::numeric_limits<double>::quiet_NaN();
+    if (k > last_frame_step_) outflow_rate_ = rate;
+    observe("outflow_rate", "s-1", rate, sampling);
+  }
+
   void observe_counts(Sampling sampling) {
     observe("particle_count", "", static_cast<double>(sim_.particles().size()), sampling);
     observe("inserted_count", "", static_cast<double>(inflow_.inserted()), sampling);
@@ -520,24 +530,12 @@ class Runner {
   }
 
   // The observers at the frame interval, at the frame about to be written: a row per frame,
-  // the same steps. The outflow rate is over the time since the previous frame (NaN at the
-  // first frame, which has none).
+  // the same steps.
   void observe_at_frame() {
-    constexpr Sampling at = Sampling::at_frames;
-    const std::int64_t k = sim_.step_count();
-    if (outflow_at_frames_) {
-      const double rate = k > last_frame_step_
-                              ? static_cast<double>(removed_since_frame_) /
-                                    (static_cast<double>(k - last_frame_step_) * s_.dt_s)
-                              : std::numeric_limits<double>::quiet_NaN();
-      if (k > last_frame_step_) outflow_rate_ = rate;
-      observe("outflow_rate", "s-1", rate, at);
-    }
+    for (const Observer& o : observers_)
+      if (o.at_frames) (this->*o.sample)(Sampling::at_frames);
     removed_since_frame_ = 0;
-    last_frame_step_ = k;
-    if (counts_at_frames_) observe_counts(at);
-    if (energy_at_frames_) observe_energy(at);
-    if (contacts_at_frames_) observe_contacts(at);
+    last_frame_step_ = sim_.step_count();
   }
 
   void write_frame() {
@@ -596,9 +594,20 @@ class Runner {
   // The run loop's own state between event steps (a checkpoint saves it).
   std::int64_t removed_since_outflow_ = 0, removed_at_half_ = 0;
   std::int64_t removed_since_frame_ = 0, last_frame_step_ = 0, last_outflow_step_ = 0;
-  // Which observers are sampled with the frames (set at the start of the run loop).
-  bool outflow_at_frames_ = false, counts_at_frames_ = false, energy_at_frames_ = false,
-       contacts_at_frames_ = false;
+  // The observers, each a part with its own interval (a scene key): sampled with the frames
+  // when that is the frame interval (observables/), else on its own grid (series/). Adding an
+  // observer is a row here, its sample function above and its interval key.
+  struct Observer {
+    double Scene::*interval_s;
+    void (Runner::*sample)(Sampling);
+    bool at_frames = false;  // set at the start of the run loop, with the grid
+    TimeGrid grid;
+  };
+  std::array<Observer, 4> observers_{
+      {{&Scene::outflow_interval_s, &Runner::observe_outflow, false, TimeGrid()},
+       {&Scene::count_interval_s, &Runner::observe_counts, false, TimeGrid()},
+       {&Scene::energy_interval_s, &Runner::observe_energy, false, TimeGrid()},
+       {&Scene::contacts_interval_s, &Runner::observe_contacts, false, TimeGrid()}}};
   double outflow_rate_ = 0.0;
   bool warned_queue_ = false;
   Vec<D> energy_ref_;
