@@ -179,8 +179,8 @@ class Simulation {
     a.value("sim.step", step_);
     a.value("sim.step0", step0_);
     a.value("sim.lists_dirty", lists_dirty_);
-    a.items("sim.vp", vp_);
-    a.items("sim.wp", wp_);
+    a.items("sim.vp", predicted_v_);
+    a.items("sim.wp", predicted_w_);
     a.items("sim.gear", gear_);
     a.items("sim.pair_hist", pair_hist_);
     a.items("sim.wall_hist", wall_hist_);
@@ -219,8 +219,8 @@ class Simulation {
     rebuild();
     // Re-ordered particles: per-pair results are re-evaluated with the current velocities (the
     // next step evaluates everything afresh anyway).
-    vp_ = p_.v;
-    if constexpr (Tangential::has_force) wp_ = p_.w;
+    predicted_v_ = p_.v;
+    if constexpr (Tangential::has_force) predicted_w_ = p_.w;
   }
 
   ContactStats contact_stats() {
@@ -350,8 +350,8 @@ class Simulation {
   std::uint32_t planar_viscous_row(std::uint32_t i, std::uint32_t lo, Accumulator* __restrict slice,
                                    Accumulator& own) const {
     const double* __restrict const x = p_.x.data()->data();
-    const double* __restrict const v = vp_.data()->data();
-    const double* __restrict const w = wp_.data();
+    const double* __restrict const v = predicted_v_.data()->data();
+    const double* __restrict const w = predicted_w_.data();
     const double* __restrict const radius = p_.radius.data();
     const std::uint32_t* __restrict const second = nl_.second.data();
     const std::uint32_t q0 = blocks_.row_begin(i), q1 = blocks_.row_begin(i + 1);
@@ -413,11 +413,11 @@ class Simulation {
     const double r2 = d.squaredNorm();
     const double ri = p_.radius[i];
     if (r2 >= ri * ri) return out;
-    const Vec<D>& vi = vp_[i];
+    const Vec<D>& vi = predicted_v_[i];
     if constexpr (kPlanarViscous) {
       // The pair kernel with a body of radius and speed zero (effective_pair's wall).
-      const PlanarForce c =
-          planar_viscous_force(d.x(), d.y(), vi.x(), vi.y(), r2, ri, 0.0, ri * wp_[i], 0.0);
+      const PlanarForce c = planar_viscous_force(d.x(), d.y(), vi.x(), vi.y(), r2, ri, 0.0,
+                                                 ri * predicted_w_[i], 0.0);
       out.force = Vec<D>(c.fx, c.fy);
       out.torque = -ri * c.ft;
       return out;
@@ -427,7 +427,7 @@ class Simulation {
     const double fn = normal_.force(ri - r, -n.dot(vi));
     out.force = fn * n;
     if constexpr (Tangential::has_force) {
-      const Spin<D> arm = ri * wp_[i];
+      const Spin<D> arm = ri * predicted_w_[i];
       const Vec<D> vc = vi - cross(arm, n);
       if constexpr (Tangential::has_history) out.spring = wall_hist_[e];
       const Vec<D> ft = tangential_force<kAdvance>(vc, n, fn, &out.spring);
@@ -454,21 +454,21 @@ class Simulation {
     out.touching = true;
     if constexpr (kPlanarViscous) {
       (void)hist;
-      const Vec<D> dv = vp_[i] - vp_[j];
+      const Vec<D> dv = predicted_v_[i] - predicted_v_[j];
       const PlanarForce c =
           planar_viscous_force(d.x(), d.y(), dv.x(), dv.y(), r2, p_.radius[i], p_.radius[j],
-                               p_.radius[i] * wp_[i], p_.radius[j] * wp_[j]);
+                               p_.radius[i] * predicted_w_[i], p_.radius[j] * predicted_w_[j]);
       out.force = Vec<D>(c.fx, c.fy);
       out.spin = c.ft;  // n x (ft t) = ft
       return out;
     }
     const double r = std::sqrt(r2);
     const Vec<D> nrm = d * (1.0 / r);
-    const Vec<D> vrel = vp_[i] - vp_[j];
+    const Vec<D> vrel = predicted_v_[i] - predicted_v_[j];
     const double fn = normal_.force(sum - r, -nrm.dot(vrel));
     out.force = fn * nrm;
     if constexpr (Tangential::has_force) {
-      const Spin<D> arm = p_.radius[i] * wp_[i] + p_.radius[j] * wp_[j];
+      const Spin<D> arm = p_.radius[i] * predicted_w_[i] + p_.radius[j] * predicted_w_[j];
       const Vec<D> vc = vrel - cross(arm, nrm);
       const Vec<D> ft = tangential_force<kAdvance>(vc, nrm, fn, hist);
       out.force += ft;
@@ -493,8 +493,8 @@ class Simulation {
     // Zero between steps: the per-particle pass zeroes each entry as it reads it.
     accumulator_.assign(blocks_.buffer_size(), Accumulator{});
     if constexpr (Tangential::has_history) restore_history(old_pairs, old_walls);
-    vp_.resize(p_.size());
-    if constexpr (Tangential::has_force) wp_.resize(p_.size());
+    predicted_v_.resize(p_.size());
+    if constexpr (Tangential::has_force) predicted_w_.resize(p_.size());
     lists_dirty_ = false;
   }
 
@@ -557,10 +557,10 @@ class Simulation {
       const Vec<D> dv = (h * p_.inv_mass[i]) * p_.f[i];
       p_.v[i] += dv;
       p_.x[i] += dt * p_.v[i];
-      vp_[i] = p_.v[i] + extra * dv;
+      predicted_v_[i] = p_.v[i] + extra * dv;
       const Spin<D> dw = (h * p_.inv_inertia[i]) * p_.tau[i];
       p_.w[i] += dw;
-      if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + extra * dw;
+      if constexpr (Tangential::has_force) predicted_w_[i] = p_.w[i] + extra * dw;
     };
     if (check_displacement) {
       const auto [b0, b1] = my_blocks();
@@ -581,8 +581,9 @@ class Simulation {
     const std::size_t n = p_.size();
     const double e = (2 * cfg_.velocity_prediction - 1) * h;
     for (std::size_t i = 0; i < n; ++i) {
-      vp_[i] = p_.v[i] + (e * p_.inv_mass[i]) * p_.f[i];
-      if constexpr (Tangential::has_force) wp_[i] = p_.w[i] + (e * p_.inv_inertia[i]) * p_.tau[i];
+      predicted_v_[i] = p_.v[i] + (e * p_.inv_mass[i]) * p_.f[i];
+      if constexpr (Tangential::has_force)
+        predicted_w_[i] = p_.w[i] + (e * p_.inv_inertia[i]) * p_.tau[i];
     }
   }
 
@@ -682,8 +683,8 @@ class Simulation {
   AdvanceSetup prepare_advance() {
     const std::size_t n = p_.size();
     const bool dirty = lists_dirty_ || n != nl_.reference_positions().size();
-    vp_.resize(n);
-    if constexpr (Tangential::has_force) wp_.resize(n);
+    predicted_v_.resize(n);
+    if constexpr (Tangential::has_force) predicted_w_.resize(n);
     const bool parallel = n >= kParallelThreshold;
     reset_displacement_slots(parallel);
     const int threads = static_cast<int>(displacement_slot_.size() / kSlotStride);
@@ -826,8 +827,8 @@ class Simulation {
 #pragma omp single
           {
             rebuild();
-            vp_ = p_.v;
-            if constexpr (Tangential::has_force) wp_ = p_.w;
+            predicted_v_ = p_.v;
+            if constexpr (Tangential::has_force) predicted_w_ = p_.w;
           }
         }
         block_forces();
@@ -852,13 +853,13 @@ class Simulation {
       r2 += 3 * r3 + 6 * r4 + 10 * r5;
       r3 += 4 * r4 + 10 * r5;
       r4 += 5 * r5;
-      vp_[i] = p_.v[i];
+      predicted_v_[i] = p_.v[i];
       auto& [w1, w2, w3, w4] = gear_[i].w;
       p_.w[i] += w1 + w2 + w3 + w4;
       w1 += 2 * w2 + 3 * w3 + 4 * w4;
       w2 += 3 * w3 + 6 * w4;
       w3 += 4 * w4;
-      if constexpr (Tangential::has_force) wp_[i] = p_.w[i];
+      if constexpr (Tangential::has_force) predicted_w_[i] = p_.w[i];
       if (check_displacement) m = std::max(m, (p_.x[i] - ref[i]).squaredNorm());
     }
     my_max_disp2 = m;
@@ -934,10 +935,10 @@ class Simulation {
     Vec<D>* const x = p_.x.data();
     Vec<D>* const v = p_.v.data();
     Vec<D>* const f = p_.f.data();
-    Vec<D>* const vp = vp_.data();
+    Vec<D>* const vp = predicted_v_.data();
     Spin<D>* const w = p_.w.data();
     Spin<D>* const tau = p_.tau.data();
-    Spin<D>* const wp = Tangential::has_force ? wp_.data() : nullptr;
+    Spin<D>* const wp = Tangential::has_force ? predicted_w_.data() : nullptr;
     const double* const inv_mass = p_.inv_mass.data();
     const double* const inv_inertia = p_.inv_inertia.data();
     Accumulator* const acc = accumulator_.data();
@@ -1004,8 +1005,10 @@ class Simulation {
   double time_s_ = 0.0, time0_s_ = 0.0;
   std::int64_t step_ = 0, step0_ = 0;
   bool lists_dirty_ = true;
-  std::vector<Vec<D>> vp_;
-  std::vector<Spin<D>> wp_;
+  // What damping and friction see: v~ = v_n + lambda dt a_n (run.velocity_prediction), and the
+  // spins alike (only for laws with a tangential force). Checkpoint names: sim.vp, sim.wp.
+  std::vector<Vec<D>> predicted_v_;
+  std::vector<Spin<D>> predicted_w_;
   ForceBlocks blocks_;
   std::vector<GearState> gear_;  // only with Integrator::gear5
   std::vector<Accumulator> accumulator_;
