@@ -4,6 +4,7 @@ add_executable(granflow
   stop_signals.cpp
   cmd_run.cpp
   cmd_bench.cpp
+  bench_busy_core.cpp
   cpu_clock.cpp
   cmd_fit.cpp
   fit_legend.cpp

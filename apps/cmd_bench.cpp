@@ -18,6 +18,7 @@
 #include <string>
 
 #include "apps/app_util.hpp"
+#include "apps/bench_busy_core.hpp"
 #include "apps/cpu_clock.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
@@ -309,7 +310,9 @@ int cmd_bench(int argc, char** argv) {
   std::size_t max_n = 0;
   opts.add_options()("help,h", "this help")("case",
                                             po::value<std::string>(&which)->default_value("all"),
-                                            "dense | dilute | scaling | all (engine), cg")(
+                                            "dense | dilute | scaling | all (engine), cg, "
+                                            "busy-core (1, 2 and adaptive threads beside a "
+                                            "process spinning on CPU 1)")(
       "steps", po::value<std::int64_t>(&steps)->default_value(2000), "steps timed per case")(
       "max-n", po::value<std::size_t>(&max_n)->default_value(1000000),
       "largest N of the scaling case")("export-lammps", po::value<std::string>(&export_path),
@@ -335,12 +338,13 @@ int cmd_bench(int argc, char** argv) {
     return 0;
   }
   if (which != "all" && which != "dense" && which != "dilute" && which != "scaling" &&
-      which != "cg") {
+      which != "cg" && which != "busy-core") {
     std::cerr << "granflow bench: --case '" << which
-              << "' unknown; allowed: dense|dilute|scaling|all|cg\n";
+              << "' unknown; allowed: dense|dilute|scaling|all|cg|busy-core\n";
     return 2;
   }
   if (which == "cg") return bench_cg();
+  if (which == "busy-core") return bench_busy_core(0.2);
   const Paper paper;
   if (!pour_path.empty()) return pour_packing(paper, pour_path);
   const bool lattice = packing_path == "lattice";

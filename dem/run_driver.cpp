@@ -14,6 +14,7 @@
 #include <sstream>
 #include <variant>
 
+#include "dem/adaptive_team.hpp"
 #include "dem/channel.hpp"
 #include "dem/checkpoint.hpp"
 #include "dem/contact_laws.hpp"
@@ -145,6 +146,12 @@ class Runner {
     }
     std::int64_t removed_since_pass = 0;
     const std::int64_t half = total_steps / 2;
+    // run.threads = 0: the team size is chosen as the run goes (adaptive_team.hpp), between the
+    // cores this process may use and one; a given run.threads is kept.
+    // OMP_NUM_THREADS, where set, bounds the team (ctest runs tests side by side at one each).
+    const bool adaptive = s_.threads == 0;
+    const int full_team = std::min(affinity_cores(), omp_get_max_threads());
+    AdaptiveTeam team(adaptive ? full_team : 1);
     auto last_checkpoint = std::chrono::steady_clock::now();
     try {
       // The engine runs uninterrupted to the next step at which anything outside it happens
@@ -159,9 +166,15 @@ class Runner {
           if (every > 0) next = std::min(next, (k / every + 1) * every);
         for (const TimeGrid* grid : output_grids) next = std::min(next, grid->next_after(k));
         if (k < half) next = std::min(next, half);
+        if (adaptive) omp_set_num_threads(team.threads());
+        const auto advance_start = std::chrono::steady_clock::now();
         sim_.advance(next - k);
-        particle_steps_ +=
+        const double work =
             static_cast<double>(next - k) * static_cast<double>(sim_.particles().size());
+        team.record(work,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - advance_start)
+                        .count());
+        particle_steps_ += work;
         k = next;
         if (k % boundary_every == 0) {
           const std::int64_t r = remove_outflow();
@@ -216,6 +229,12 @@ class Runner {
       out.stopped_by_guard = true;
     }
     progress.finish(sim_.time(), sim_.particles().size(), outflow_rate_);
+    if (adaptive) omp_set_num_threads(full_team);  // as found, for a next run in this process
+    if (team.switches() > 0 && opt_.log)
+      *opt_.log << "granflow: the thread team changed size " << team.switches()
+                << " times, between " << full_team
+                << " threads and one, as the other cores' load changed (run.threads = 0; set it "
+                   "to fix the team)\n";
     if (writer_) writer_->set_status(out.status);
 
     out.steps = sim_.step_count();

@@ -182,8 +182,10 @@ std::vector<KeySpec> make_table() {
           .to(&Scene::dt_s),
       integer("run.seed", "1", "1", "own choice", 0, 9.2e18, "seed of the insertion positions")
           .to(&Scene::seed),
-      integer("run.threads", "1", "0", "0 = OpenMP default (all cores)", 0, 4096,
-              "threads; results do not depend on it")
+      integer("run.threads", "1", "0",
+              "0 = the cores this process may use (affinity; OMP_NUM_THREADS bounds it), or "
+              "one while the others are busy (dem/adaptive_team.hpp)",
+              0, 4096, "threads; results do not depend on it; a number > 0 fixes the team")
           .to(&Scene::threads),
       real("run.velocity_prediction", "1", "1",
            "Groot & Warren, J. Chem. Phys. 107, 4423 (1997), lambda = 1", 0.5, 1, true, true,
