@@ -60,16 +60,8 @@ ContactWords contact_words(const Scene& s, double m_eff, double r_eff, double ma
 
 double hertz_mean_sqrt_overlap_fraction() {
   // Over an undamped Hertz collision dt ~ dx / sqrt(1 - x^5/2) with x = xi / xi_max; with
-  // x = 1 - u^2 the end-point singularity goes and the midpoint rule converges fast.
-  const int n = 4000;
-  double num_sum = 0, den_sum = 0;
-  for (int k = 0; k < n; ++k) {
-    const double u = (k + 0.5) / n, x = 1 - u * u;
-    const double w = 2 * u / std::sqrt(1 - std::pow(x, 2.5));
-    num_sum += w * std::sqrt(x);
-    den_sum += w;
-  }
-  return num_sum / den_sum;
+  // y = x^5/2 both integrals are Beta functions: B(3/5, 1/2) / B(2/5, 1/2).
+  return std::tgamma(0.6) * std::tgamma(0.9) / (std::tgamma(1.1) * std::tgamma(0.4));
 }
 
 LammpsDeck make_lammps_deck(Scene s, double match_speed_m_s) {

@@ -61,16 +61,20 @@ const std::vector<TangentialLawRow>& tangential_laws() {
   return rows;
 }
 
-std::vector<std::string> normal_law_names() {
+namespace {
+template <class Row>
+std::vector<std::string> names_of(const std::vector<Row>& rows) {
   std::vector<std::string> n;
-  for (const auto& r : normal_laws()) n.emplace_back(r.name);
+  for (const auto& r : rows) n.emplace_back(r.name);
   return n;
 }
+}  // namespace
 
+std::vector<std::string> normal_law_names() {
+  return names_of(normal_laws());
+}
 std::vector<std::string> tangential_law_names() {
-  std::vector<std::string> n;
-  for (const auto& r : tangential_laws()) n.emplace_back(r.name);
-  return n;
+  return names_of(tangential_laws());
 }
 
 namespace {

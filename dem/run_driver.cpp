@@ -171,8 +171,10 @@ class Runner {
         sim_.advance(next - k);
         const double work =
             static_cast<double>(next - k) * static_cast<double>(sim_.particles().size());
-        team.record(work,
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - advance_start)
+        // Below the parallel threshold both teams run the same serial loop: nothing to learn.
+        if (sim_.particles().size() >= kParallelThreshold)
+          team.record(
+              work, std::chrono::duration<double>(std::chrono::steady_clock::now() - advance_start)
                         .count());
         particle_steps_ += work;
         k = next;
@@ -232,7 +234,7 @@ class Runner {
     if (adaptive) omp_set_num_threads(full_team);  // as found, for a next run in this process
     if (team.switches() > 0 && opt_.log)
       *opt_.log << "granflow: the thread team changed size " << team.switches()
-                << " times, between " << full_team
+                << (team.switches() == 1 ? " time" : " times") << ", between " << full_team
                 << " threads and one, as the other cores' load changed (run.threads = 0; set it "
                    "to fix the team)\n";
     if (writer_) writer_->set_status(out.status);

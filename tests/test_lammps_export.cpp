@@ -39,11 +39,19 @@ std::vector<double> numbers_after(const std::string& deck, const std::string& st
 
 }  // namespace
 
-TEST(LammpsExport, MeanSqrtOverlapOfAHertzCollisionIsItsBetaFunctionRatio) {
-  // With y = (xi/xi_max)^(5/2) both integrals over the collision are Beta functions:
-  // mean sqrt(x) = B(3/5, 1/2) / B(2/5, 1/2) = G(3/5) G(9/10) / (G(11/10) G(2/5)).
-  const double exact = std::tgamma(0.6) * std::tgamma(0.9) / (std::tgamma(1.1) * std::tgamma(0.4));
-  EXPECT_NEAR(app::hertz_mean_sqrt_overlap_fraction(), exact, 1e-6);
+TEST(LammpsExport, MeanSqrtOverlapOfAHertzCollisionMatchesItsIntegral) {
+  // The closed form (a Beta-function ratio) against the time average itself, integrated
+  // numerically: dt ~ dx / sqrt(1 - x^5/2), x = xi / xi_max; x = 1 - u^2 removes the end-point
+  // singularity, so the midpoint rule converges fast.
+  const int n = 4000;
+  double num_sum = 0, den_sum = 0;
+  for (int k = 0; k < n; ++k) {
+    const double u = (k + 0.5) / n, x = 1 - u * u;
+    const double w = 2 * u / std::sqrt(1 - std::pow(x, 2.5));
+    num_sum += w * std::sqrt(x);
+    den_sum += w;
+  }
+  EXPECT_NEAR(app::hertz_mean_sqrt_overlap_fraction(), num_sum / den_sum, 1e-6);
 }
 
 TEST(LammpsExport, PaperLawMapsToTheCoefficientsCheckedWithLammps) {
