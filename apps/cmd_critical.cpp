@@ -64,6 +64,7 @@ struct Search {
   std::uint64_t seed;
   study::Bisection bisection;
   std::string failure;            // a run that failed (no record)
+  std::string guard_stop;         // the run the stability guard stopped, with its reason
   std::vector<std::string> runs;  // the records' names, in order
 };
 
@@ -171,6 +172,7 @@ int cmd_critical(int argc, char** argv) {
                             base.seed + static_cast<std::uint64_t>(k),
                             study::Bisection(dense_end, dilute_end, tolerance, grid),
                             "",
+                            "",
                             {}});
     // Both ends of every search, checked before anything runs.
     std::vector<study::SweepPoint> ends_points;
@@ -235,9 +237,16 @@ int cmd_critical(int argc, char** argv) {
         }
         by_name[rec->name] = *rec;
         sr.runs.push_back(rec->name);
-        const study::FlowState state = rec->state == "dense"    ? study::FlowState::dense
+        // A run the guard stopped has no state of the flow: the engine found its numbers
+        // untrustworthy, and the search says so rather than calling the point undecided.
+        const bool stopped = rec->run_status == "stopped by the stability guard";
+        const study::FlowState state = stopped                  ? study::FlowState::stopped
+                                       : rec->state == "dense"  ? study::FlowState::dense
                                        : rec->state == "dilute" ? study::FlowState::dilute
                                                                 : study::FlowState::undecided;
+        if (stopped)
+          sr.guard_stop = "the stability guard stopped the run at " + shown(asked[i].second) +
+                          " (" + rec->reason + ")";
         sr.bisection.record(asked[i].second, state, rec->reason);
       }
     }
@@ -281,8 +290,9 @@ int cmd_critical(int argc, char** argv) {
         half.push_back(b.half_width());
         per_seed += (per_seed.empty() ? "" : ";") + shown(b.estimate(), "%.6g");
         if (b.ended_undecided())
-          notes += tag + "a midpoint came out undecided; the transition lies in [" +
-                   shown(b.dense_value(), "%.6g") + ", " + shown(b.dilute_value(), "%.6g") + "]; ";
+          notes += tag + (sr.guard_stop.empty() ? "a midpoint came out undecided" : sr.guard_stop) +
+                   "; the transition lies in [" + shown(b.dense_value(), "%.6g") + ", " +
+                   shown(b.dilute_value(), "%.6g") + "]; ";
         if (std::isnan(common_dense)) common_dense = b.dense_value();
       }
     }

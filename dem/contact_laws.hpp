@@ -122,7 +122,7 @@ struct ViscousCoulombTangential {
     return -factor(v_t.norm(), f_n) * v_t;
   }
   // The same law in the plane, where v_t is a scalar along the tangent and the cap a clamp:
-  // the force along the tangent. The paper's 2D kernel (Simulation::planar_viscous_force) uses
+  // the force along the tangent. The paper's 2D kernel (ContactKernel::planar_viscous_force) uses
   // this form: a branch, not min/max, so that where the contact sticks (nearly all of a pile's)
   // the friction does not wait for F_n, which ends the longest chain of the pair force.
   double planar_force(double v_t, double f_n) const {

@@ -38,23 +38,29 @@ std::vector<double> Bisection::wanted() const {
 void Bisection::record(double value, FlowState state, const std::string& reason) {
   ++runs_;
   const std::string why = reason.empty() ? "" : " (" + reason + ")";
+  // An end the guard stopped is no sign that the end is on the wrong side.
+  const auto outcome = [&](const char* advice) {
+    return state == FlowState::stopped
+               ? " was stopped by the stability guard" + why + ": the run has no flow state"
+               : " came out " + to_string(state) + why + ": " + advice;
+  };
   if (!dense_checked_ && value == dense_) {
     dense_checked_ = true;
     if (state != FlowState::dense)
-      failure_ = "the bracket's dense end " + shown(value) + " came out " + to_string(state) + why +
-                 ": move it further into the dense side";
+      failure_ = "the bracket's dense end " + shown(value) +
+                 outcome("move it further into the dense side");
   } else if (!dilute_checked_ && value == dilute_) {
     dilute_checked_ = true;
     if (state != FlowState::dilute)
       failure_ += (failure_.empty() ? "" : "; ") + std::string("the bracket's dilute end ") +
-                  shown(value) + " came out " + to_string(state) + why +
-                  ": move it further into the dilute side";
+                  shown(value) + outcome("move it further into the dilute side");
   } else if (state == FlowState::dense) {
     dense_ = value;
   } else if (state == FlowState::dilute) {
     dilute_ = value;
   } else {
-    undecided_ = true;
+    undecided_ = true;  // undecided or stopped: the transition lies in the bracket as it stands
+    stopped_ = state == FlowState::stopped;
     return;
   }
   if (failed()) return;

@@ -35,6 +35,8 @@ class Bisection {
   bool failed() const { return !failure_.empty(); }  // the ends did not come out as expected
   const std::string& failure() const { return failure_; }
   bool ended_undecided() const { return undecided_; }
+  // The midpoint that ended it was stopped by the engine's stability guard (no flow state).
+  bool ended_stopped() const { return stopped_; }
   // The midpoint of the final bracket and half its width.
   double estimate() const { return 0.5 * (dense_ + dilute_); }
   double half_width() const { return 0.5 * std::abs(dilute_ - dense_); }
@@ -45,6 +47,7 @@ class Bisection {
  private:
   double dense_, dilute_, tolerance_, grid_;
   bool dense_checked_ = false, dilute_checked_ = false, converged_ = false, undecided_ = false;
+  bool stopped_ = false;
   std::string failure_;
   int runs_ = 0;
 };

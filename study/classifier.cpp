@@ -13,6 +13,8 @@ std::string to_string(FlowState s) {
       return "dilute";
     case FlowState::dense:
       return "dense";
+    case FlowState::stopped:
+      return "stopped";
     case FlowState::undecided:
       break;
   }

@@ -28,7 +28,9 @@
 
 namespace granflow::study {
 
-enum class FlowState { dilute, dense, undecided };
+// `stopped`: the engine's stability guard ended the run, so it has no flow state (a sweep's
+// table keeps such a row as undecided, with its run_status).
+enum class FlowState { dilute, dense, undecided, stopped };
 std::string to_string(FlowState s);
 
 // What the classifier reads from one run (the run's observables; study/run_observables.hpp

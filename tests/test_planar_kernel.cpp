@@ -1,4 +1,4 @@
-// The paper's law in 2D has a scalar kernel of its own (Simulation::planar_viscous_force, for
+// The paper's law in 2D has a scalar kernel of its own (ContactKernel::planar_viscous_force, for
 // pairs and walls); the 3D engine evaluates the same law through the generic vector path (normal,
 // tangential projection, Coulomb cap on |v_t|). Grains in the plane z = 0 spinning about z are the
 // same physical system, so every force and torque must agree to rounding: an independent check of

@@ -280,6 +280,30 @@ TEST(Bisection, AnUndecidedMidpointEndsTheSearchWithTheTransitionInItsBracket) {
   EXPECT_GE(b.dilute_value(), 0.021);
 }
 
+// A midpoint the stability guard stopped ends the search as an undecided one does (the bracket
+// around it stands) and says it was stopped; a stopped end is reported as stopped, with no
+// advice to move it.
+TEST(Bisection, AGuardStopEndsTheSearchAndIsNamed) {
+  Bisection b(0.012, 0.030, 0.0005, 1e-5);
+  b.record(0.012, FlowState::dense);
+  b.record(0.030, FlowState::dilute);
+  ASSERT_EQ(b.wanted(), std::vector<double>{0.021});
+  b.record(0.021, FlowState::stopped, "overlap 0.0502 R");
+  EXPECT_TRUE(b.ended_undecided());
+  EXPECT_TRUE(b.ended_stopped());
+  EXPECT_FALSE(b.failed());
+  EXPECT_TRUE(b.wanted().empty());
+  EXPECT_EQ(b.dense_value(), 0.012);
+  EXPECT_EQ(b.dilute_value(), 0.030);
+  Bisection end(0.012, 0.030, 0.0005, 1e-5);
+  end.record(0.012, FlowState::stopped, "overlap 0.0502 R");
+  EXPECT_TRUE(end.failed());
+  EXPECT_NE(end.failure().find("dense end 0.012 was stopped by the stability guard (overlap"),
+            std::string::npos)
+      << end.failure();
+  EXPECT_EQ(end.failure().find("move it"), std::string::npos) << end.failure();
+}
+
 TEST(Bisection, EndsThatDoNotComeOutAsExpectedAreReported) {
   const Bisection low = search(0.011, 0, 0.012, 0.030, 0.0005);  // the "dense" end is dilute
   EXPECT_TRUE(low.failed());

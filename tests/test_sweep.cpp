@@ -350,6 +350,28 @@ TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
             result.rows[0].at("critical_exit_width_m"));
 }
 
+// A run the stability guard stops has no flow state: the search says which run was stopped and
+// why, never that its point came out undecided. A limit of 1e-4 R stops every run at its first
+// firm contact.
+TEST(Critical, ARunStoppedByTheGuardIsNamedAsSuch) {
+  const std::string dir = scratch("critical_guard");
+  const auto r = shell_command(on_test_scene("critical") +
+                               "--set guard.max_overlap_fraction=1e-4 --bracket 0.004,0.04 "
+                               "--tolerance 0.01 -q -o " +
+                               dir);
+  EXPECT_EQ(r.code, 1) << r.output;  // no d_c: the search failed
+  const Table runs = read_table(dir + "/sweep.csv");
+  ASSERT_GE(runs.rows.size(), 1u) << r.output;
+  EXPECT_EQ(runs.rows[0].at("run_status"), "stopped by the stability guard");
+  const Table result = read_table(dir + "/critical.csv");
+  ASSERT_EQ(result.rows.size(), 1u);
+  const std::string note = result.rows[0].at("note");
+  EXPECT_NE(note.find("end 0.004 was stopped by the stability guard (overlap"), std::string::npos)
+      << note;
+  EXPECT_EQ(note.find("came out undecided"), std::string::npos) << note;
+  EXPECT_EQ(note.find("move it"), std::string::npos) << note;
+}
+
 TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
   const std::string dir = scratch("study");
   const auto r = shell_command(std::string(GRANFLOW_BINARY) + " study " + GRANFLOW_SOURCE_DIR +

@@ -1,0 +1,284 @@
+// The contact forces of one pair of laws: a pair or a wall contact on its own (for reports and
+// the contact stress) and a force block's pairs and walls into its slice of the buffer (the
+// hot loop, force_blocks.hpp). It reads the state through ContactInputs and writes only the
+// slice, the block's contact count and, for a law with history, the springs.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#include "dem/contact_history.hpp"
+#include "dem/contact_laws.hpp"
+#include "dem/force_blocks.hpp"
+#include "dem/neighbour_list.hpp"
+#include "dem/particles.hpp"
+#include "dem/walls.hpp"
+
+namespace granflow {
+
+// What a force evaluation reads: positions and radii, the velocities the velocity-dependent
+// forces see (v~ = v_n + lambda dt a_n, simulation.hpp; spins only for laws with tangential
+// force), the lists and the walls. Raw pointers held by value: a store into a force slice cannot
+// alias them, so the hot loop keeps them in registers (through references to the containers a
+// 3D block ran 25% slower, reloading them after every pair).
+template <int D>
+struct ContactInputs {
+  ContactInputs(const Particles<D>& p, const Vec<D>* vp_, const Spin<D>* wp_,
+                const NeighbourList<D>& nl, const std::vector<Wall<D>>& walls_)
+      : x(p.x.data()),
+        radius(p.radius.data()),
+        vp(vp_),
+        wp(wp_),
+        second(nl.second.data()),
+        wall_begin(nl.wall_begin.data()),
+        wall_entry(nl.wall_entry.data()),
+        walls(walls_.data()) {}
+  const Vec<D>* x;
+  const double* radius;
+  const Vec<D>* vp;
+  const Spin<D>* wp;
+  const std::uint32_t* second;
+  const std::uint32_t* wall_begin;  // particle i's wall entries: [wall_begin[i], wall_begin[i+1])
+  const std::uint32_t* wall_entry;
+  const Wall<D>* walls;
+};
+
+template <int D, class Normal, class Tangential>
+class ContactKernel {
+ public:
+  using History = ContactHistory<D, Tangential::has_history>;
+
+  // Per particle and block: the force (and torque, only with tangential force) summed so far.
+  struct ForceAndTorque {
+    Vec<D> force = Vec<D>::Zero();
+    Spin<D> torque = zero_spin<D>();
+  };
+  struct ForceOnly {
+    Vec<D> force = Vec<D>::Zero();
+  };
+  using Accumulator = std::conditional_t<Tangential::has_force, ForceAndTorque, ForceOnly>;
+
+  ContactKernel(Normal normal, Tangential tangential, double dt_s)
+      : normal_(normal), tangential_(tangential), dt_s_(dt_s) {}
+
+  const Normal& normal() const { return normal_; }
+  const Tangential& tangential() const { return tangential_; }
+
+  // Force on i from the pair (i, j) and n x F_t (the torque of both bodies is -R n x F_t,
+  // physics.md 1.1). `hist` is the pair's spring for laws with history (else unused); kAdvance
+  // false evaluates the spring as it stands (for reports between steps) without stretching it.
+  struct PairForce {
+    bool touching = false;
+    Vec<D> force = Vec<D>::Zero();
+    Spin<D> spin = zero_spin<D>();
+  };
+  template <bool kAdvance = true>
+  PairForce pair(const ContactInputs<D>& in, std::uint32_t i, std::uint32_t j, Vec<D>* hist) const {
+    PairForce out;
+    const Vec<D> d = in.x[i] - in.x[j];
+    const double sum = in.radius[i] + in.radius[j];
+    const double r2 = d.squaredNorm();
+    if (r2 >= sum * sum) return out;
+    out.touching = true;
+    if constexpr (kPlanarViscous) {
+      (void)hist;
+      const Vec<D> dv = in.vp[i] - in.vp[j];
+      const PlanarForce c =
+          planar_viscous_force(d.x(), d.y(), dv.x(), dv.y(), r2, in.radius[i], in.radius[j],
+                               in.radius[i] * in.wp[i], in.radius[j] * in.wp[j]);
+      out.force = Vec<D>(c.fx, c.fy);
+      out.spin = c.ft;  // n x (ft t) = ft
+      return out;
+    }
+    const double r = std::sqrt(r2);
+    const Vec<D> nrm = d * (1.0 / r);
+    const Vec<D> vrel = in.vp[i] - in.vp[j];
+    const double fn = normal_.force(sum - r, -nrm.dot(vrel));
+    out.force = fn * nrm;
+    if constexpr (Tangential::has_force) {
+      const Spin<D> arm = in.radius[i] * in.wp[i] + in.radius[j] * in.wp[j];
+      const Vec<D> vc = vrel - cross(arm, nrm);
+      const Vec<D> ft = tangential_force<kAdvance>(vc, nrm, fn, hist);
+      out.force += ft;
+      out.spin = cross(nrm, ft);
+    } else {
+      (void)hist;
+    }
+    return out;
+  }
+
+  // Force and torque on particle i from its wall entry e. Does not modify state: the caller
+  // stores the updated spring.
+  struct WallContact {
+    Vec<D> force = Vec<D>::Zero();
+    Spin<D> torque = zero_spin<D>();
+    Vec<D> spring = Vec<D>::Zero();  // updated history (laws with history only)
+  };
+  template <bool kAdvance = true>
+  WallContact wall(const ContactInputs<D>& in, const History& history, std::size_t i,
+                   std::uint32_t e) const {
+    WallContact out;
+    const Wall<D>& wall = in.walls[in.wall_entry[e]];
+    const Vec<D> d = in.x[i] - wall.closest_point(in.x[i]);
+    const double r2 = d.squaredNorm();
+    const double ri = in.radius[i];
+    if (r2 >= ri * ri) return out;
+    const Vec<D>& vi = in.vp[i];
+    if constexpr (kPlanarViscous) {
+      // The pair kernel with a body of radius and speed zero (effective_pair's wall).
+      (void)history;
+      const PlanarForce c =
+          planar_viscous_force(d.x(), d.y(), vi.x(), vi.y(), r2, ri, 0.0, ri * in.wp[i], 0.0);
+      out.force = Vec<D>(c.fx, c.fy);
+      out.torque = -ri * c.ft;
+      return out;
+    }
+    const double r = std::sqrt(r2);
+    const Vec<D> n = d / r;
+    const double fn = normal_.force(ri - r, -n.dot(vi));
+    out.force = fn * n;
+    if constexpr (Tangential::has_force) {
+      const Spin<D> arm = ri * in.wp[i];
+      const Vec<D> vc = vi - cross(arm, n);
+      if constexpr (Tangential::has_history) out.spring = history.wall(e);
+      const Vec<D> ft = tangential_force<kAdvance>(vc, n, fn, &out.spring);
+      out.force += ft;
+      out.torque = -ri * cross(n, ft);
+    } else {
+      (void)history;
+    }
+    return out;
+  }
+
+  // Block b's pairs and its rows' walls into its slice of `buffer` (zero on entry: the
+  // per-particle pass that read it last cleared it), counting its contacts for the next split.
+  void block(const ContactInputs<D> in, ForceBlocks& blocks, Accumulator* buffer, History& history,
+             std::uint32_t b) const {
+    std::uint32_t touching = 0;
+    Accumulator* const slice = buffer + blocks.offset(b);
+    const std::uint32_t lo = blocks.first_particle(b);
+    const std::uint32_t r1 = blocks.rows_end(b);
+    for (std::uint32_t i = blocks.rows_begin(b); i < r1; ++i) {
+      Accumulator own{};
+      const double ri = in.radius[i];
+      if constexpr (kPlanarViscous) {
+        touching += planar_viscous_row(in, blocks, i, lo, slice, own);
+      } else {
+        for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
+          const std::uint32_t j = in.second[q];
+          Vec<D>* hist = nullptr;
+          if constexpr (Tangential::has_history) hist = &history.pair(q);
+          const PairForce c = pair(in, i, j, hist);
+          if (!c.touching) {
+            if constexpr (Tangential::has_history) history.pair(q).setZero();
+            continue;
+          }
+          ++touching;
+          own.force += c.force;
+          Accumulator& other = slice[j - lo];
+          other.force -= c.force;
+          if constexpr (Tangential::has_force) {
+            own.torque -= ri * c.spin;
+            other.torque -= in.radius[j] * c.spin;
+          }
+        }
+      }
+      for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
+        const WallContact c = wall(in, history, i, e);
+        own.force += c.force;
+        if constexpr (Tangential::has_force) own.torque += c.torque;
+        if constexpr (Tangential::has_history) history.wall(e) = c.spring;
+      }
+      Accumulator& mine = slice[i - lo];
+      mine.force += own.force;
+      if constexpr (Tangential::has_force) mine.torque += own.torque;
+    }
+    blocks.set_touching(b, touching);
+  }
+
+ private:
+  // The paper's law in 2D (the default scene's) has a scalar kernel of its own: the pair force
+  // is a chain of two roots and a division, too long for the processor to overlap many pairs,
+  // and this form shortens it. Eigen's two-vectors spent shuffles on every dot product, and
+  // their stores, which may alias anything, made every array pointer reload after each pair.
+  static constexpr bool kPlanarViscous =
+      D == 2 && std::is_same_v<Tangential, ViscousCoulombTangential>;
+  struct PlanarForce {
+    double fx, fy;  // on i, N
+    double ft;      // tangential component along t = (-n_y, n_x); n x F_t = ft
+  };
+  // Pair force on i at separation (dx, dy) = x_i - x_j with r2 = |d|^2 < (r_i + r_j)^2,
+  // relative velocity (dvx, dvy) = v_i - v_j and rim speeds s_i = r_i w_i, s_j = r_j w_j.
+  PlanarForce planar_viscous_force(double dx, double dy, double dvx, double dvy, double r2,
+                                   double ri, double rj, double si, double sj) const {
+    // |d| times the normal and tangential relative speeds, while the root is computed.
+    const double dv_n = dx * dvx + dy * dvy, dv_t = dx * dvy - dy * dvx;
+    // 1/r as r / r^2: the root and the division run side by side, not one after the other.
+    const double r = std::sqrt(r2);
+    const double inv_r = r * (1.0 / r2);
+    const double nx = dx * inv_r, ny = dy * inv_r;
+    const double fn = normal_.force(ri + rj - r, -dv_n * inv_r);
+    // In 2D v_t is a scalar: the law's planar form.
+    const double ft = tangential_.planar_force(dv_t * inv_r - (si + sj), fn);
+    return {fn * nx - ft * ny, fn * ny + ft * nx, ft};
+  }
+
+  // Row i's pairs into `own` and the slice (first particle lo); returns its contacts.
+  std::uint32_t planar_viscous_row(const ContactInputs<D>& in, const ForceBlocks& blocks,
+                                   std::uint32_t i, std::uint32_t lo, Accumulator* __restrict slice,
+                                   Accumulator& own) const {
+    const double* __restrict const x = in.x->data();
+    const double* __restrict const v = in.vp->data();
+    const double* __restrict const w = in.wp;
+    const double* __restrict const radius = in.radius;
+    const std::uint32_t* __restrict const second = in.second;
+    const std::uint32_t q0 = blocks.row_begin(i), q1 = blocks.row_begin(i + 1);
+    const double xi_x = x[2 * i], xi_y = x[2 * i + 1], vi_x = v[2 * i], vi_y = v[2 * i + 1];
+    const double ri = radius[i], si = ri * w[i];
+    double fx_own = 0, fy_own = 0, t_own = 0;
+    std::uint32_t count = 0;
+    for (std::uint32_t q = q0; q < q1; ++q) {
+      const std::uint32_t j = second[q];
+      const double dx = xi_x - x[2 * j], dy = xi_y - x[2 * j + 1];
+      const double rj = radius[j];
+      const double sum = ri + rj;
+      const double r2 = dx * dx + dy * dy;
+      if (r2 >= sum * sum) continue;
+      ++count;
+      const PlanarForce c = planar_viscous_force(dx, dy, vi_x - v[2 * j], vi_y - v[2 * j + 1], r2,
+                                                 ri, rj, si, rj * w[j]);
+      fx_own += c.fx;
+      fy_own += c.fy;
+      t_own -= ri * c.ft;
+      Accumulator& other = slice[j - lo];
+      other.force[0] -= c.fx;
+      other.force[1] -= c.fy;
+      other.torque -= rj * c.ft;
+    }
+    own.force[0] = fx_own;
+    own.force[1] = fy_own;
+    own.torque = t_own;
+    return count;
+  }
+
+  // Tangential force on i for contact point relative velocity vc and normal n (from the other
+  // body to i).
+  template <bool kAdvance>
+  Vec<D> tangential_force(const Vec<D>& vc, const Vec<D>& n, double fn, Vec<D>* hist) const {
+    const Vec<D> vt = vc - vc.dot(n) * n;
+    if constexpr (Tangential::has_history) {
+      return tangential_.template force<kAdvance>(vt, n, fn, *hist, dt_s_);
+    } else {
+      (void)hist;
+      return tangential_.force(vt, fn);
+    }
+  }
+
+  Normal normal_;
+  Tangential tangential_;
+  double dt_s_;  // the spring's stretch per step (laws with history)
+};
+
+}  // namespace granflow
