@@ -19,6 +19,7 @@
 #include "apps/sweep_runner.hpp"
 #include "coarsegrain/exit_sampler.hpp"
 #include "dem/scene.hpp"
+#include "dem/scene_geometry.hpp"
 #include "io/hdf5_errors.hpp"
 #include "io/output_file.hpp"
 #include "study/bisection.hpp"
@@ -308,10 +309,7 @@ int cmd_critical(int argc, char** argv) {
       for (const auto& [k, v] : groups[g].varied) o.push_back(k + "=" + v);
       return o;
     }());
-    // The speed at the exit of a grain inserted at v0 that falls the channel's height, as
-    // data/results/pile_calibration (the paper's sqrt(v0^2 + 2 g L)).
-    const double arrival =
-        std::sqrt(gs.inflow_speed_m_s * gs.inflow_speed_m_s + 2 * gs.g_m_s2 * gs.height_m);
+    const double arrival = arrival_speed_m_s(gs);
     if (!by_exit) {
       pred.note = "no model prediction for the inflow search";
     } else if (est.empty()) {

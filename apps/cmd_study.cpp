@@ -10,10 +10,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <set>
 
 #include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
+#include "dem/scene.hpp"
+#include "dem/scene_geometry.hpp"
 #include "io/output_file.hpp"
 #include "study/sweep_record.hpp"
 
@@ -58,6 +61,7 @@ po::options_description study_keys(StudyFile& f) {
 int step(const std::vector<std::string>& args, int (*command)(int, char**)) {
   std::string line = "granflow";
   for (const auto& a : args) line += " " + (a.find(' ') == std::string::npos ? a : "'" + a + "'");
+  std::fflush(stdout);  // the previous step's report before this line
   std::fprintf(stderr, "granflow study: %s\n", line.c_str());
   std::vector<std::string> copy = args;
   std::vector<char*> argv;
@@ -86,8 +90,11 @@ int cmd_study(int argc, char** argv) {
     std::cout << "usage: granflow study STUDY.ini -o DIR [--jobs N]\n\n"
                  "Runs, in DIR: discharge/ (granflow sweep over the exits and speeds, when the "
                  "study names exits), critical/ (granflow critical for each speed: d_c by "
-                 "bisection beside the pile-height model), then "
-                 "the figures fig4_outflow_against_exit.png and fig3_dc_against_arrival.png and "
+                 "bisection beside the pile-height model), fig_pile_vV.png for each speed V "
+                 "(granflow fit pile on the run at the search's dense end: outflow against pile "
+                 "height), maps/ (when the study names a maps exit: one run per speed and its "
+                 "fields), then the figures fig4_outflow_against_exit.png, "
+                 "fig3_dc_against_arrival.png, fig5_density_maps.png, fig6_speed_maps.png and "
                  "summary.md (scripts/plot_study.py, matplotlib). Started again, every step "
                  "reuses the runs it finished.\n\n"
               << opts << "\n"
@@ -111,6 +118,13 @@ int cmd_study(int argc, char** argv) {
   for (const auto& s : f.sets) common.insert(common.end(), {"--set", s});
   common.insert(common.end(), {"--seeds", std::to_string(f.seeds), "--jobs", jobs});
   const auto start = std::chrono::steady_clock::now();
+  Scene base;
+  try {
+    base = load_scene(scene.string(), f.sets);
+  } catch (const std::exception& e) {
+    std::cerr << "granflow study: " << path << ": " << e.what() << "\n";
+    return 2;
+  }
 
   if (!f.exits.empty()) {
     std::vector<std::string> sweep{"sweep"};
@@ -127,6 +141,37 @@ int cmd_study(int argc, char** argv) {
                   {"--speed", f.speeds, "--bracket", f.bracket, "--tolerance", f.tolerance,
                    "--keep", "all", "-o", (fs::path(dir) / "critical").string()});
   if (const int rc = step(critical, cmd_critical); rc != 0) return rc;
+
+  // The paper's explanation (Sec. 4): outflow against the pile's height, measured in the run at
+  // each search's final dense end (the run the model is calibrated on), with the fitted laws.
+  {
+    const fs::path crit = fs::path(dir) / "critical";
+    std::map<std::string, std::pair<double, std::string>> dense_end;  // speed -> (exit, file)
+    for (const auto& entry : fs::directory_iterator(crit / "runs")) {
+      if (entry.path().extension() != ".row") continue;
+      const study::PointRecord r = study::read_record(entry.path().string());
+      if (r.state != "dense" || r.trajectory.empty() || r.seed != base.seed) continue;
+      std::string speed;
+      double exit = -1;
+      for (const auto& [k, v] : r.varied) {
+        if (k == "inflow.speed_m_s") speed = v;
+        if (k == "channel.exit_width_m") exit = std::stod(v);
+      }
+      auto& best = dense_end[speed];
+      if (!speed.empty() && exit > best.first) best = {exit, r.trajectory};
+    }
+    for (const auto& [speed, end] : dense_end) {
+      const fs::path png = fs::path(dir) / ("fig_pile_v" + speed + ".png");
+      if (fs::exists(png) || end.second.empty()) continue;
+      Scene at = base;
+      at.inflow_speed_m_s = std::stod(speed);
+      if (const int rc = step({"fit", "pile", (crit / "runs" / end.second).string(), "--speed",
+                               std::to_string(arrival_speed_m_s(at)), "--plot", png.string()},
+                              cmd_fit);
+          rc != 0)
+        return rc;
+    }
+  }
 
   if (!f.maps_exit.empty()) {
     // One run per speed at the maps' exit, with its frames, then its fields.

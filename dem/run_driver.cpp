@@ -22,6 +22,7 @@
 #include "dem/inflow.hpp"
 #include "dem/law_registry.hpp"
 #include "dem/progress.hpp"
+#include "dem/scene_geometry.hpp"
 #include "dem/simulation.hpp"
 #include "dem/time_grid.hpp"
 #include "io/output_file.hpp"
@@ -39,11 +40,9 @@ constexpr double kAutoStepsPerContact = 50.0;
 // Steps between progress-line updates (the line itself throttles to its interval in seconds).
 constexpr std::int64_t kProgressEvery = 1024;
 
-// The largest expected impact speed, sqrt(v0^2 + 2 g L): a grain inserted at v0 falling the
-// channel's height (physics.md 1.6).
+// The largest expected impact speed: the arrival speed, at least kMinImpactSpeed.
 double expected_impact_speed(const Scene& s) {
-  return std::max(std::sqrt(s.inflow_speed_m_s * s.inflow_speed_m_s + 2.0 * s.g_m_s2 * s.height_m),
-                  kMinImpactSpeed);
+  return std::max(arrival_speed_m_s(s), kMinImpactSpeed);
 }
 
 // x rounded down to 6 significant digits: an advised limit printed this way is itself accepted

@@ -7,6 +7,7 @@ sigma(h) and their effusion flux sampled over the frames' pile heights, with the
 (parameters with standard errors) as '# n:', '# u:', '# sigma:' comment lines. granflow writes
 both beside the PNG; this script only draws."""
 import csv
+import textwrap
 import sys
 
 try:
@@ -31,9 +32,11 @@ panels = [("n_per_m2", "number density n at the exit (m$^{-2}$)", "n"),
           ("sigma_m_s", "velocity spread $\\sigma$ (m/s)", "sigma")]
 for ax, (col, label, law) in zip(axes, panels):
     ax.plot(h, [float(r[col]) for r in rows], ".", ms=2, alpha=0.4, label="frames")
-    ax.plot(hc, [float(r[col]) for r in curves], "r-", label="fit: " + legend.get(law, law))
+    ax.plot(hc, [float(r[col]) for r in curves], "r-", label="fitted law")
     ax.set_xlabel("pile height h (mm)")
     ax.set_ylabel(label)
+    # The law and its parameters above the panel, wrapped: in the legend they squeezed the axes.
+    ax.set_title(textwrap.fill(legend.get(law, law), 60), fontsize=6)
     ax.legend(fontsize=6)
 ax = axes[3]
 ax.plot(h, [float(r["direct_flux_per_s"]) for r in rows], ".", ms=2, alpha=0.4,

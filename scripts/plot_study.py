@@ -38,6 +38,10 @@ def read(path):
         return list(csv.DictReader(f))
 
 
+def guard_stopped(row):
+    return row.get("run_status") == "stopped by the stability guard"
+
+
 def number(text):
     return float(text) if text not in ("", None) else math.nan
 
@@ -109,7 +113,8 @@ def main():
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     inflow = None
     for v in speeds:
-        rows = sorted((r for r in runs if r["inflow.speed_m_s"] == v),
+        # A run the stability guard stopped has no outflow to show (the table names it).
+        rows = sorted((r for r in runs if r["inflow.speed_m_s"] == v and not guard_stopped(r)),
                       key=lambda r: float(r["channel.exit_width_m"]))
         for state, face, marker in (("dilute", colours[v], "o"), ("dense", "none", "o"),
                                     ("undecided", colours[v], "x")):
@@ -190,13 +195,17 @@ def main():
         cells = []
         for v in speeds:
             sel = [r for r in runs if r["channel.exit_width_m"] == d and r["inflow.speed_m_s"] == v]
-            cells.append("; ".join(f"{float(r['outflow_per_s']):.0f} ± "
+            cells.append("; ".join("stopped by the stability guard" if guard_stopped(r) else
+                                   f"{float(r['outflow_per_s']):.0f} ± "
                                    f"{float(r['outflow_stderr_per_s']):.0f} {r['state']}"
                                    for r in sel) or "-")
         out.append(f"| {1e3 * float(d):.1f} | " + " | ".join(cells) + " |")
-    out += ["", "Figures: `fig4_outflow_against_exit.png`, `fig3_dc_against_arrival.png`. Every "
-            "run: `critical/sweep.csv` (and `discharge/sweep.csv` when the study names exits).",
-            ""]
+    out += ["", "Figures: `fig4_outflow_against_exit.png`, `fig3_dc_against_arrival.png`, "
+            "`fig5_density_maps.png` and `fig6_speed_maps.png` (when the study names a maps exit), "
+            "`fig_pile_v*.png` (the exit's state and outflow against the pile height in the run "
+            "at each search's dense end, with the fitted laws; the numbers in "
+            "`fig_pile_v*.png.samples.csv` and `.curves.csv`). Every run: `critical/sweep.csv` "
+            "(and `discharge/sweep.csv` when the study names exits).", ""]
     with open(os.path.join(a.dir, "summary.md"), "w") as f:
         f.write("\n".join(out))
     print(f"plot_study: wrote the figures and summary.md in {a.dir}", file=sys.stderr)

@@ -383,7 +383,7 @@ TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
   // sqrt(v0^2 + 2 g L) with v0 = 2 m/s, g = 9.8 m/s^2, L = 0.1 m.
   EXPECT_NEAR(num(crit.rows[0], "arrival_m_s"), std::sqrt(4 + 2 * 9.8 * 0.1), 1e-9);
   for (const char* png : {"/fig4_outflow_against_exit.png", "/fig3_dc_against_arrival.png",
-                          "/fig5_density_maps.png", "/fig6_speed_maps.png"}) {
+                          "/fig5_density_maps.png", "/fig6_speed_maps.png", "/fig_pile_v2.png"}) {
     std::ifstream in(dir + png, std::ios::binary);
     char magic[8] = {};
     in.read(magic, 8);
@@ -397,6 +397,9 @@ TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
   // Each step printed the command it ran.
   EXPECT_NE(r.output.find("granflow study: granflow sweep"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("granflow study: granflow critical"), std::string::npos) << r.output;
+  // The outflow against pile height is measured on the run at the dense end (0.004 m here).
+  EXPECT_NE(r.output.find("granflow study: granflow fit pile"), std::string::npos) << r.output;
+  EXPECT_GE(read_table(dir + "/fig_pile_v2.png.samples.csv").rows.size(), 10u);
 }
 
 TEST(Study, AStudyFileWithAnUnknownOrMissingKeyIsRefused) {
