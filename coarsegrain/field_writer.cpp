@@ -104,23 +104,11 @@ struct FieldEntry {
 
 std::vector<FieldEntry> field_table(const CgResult& r) {
   const bool two = r.grid.dim == 2;
-  const std::string per_vol = two ? "m-2" : "m-3", stress = two ? "kg s-2" : "kg m-1 s-2";
-  std::vector<FieldEntry> t = {
-      {"number_density", per_vol, &r.mean.number_density, &r.stderr_.number_density, 0},
-      {"mass_density", "kg " + per_vol, &r.mean.mass_density, &r.stderr_.mass_density, 0},
-      {"volume_fraction", "1", &r.mean.volume_fraction, &r.stderr_.volume_fraction, 0},
-      {"momentum", two ? "kg m-1 s-1" : "kg m-2 s-1", &r.mean.momentum, &r.stderr_.momentum, 1},
-      {"momentum_flux", stress, &r.mean.momentum_flux, &r.stderr_.momentum_flux, 2},
-      {"velocity", "m s-1", &r.mean.velocity, &r.stderr_.velocity, 1},
-      {"speed", "m s-1", &r.mean.speed, &r.stderr_.speed, 0},
-      {"kinetic_stress", stress, &r.mean.kinetic_stress, &r.stderr_.kinetic_stress, 2},
-      {"granular_temperature", "m2 s-2", &r.mean.temperature, &r.stderr_.temperature, 0}};
-  if (!r.mean.contact_stress.empty()) {
-    t.push_back({"contact_stress", stress, &r.mean.contact_stress, &r.stderr_.contact_stress, 2});
-    t.push_back({"stress", stress, &r.mean.stress, &r.stderr_.stress, 2});
-    t.push_back({"wall_force_density", two ? "N m-2" : "N m-3", &r.mean.wall_force_density,
-                 &r.stderr_.wall_force_density, 1});
-  }
+  std::vector<FieldEntry> t;
+  for (const DerivedFieldSpec& f : kDerivedFields)
+    if (!f.with_contacts || !r.mean.contact_stress.empty())
+      t.push_back({f.name, two ? f.unit_2d : f.unit_3d, &(r.mean.*f.member), &(r.stderr_.*f.member),
+                   f.rank});
   return t;
 }
 

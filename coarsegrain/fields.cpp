@@ -39,18 +39,33 @@ void RawFields::scale(double s) {
     for (double& x : *v) x *= s;
 }
 
-void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
-  const int dim = f.dim;
-  const double c = k.cutoff_m;
-  const double vol_factor = dim == 2 ? M_PI : 4.0 / 3.0 * M_PI;  // disc area (2D: spheres' cut)
+namespace {
+
+// One frame onto the grid, for one dimension (compiled apart, so the component loops unroll).
+// The Gaussian is separable, phi = norm exp(-dx^2/2w^2) exp(-dy^2/2w^2) (...) inside the cutoff:
+// its factors are computed once per particle and axis (about 7 exponentials in 2D instead of
+// about 28, one per point), which measured 2.3x faster on the paper's grid; the other kernels
+// are evaluated per point.
+template <int D>
+void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
+  const double c = k.cutoff_m, c2 = c * c;
+  const double vol_factor = D == 2 ? M_PI : 4.0 / 3.0 * M_PI;  // disc area (2D: spheres' cut)
+  const bool separable = k.kind == KernelKind::Gaussian;
+  double* const number = out.number.data();
+  double* const mass = out.mass.data();
+  double* const volume = out.volume.data();
+  double* const momentum = out.momentum.data();
+  double* const flux = out.flux.data();
+  // Per axis and point of the particle's span: the squared distance and the Gaussian's factor.
+  std::array<std::vector<double>, 3> d2, factor;
   std::array<int, 3> lo_idx{0, 0, 0}, hi_idx{0, 0, 0};
   for (std::size_t p = 0; p < f.size(); ++p) {
-    const double* x = &f.x[p * dim];
-    const double* v = &f.v[p * dim];
+    const double* x = &f.x[p * D];
+    const double* v = &f.v[p * D];
     const double m = f.mass[p];
-    const double vol = vol_factor * std::pow(f.radius[p], dim);
+    const double vol = vol_factor * std::pow(f.radius[p], D);
     bool outside = false;
-    for (int a = 0; a < dim; ++a) {
+    for (int a = 0; a < D; ++a) {
       const double h = g.h(a);
       lo_idx[a] = std::max(0, static_cast<int>(std::ceil((x[a] - c - g.lo[a]) / h - 0.5)));
       hi_idx[a] =
@@ -58,28 +73,59 @@ void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) 
       outside = outside || lo_idx[a] > hi_idx[a];
     }
     if (outside) continue;
-    const int kz0 = dim == 3 ? lo_idx[2] : 0, kz1 = dim == 3 ? hi_idx[2] : 0;
+    for (int a = 0; a < D; ++a) {
+      const auto span = static_cast<std::size_t>(hi_idx[a] - lo_idx[a] + 1);
+      d2[a].resize(span);
+      factor[a].resize(span);
+      for (std::size_t i = 0; i < span; ++i) {
+        const double d = g.coord(a, lo_idx[a] + static_cast<int>(i)) - x[a];
+        d2[a][i] = d * d;
+        if (separable) factor[a][i] = std::exp(-d * d * k.inv_2w2);
+      }
+    }
+    double mv[D], mvv[D * D];
+    for (int a = 0; a < D; ++a) {
+      mv[a] = m * v[a];
+      for (int b = 0; b < D; ++b) mvv[a * D + b] = m * v[a] * v[b];
+    }
+    const int kz0 = D == 3 ? lo_idx[2] : 0, kz1 = D == 3 ? hi_idx[2] : 0;
     for (int kz = kz0; kz <= kz1; ++kz) {
-      const double dz = dim == 3 ? g.coord(2, kz) - x[2] : 0.0;
+      const double dz2 = D == 3 ? d2[2][static_cast<std::size_t>(kz - kz0)] : 0.0;
+      const double fz = D == 3 && separable ? factor[2][static_cast<std::size_t>(kz - kz0)] : 1.0;
       for (int jy = lo_idx[1]; jy <= hi_idx[1]; ++jy) {
-        const double dy = g.coord(1, jy) - x[1];
-        for (int ix = lo_idx[0]; ix <= hi_idx[0]; ++ix) {
-          const double dx = g.coord(0, ix) - x[0];
-          const double phi = k(dx * dx + dy * dy + dz * dz);
+        const auto j = static_cast<std::size_t>(jy - lo_idx[1]);
+        const double dyz2 = d2[1][j] + dz2;
+        const double fyz = separable ? k.norm * factor[1][j] * fz : 0.0;
+        const double* const dx2 = d2[0].data();
+        const double* const fx = factor[0].data();
+        const std::size_t q0 = g.index(lo_idx[0], jy, kz);
+        const int nx = hi_idx[0] - lo_idx[0] + 1;
+        for (int i = 0; i < nx; ++i) {
+          const double r2 = dx2[i] + dyz2;
+          if (r2 >= c2) continue;
+          const double phi = separable ? fyz * fx[i] : k(r2);
           if (phi == 0.0) continue;
-          const std::size_t q = g.index(ix, jy, kz);
-          out.number[q] += phi;
-          out.mass[q] += m * phi;
-          out.volume[q] += vol * phi;
-          for (int a = 0; a < dim; ++a) {
-            out.momentum[q * dim + a] += m * v[a] * phi;
-            for (int b = 0; b < dim; ++b)
-              out.flux[(q * dim + a) * dim + b] += m * v[a] * v[b] * phi;
+          const std::size_t q = q0 + static_cast<std::size_t>(i);
+          number[q] += phi;
+          mass[q] += m * phi;
+          volume[q] += vol * phi;
+          for (int a = 0; a < D; ++a) {
+            momentum[q * D + a] += mv[a] * phi;
+            for (int b = 0; b < D; ++b) flux[(q * D + a) * D + b] += mvv[a * D + b] * phi;
           }
         }
       }
     }
   }
+}
+
+}  // namespace
+
+void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
+  if (f.dim == 3)
+    accumulate_dim<3>(f, g, k, out);
+  else
+    accumulate_dim<2>(f, g, k, out);
 }
 
 void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
@@ -126,6 +172,11 @@ void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFiel
 
 DerivedFields derive(const RawFields& r, int dim) {
   DerivedFields d;
+  derive_into(r, dim, d);
+  return d;
+}
+
+void derive_into(const RawFields& r, int dim, DerivedFields& d) {
   const std::size_t n = r.number.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   d.number_density = r.number;
@@ -165,7 +216,6 @@ DerivedFields derive(const RawFields& r, int dim) {
         d.stress[q * dim * dim + c] =
             d.kinetic_stress[q * dim * dim + c] + r.contact[q * dim * dim + c];
   }
-  return d;
 }
 
 RawFields reduce(const RawFields& r, const Grid& g, const std::array<bool, 3>& resolve, Grid& out) {
@@ -209,19 +259,33 @@ RawFields reduce(const RawFields& r, const Grid& g, const std::array<bool, 3>& r
 
 namespace {
 
-void stderr_into(std::vector<double>& se, const std::vector<std::vector<double>>& blocks) {
-  const std::size_t b = blocks.size();
-  se.assign(blocks.empty() ? 0 : blocks[0].size(), std::numeric_limits<double>::quiet_NaN());
-  if (b < 2) return;
-  for (std::size_t i = 0; i < se.size(); ++i) {
-    double mean = 0;
-    for (const auto& v : blocks) mean += v[i];
-    mean /= static_cast<double>(b);
-    double var = 0;
-    for (const auto& v : blocks) var += (v[i] - mean) * (v[i] - mean);
-    se[i] = std::sqrt(var / static_cast<double>(b - 1) / static_cast<double>(b));
+// A field's mean and sum of squared deviations over the blocks so far, updated one block at a
+// time (Welford 1962), so that no block's derived fields need to be kept: keeping them cost more
+// than the frames of a 1000-grain window on the paper's grid (fresh memory for every block).
+struct BlockMoments {
+  std::vector<double> mean, m2;
+  std::size_t blocks = 0;
+  void add(const std::vector<double>& x) {
+    if (blocks == 0) {
+      mean.assign(x.size(), 0.0);
+      m2.assign(x.size(), 0.0);
+    }
+    ++blocks;
+    const double inv = 1.0 / static_cast<double>(blocks);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double delta = x[i] - mean[i];
+      mean[i] += delta * inv;
+      m2[i] += delta * (x[i] - mean[i]);
+    }
   }
-}
+  // SE = std(block values) / sqrt(B); NaN with fewer than two blocks.
+  void standard_error_into(std::vector<double>& se) const {
+    se.assign(mean.size(), std::numeric_limits<double>::quiet_NaN());
+    if (blocks < 2) return;
+    const double b = static_cast<double>(blocks);
+    for (std::size_t i = 0; i < se.size(); ++i) se[i] = std::sqrt(m2[i] / (b - 1) / b);
+  }
+};
 
 }  // namespace
 
@@ -285,26 +349,54 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
                      "coarse-graining onto " + std::to_string(g.n[0]) + " x " +
                          std::to_string(g.n[1]) +
                          (g.dim == 3 ? " x " + std::to_string(g.n[2]) : "") + " points");
-  std::vector<RawFields> block(nb);
-  std::vector<std::size_t> block_frames(nb, 0);
-  for (auto& b : block) b.resize(g.points(), g.dim);
+  // With every axis resolved the reduction is the identity (x * 1 exactly): no copy.
+  bool all_resolved = true;
+  for (int a = 0; a < g.dim; ++a) all_resolved = all_resolved && o.resolve[a];
+  RawFields reduced_storage;
+  const auto reduced = [&](const RawFields& r, Grid& out) -> const RawFields& {
+    if (all_resolved) {
+      out = g;
+      return r;
+    }
+    reduced_storage = reduce(r, g, o.resolve, out);
+    return reduced_storage;
+  };
+  // The blocks are runs of consecutive frames, so one is filled at a time: when it is full it
+  // joins the total (in block order, as a sum over all blocks at the end would) and the
+  // moments of the standard errors, and its memory takes the next block.
+  RawFields current, total;
+  current.resize(g.points(), g.dim);
+  total.resize(g.points(), g.dim);
+  std::size_t current_block = 0, current_frames = 0;
+  std::array<BlockMoments, kDerivedFields.size()> moments;
+  DerivedFields scratch;
+  std::unique_ptr<FftAccumulator> fft;
+  const auto fold = [&] {
+    if (current_frames == 0) return;
+    if (fft) {
+      auto contact = std::move(current.contact);  // the contact terms are direct
+      auto boundary = std::move(current.boundary);
+      current = fft->fields(1.0);  // sums over the block's frames
+      current.contact = std::move(contact);
+      current.boundary = std::move(boundary);
+      fft->clear();
+    }
+    total.add(current);
+    current.scale(1.0 / static_cast<double>(current_frames));
+    Grid tmp;
+    derive_into(reduced(current, tmp), g.dim, scratch);
+    for (std::size_t i = 0; i < kDerivedFields.size(); ++i)
+      moments[i].add(scratch.*kDerivedFields[i].member);
+    for (auto* v : {&current.number, &current.mass, &current.volume, &current.momentum,
+                    &current.flux, &current.contact, &current.boundary})
+      std::fill(v->begin(), v->end(), 0.0);
+    current_frames = 0;
+  };
   Frame f;
   std::size_t seen = 0;
   reader.rewind();
   CgResult res;
   res.kernel = k;
-  std::unique_ptr<FftAccumulator> fft;
-  std::size_t fft_block = 0;
-  auto flush_fft = [&] {
-    if (fft) {
-      auto contact = std::move(block[fft_block].contact);  // the contact terms are direct
-      auto boundary = std::move(block[fft_block].boundary);
-      block[fft_block] = fft->fields(1.0);  // sums over the block's frames
-      block[fft_block].contact = std::move(contact);
-      block[fft_block].boundary = std::move(boundary);
-      fft->clear();
-    }
-  };
   while (reader.next(f)) {
     if (!in_time_window(f.time_s)) continue;
     if (f.dim != g.dim)
@@ -320,55 +412,29 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
       if (res.path == CgPath::fft) fft = std::make_unique<FftAccumulator>(g, k, o.refine);
     }
     const std::size_t bi = std::min(nb - 1, seen * nb / nf);
-    if (fft) {
-      if (bi != fft_block) {
-        flush_fft();
-        fft_block = bi;
-      }
-      fft->deposit(f);
-    } else {
-      accumulate(f, g, k, block[bi]);
+    if (bi != current_block) {
+      fold();
+      current_block = bi;
     }
-    if (f.has_contacts) accumulate_contacts(f, g, k, block[bi]);
-    ++block_frames[bi];
+    if (fft)
+      fft->deposit(f);
+    else
+      accumulate(f, g, k, current);
+    if (f.has_contacts) accumulate_contacts(f, g, k, current);
+    ++current_frames;
     if (seen == 0) res.t_first = f.time_s;
     res.t_last = f.time_s;
     ++seen;
   }
-  flush_fft();
+  fold();
   if (seen != nf) throw TrajectoryError("the trajectory changed while it was read");
-  RawFields total;
-  total.resize(g.points(), g.dim);
-  for (std::size_t b = 0; b < nb; ++b) total.add(block[b]);
   total.scale(1.0 / static_cast<double>(nf));
   Grid out;
-  res.mean = derive(reduce(total, g, o.resolve, out), g.dim);
+  res.mean = derive(reduced(total, out), g.dim);
   res.grid = out;
-  std::vector<DerivedFields> per_block;
-  for (std::size_t b = 0; b < nb; ++b) {
-    block[b].scale(1.0 / static_cast<double>(block_frames[b]));
-    Grid tmp;
-    per_block.push_back(derive(reduce(block[b], g, o.resolve, tmp), g.dim));
-  }
-  auto collect = [&](auto member) {
-    std::vector<std::vector<double>> v;
-    for (const auto& d : per_block) v.push_back(d.*member);
-    return v;
-  };
-  stderr_into(res.stderr_.number_density, collect(&DerivedFields::number_density));
-  stderr_into(res.stderr_.mass_density, collect(&DerivedFields::mass_density));
-  stderr_into(res.stderr_.volume_fraction, collect(&DerivedFields::volume_fraction));
-  stderr_into(res.stderr_.momentum, collect(&DerivedFields::momentum));
-  stderr_into(res.stderr_.momentum_flux, collect(&DerivedFields::momentum_flux));
-  stderr_into(res.stderr_.velocity, collect(&DerivedFields::velocity));
-  stderr_into(res.stderr_.kinetic_stress, collect(&DerivedFields::kinetic_stress));
-  stderr_into(res.stderr_.temperature, collect(&DerivedFields::temperature));
-  stderr_into(res.stderr_.speed, collect(&DerivedFields::speed));
-  if (!res.mean.contact_stress.empty()) {
-    stderr_into(res.stderr_.contact_stress, collect(&DerivedFields::contact_stress));
-    stderr_into(res.stderr_.stress, collect(&DerivedFields::stress));
-    stderr_into(res.stderr_.wall_force_density, collect(&DerivedFields::wall_force_density));
-  }
+  for (std::size_t i = 0; i < kDerivedFields.size(); ++i)
+    if (!kDerivedFields[i].with_contacts || !res.mean.contact_stress.empty())
+      moments[i].standard_error_into(res.stderr_.*kDerivedFields[i].member);
   res.frames = nf;
   res.blocks = nb;
   return res;

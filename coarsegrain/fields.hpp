@@ -42,8 +42,35 @@ struct DerivedFields {
   std::vector<double> speed;               // |V|
 };
 
+// The derived fields declared once: the writer's datasets and units, and the fields that get
+// standard errors, all come from this table (in this order).
+struct DerivedFieldSpec {
+  const char* name;  // the field's group in the output file
+  const char* unit_2d;
+  const char* unit_3d;
+  int rank;            // 0 scalar, 1 vector (dim components), 2 tensor (dim x dim)
+  bool with_contacts;  // present only when the frames carry contacts
+  std::vector<double> DerivedFields::*member;
+};
+inline constexpr std::array<DerivedFieldSpec, 12> kDerivedFields{{
+    {"number_density", "m-2", "m-3", 0, false, &DerivedFields::number_density},
+    {"mass_density", "kg m-2", "kg m-3", 0, false, &DerivedFields::mass_density},
+    {"volume_fraction", "1", "1", 0, false, &DerivedFields::volume_fraction},
+    {"momentum", "kg m-1 s-1", "kg m-2 s-1", 1, false, &DerivedFields::momentum},
+    {"momentum_flux", "kg s-2", "kg m-1 s-2", 2, false, &DerivedFields::momentum_flux},
+    {"velocity", "m s-1", "m s-1", 1, false, &DerivedFields::velocity},
+    {"speed", "m s-1", "m s-1", 0, false, &DerivedFields::speed},
+    {"kinetic_stress", "kg s-2", "kg m-1 s-2", 2, false, &DerivedFields::kinetic_stress},
+    {"granular_temperature", "m2 s-2", "m2 s-2", 0, false, &DerivedFields::temperature},
+    {"contact_stress", "kg s-2", "kg m-1 s-2", 2, true, &DerivedFields::contact_stress},
+    {"stress", "kg s-2", "kg m-1 s-2", 2, true, &DerivedFields::stress},
+    {"wall_force_density", "N m-2", "N m-3", 1, true, &DerivedFields::wall_force_density},
+}};
+
 // Grid points with no mass get velocity and temperature NaN (undefined, not zero).
 DerivedFields derive(const RawFields& r, int dim);
+// The same into `out`, reusing its memory.
+void derive_into(const RawFields& r, int dim, DerivedFields& out);
 
 // How the additive fields are deposited: each particle onto the points within the cutoff
 // (direct), or cloud-in-cell on a finer grid convolved by FFTW (fft, fft_accumulator.hpp); auto

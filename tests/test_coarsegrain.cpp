@@ -768,3 +768,44 @@ TEST(CoarseGrain, ExitSamplerAgainstHandCounts) {
   r.exit_width_m = D;
   EXPECT_THROW(sample_exit(f, r), TrajectoryError);
 }
+
+// The standard errors come from blocks of consecutive frames: SE = std(block values) / sqrt(B)
+// with the sample standard deviation. One grain at rest in position, its velocity changing from
+// frame to frame: each block's velocity field is the mean of its frames' velocities (the kernel
+// weight is the same), its mass density the same in every block (SE exactly zero).
+TEST(CoarseGrain, BlockStandardErrorsAreTheSpreadOfTheBlockMeans) {
+  const std::vector<double> vx = {0.1, 0.3, -0.2, 0.4, 1.0, 0.0, 0.5, 0.7};  // m/s, per frame
+  std::vector<Frame> frames;
+  for (std::size_t k = 0; k < vx.size(); ++k) {
+    Frame f;
+    f.dim = 2;
+    f.time_s = 0.01 * static_cast<double>(k);
+    f.x = {0.005, 0.005};
+    f.v = {vx[k], 0.0};
+    f.radius = {5e-4};
+    f.mass = {1e-6};
+    f.id = {0};
+    frames.push_back(f);
+  }
+  MemoryReader r(frames);
+  CgOptions o;
+  o.blocks = 4;  // two frames each
+  const CgResult res =
+      coarse_grain(r, grid_for(2, 0.0, 0.01, 10), Kernel::make("gaussian", 1e-3, 2), o);
+  ASSERT_EQ(res.blocks, 4u);
+  std::vector<double> means;
+  for (std::size_t b = 0; b < 4; ++b) means.push_back(0.5 * (vx[2 * b] + vx[2 * b + 1]));
+  double mean = 0, var = 0;
+  for (double m : means) mean += m / 4;
+  for (double m : means) var += (m - mean) * (m - mean) / 3;
+  const double expected = std::sqrt(var / 4);
+  std::size_t checked = 0;
+  for (std::size_t q = 0; q < res.grid.points(); ++q) {
+    if (!(res.mean.mass_density[q] > 1e-3 * res.mean.mass_density[55])) continue;
+    ++checked;
+    EXPECT_NEAR(res.mean.velocity[2 * q], mean, 1e-12);
+    EXPECT_NEAR(res.stderr_.velocity[2 * q], expected, 1e-12);
+    EXPECT_EQ(res.stderr_.mass_density[q], 0.0);
+  }
+  EXPECT_GT(checked, 20u);
+}
