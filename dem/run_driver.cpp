@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -152,19 +153,81 @@ class Runner {
     const int full_team = std::min(affinity_cores(), omp_get_max_threads());
     AdaptiveTeam team(adaptive ? full_team : 1);
     auto last_checkpoint = std::chrono::steady_clock::now();
+    // The parts of the run outside the engine, each acting at its own steps, in this order
+    // within a step: the boundary pass (removal and its log, the lost-grain check, inflow), the
+    // guard, the observers, the frame writer, the half-way mark of the outflow rate, the
+    // progress line with checkpoints and stop requests. The engine runs uninterrupted to the
+    // nearest next step of any of them; adding a part is a row here.
+    struct Part {
+      std::function<std::int64_t(std::int64_t)> next;  // the first step after k it acts at
+      std::function<bool(std::int64_t)> act;           // at step k; false stops the run
+    };
+    const auto every = [](std::int64_t n) {
+      return [n](std::int64_t k) { return (k / n + 1) * n; };
+    };
+    std::vector<Part> parts;
+    parts.push_back({every(boundary_every), [&](std::int64_t k) {
+                       if (k % boundary_every != 0) return true;
+                       const std::int64_t r = remove_outflow();
+                       removed_since_pass += r;
+                       removed_since_outflow_ += r;
+                       removed_since_frame_ += r;
+                       check_lost();
+                       inflow_.pass(sim_, sim_.time(), removed_since_pass, energy_in_, energy_ref_);
+                       removed_since_pass = 0;
+                       warn_if_inflow_lags();
+                       return true;
+                     }});
+    if (s_.guard_enabled)
+      parts.push_back({every(s_.guard_interval_steps), [&](std::int64_t k) {
+                         if (k % s_.guard_interval_steps == 0) guard();
+                         return true;
+                       }});
+    for (const Observer& o : observers_)
+      parts.push_back({[&o](std::int64_t k) { return o.grid.next_after(k); },
+                       [this, &o, own](std::int64_t k) {
+                         if (o.grid.due(k)) (this->*o.sample)(own);
+                         return true;
+                       }});
+    parts.push_back({[&](std::int64_t k) { return frames.next_after(k); },
+                     [&](std::int64_t k) {
+                       if (frames.due(k) || k == total_steps) write_frame();
+                       return true;
+                     }});
+    parts.push_back({[&](std::int64_t k) { return k < half ? half : total_steps; },
+                     [&](std::int64_t k) {
+                       if (k == half) removed_at_half_ = removed_;
+                       return true;
+                     }});
+    parts.push_back({every(kProgressEvery), [&](std::int64_t k) {
+                       if (k % kProgressEvery != 0) return true;
+                       progress.update(sim_.time(), sim_.particles().size(), outflow_rate_);
+                       const bool stop =
+                           opt_.stop_request && opt_.stop_request->load() != 0 && k < total_steps;
+                       const auto now = std::chrono::steady_clock::now();
+                       const bool due =
+                           s_.checkpoint_interval_s > 0 && k < total_steps &&
+                           std::chrono::duration<double>(now - last_checkpoint).count() >=
+                               s_.checkpoint_interval_s;
+                       // The checkpoint holds the state after every event of step k; taking it
+                       // changes nothing, so a run with checkpoints is the run without them.
+                       if (writer_ && (stop || due)) {
+                         write_checkpoint_now();
+                         last_checkpoint = now;
+                       }
+                       if (!stop) return true;
+                       // A last frame off the frame grid: the restarted run cuts it off again
+                       // (the checkpoint recorded the frames before it).
+                       if (!frames.due(k)) write_frame();
+                       out.interrupted = true;
+                       if (writer_) out.checkpoint = checkpoint_path(s_.output_file);
+                       return false;
+                     }});
     try {
-      // The engine runs uninterrupted to the next step at which anything outside it happens
-      // (boundary pass, guard, observer, frame, progress, the half-way mark).
-      const std::int64_t guard_every = s_.guard_enabled ? s_.guard_interval_steps : 0;
-      const std::int64_t event_intervals[] = {boundary_every, guard_every, kProgressEvery};
-      std::vector<const TimeGrid*> output_grids{&frames};
-      for (const Observer& o : observers_) output_grids.push_back(&o.grid);
-      for (std::int64_t k = sim_.step_count(); k < total_steps;) {
+      bool stopped = false;
+      for (std::int64_t k = sim_.step_count(); k < total_steps && !stopped;) {
         std::int64_t next = total_steps;
-        for (const std::int64_t every : event_intervals)
-          if (every > 0) next = std::min(next, (k / every + 1) * every);
-        for (const TimeGrid* grid : output_grids) next = std::min(next, grid->next_after(k));
-        if (k < half) next = std::min(next, half);
+        for (const Part& part : parts) next = std::min(next, part.next(k));
         if (adaptive) omp_set_num_threads(team.threads());
         const auto advance_start = std::chrono::steady_clock::now();
         sim_.advance(next - k);
@@ -177,50 +240,11 @@ class Runner {
                         .count());
         particle_steps_ += work;
         k = next;
-        if (k % boundary_every == 0) {
-          const std::int64_t r = remove_outflow();
-          removed_since_pass += r;
-          removed_since_outflow_ += r;
-          removed_since_frame_ += r;
-          check_lost();
-          inflow_.pass(sim_, sim_.time(), removed_since_pass, energy_in_, energy_ref_);
-          removed_since_pass = 0;
-          if (!warned_queue_ &&
-              inflow_.queued() > std::max(10.0, 0.05 * s_.inflow_rate_per_s * sim_.time())) {
-            warned_queue_ = true;
-            warn("inflow cannot keep up: " + fmt(inflow_.queued()) +
-                 " grains queued at t = " + fmt(sim_.time()) +
-                 " s (the insertion band is crowded; raise inflow.band_height_m or lower "
-                 "inflow.rate_per_s)");
-          }
-        }
-        if (s_.guard_enabled && k % s_.guard_interval_steps == 0) guard();
-        for (const Observer& o : observers_)
-          if (o.grid.due(k)) (this->*o.sample)(own);
-        if (frames.due(k) || k == total_steps) write_frame();
-        if (k == half) removed_at_half_ = removed_;
-        if (k % kProgressEvery == 0) {
-          progress.update(sim_.time(), sim_.particles().size(), outflow_rate_);
-          const bool stop = opt_.stop_request && opt_.stop_request->load() != 0 && k < total_steps;
-          const auto now = std::chrono::steady_clock::now();
-          const bool due = s_.checkpoint_interval_s > 0 && k < total_steps &&
-                           std::chrono::duration<double>(now - last_checkpoint).count() >=
-                               s_.checkpoint_interval_s;
-          // The checkpoint holds the state after every event of step k; taking it changes
-          // nothing, so a run with checkpoints is the run without them.
-          if (writer_ && (stop || due)) {
-            write_checkpoint_now();
-            last_checkpoint = now;
-          }
-          if (stop) {
-            // A last frame off the frame grid: the restarted run cuts it off again (the
-            // checkpoint recorded the frames before it).
-            if (!frames.due(k)) write_frame();
-            out.interrupted = true;
-            if (writer_) out.checkpoint = checkpoint_path(s_.output_file);
+        for (const Part& part : parts)
+          if (!part.act(k)) {
+            stopped = true;
             break;
           }
-        }
       }
       out.status = out.interrupted ? "interrupted at t = " + fmt(sim_.time()) + " s (step " +
                                          std::to_string(sim_.step_count()) + ")"
@@ -600,6 +624,18 @@ class Runner {
       }
       writer_->write_contacts(f.step, f.time_s, cs.size(), a.data(), b.data(), fo.data(),
                               br.data());
+    }
+  }
+
+  // Once per run: the insertion band cannot take the rate (its queue keeps growing).
+  void warn_if_inflow_lags() {
+    if (!warned_queue_ &&
+        inflow_.queued() > std::max(10.0, 0.05 * s_.inflow_rate_per_s * sim_.time())) {
+      warned_queue_ = true;
+      warn("inflow cannot keep up: " + fmt(inflow_.queued()) +
+           " grains queued at t = " + fmt(sim_.time()) +
+           " s (the insertion band is crowded; raise inflow.band_height_m or lower "
+           "inflow.rate_per_s)");
     }
   }
 
