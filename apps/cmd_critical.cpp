@@ -228,9 +228,17 @@ int cmd_critical(int argc, char** argv) {
       if (last.stop_signal || last.output_failed) break;
       for (std::size_t i = 0; i < batch.size(); ++i) {
         Search& sr = searches[asked[i].first];
+        // The point's record, or that of its longest extension (--extend-undecided: the same
+        // keys and a longer run.duration_s after them).
         const study::PointRecord* rec = nullptr;
-        for (const auto& r : last.rows)
-          if (r.varied == batch[i].varied && r.seed == batch[i].seed) rec = &r;
+        for (const auto& r : last.rows) {
+          auto keys = r.varied;
+          while (keys.size() > batch[i].varied.size() && keys.back().first == "run.duration_s")
+            keys.pop_back();
+          if (keys == batch[i].varied && r.seed == batch[i].seed &&
+              (!rec || r.duration_s > rec->duration_s))
+            rec = &r;
+        }
         if (!rec) {
           sr.failure =
               "the run at " + shown(asked[i].second) + " failed (its log is in " + s.dir + "/runs)";

@@ -161,8 +161,19 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
   std::map<std::size_t, study::PointRecord> done;  // by point index, for the table's order
   std::vector<std::size_t> pending;
   std::size_t resumed = 0;
+  // The longer run of an undecided point (--extend-undecided), scheduled after the point.
+  const auto extension = [&](const Prepared& p, double duration_s) {
+    study::SweepPoint longer = p.point;
+    const double t = std::min(2 * duration_s, s_.extend_undecided_to_s);
+    char v[32];
+    std::snprintf(v, sizeof v, "%.12g", t);
+    longer.varied.emplace_back("run.duration_s", v);
+    prepared.push_back(prepare(longer));
+    order_.push_back(prepared.back().name);
+    return std::string(v);
+  };
   for (std::size_t i = 0; i < prepared.size(); ++i) {
-    const auto& p = prepared[i];
+    const Prepared p = prepared[i];  // a copy: an extension below grows the vector
     if (fs::exists(p.record)) {
       try {
         study::PointRecord r = study::read_record(p.record);
@@ -170,6 +181,11 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
           done[i] = r;
           records_[r.name] = r;
           ++out.reused;
+          // Finished undecided before, with a longer run now allowed: the loop meets the
+          // extension next (reused too if it ran, else pending).
+          if (s_.extend_undecided_to_s > r.duration_s && r.state == "undecided")
+            std::fprintf(stderr, "granflow sweep: %s was undecided: extended to %s s\n",
+                         p.name.c_str(), extension(p, r.duration_s).c_str());
           continue;
         }
       } catch (const std::exception& e) {
@@ -303,15 +319,9 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
                       rec.growth_per_s, rec.growth_stderr_per_s, minutes_text(wall).c_str());
         line = b;
         if (s_.extend_undecided_to_s > p.duration_s && rec.state == "undecided") {
-          study::SweepPoint longer = p.point;
-          const double t = std::min(2 * p.duration_s, s_.extend_undecided_to_s);
-          char v[32];
-          std::snprintf(v, sizeof v, "%.12g", t);
-          longer.varied.emplace_back("run.duration_s", v);
-          prepared.push_back(prepare(longer));
+          const std::string v = extension(p, p.duration_s);
           pending.push_back(prepared.size() - 1);
-          order_.push_back(prepared.back().name);
-          line += std::string("; extended to ") + v + " s";
+          line += "; extended to " + v + " s";
         }
       } else if (code == 3) {
         study::PointRecord rec;

@@ -433,6 +433,48 @@ TEST(Sweep, AnUndecidedRunIsExtendedUpToTheLimit) {
   EXPECT_EQ(t.rows[1].at("state"), "dilute") << t.rows[1].at("reason");
 }
 
+// A point that finished undecided in an earlier invocation is extended when the same command
+// now allows it (the extension is a point of its own, so a third invocation reuses both).
+TEST(Sweep, AnUndecidedPointFinishedBeforeIsExtendedWhenAllowed) {
+  const std::string dir = scratch("extend_later");
+  const std::string cmd =
+      on_test_scene("sweep", "0.4") + "--vary channel.exit_width_m=0.04 --keep none -o " + dir;
+  const auto first = shell_command(cmd);
+  ASSERT_EQ(first.code, 0) << first.output;
+  ASSERT_EQ(read_table(dir + "/sweep.csv").rows.at(0).at("state"), "undecided");
+  const auto second = shell_command(cmd + " --extend-undecided 0.8");
+  ASSERT_EQ(second.code, 0) << second.output;
+  EXPECT_NE(second.output.find("was undecided: extended to 0.8 s"), std::string::npos)
+      << second.output;
+  const Table t = read_table(dir + "/sweep.csv");
+  ASSERT_EQ(t.rows.size(), 2u) << second.output;
+  EXPECT_EQ(num(t.rows[1], "duration_s"), 0.8);
+  EXPECT_EQ(t.rows[1].at("state"), "dilute") << t.rows[1].at("reason");
+  const auto third = shell_command(cmd + " --extend-undecided 0.8");
+  EXPECT_NE(third.output.find("2 finished before (reused), 0 to run"), std::string::npos)
+      << third.output;
+}
+
+// A search reads an extended point's longest run: the dilute end, undecided after 0.4 s (still
+// draining its first pile), is dilute after 0.8 s and the bisection goes on from it.
+TEST(Critical, AnExtendedEndDecidesTheSearch) {
+  const std::string dir = scratch("critical_extend");
+  const auto r = shell_command(on_test_scene("critical", "0.4") +
+                               "--bracket 0.004,0.04 --tolerance 0.02 --extend-undecided 0.8 "
+                               "--keep none -q -o " +
+                               dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const Table runs = read_table(dir + "/sweep.csv");
+  bool extended_end = false;
+  for (const auto& row : runs.rows)
+    extended_end |= row.at("channel.exit_width_m") == "0.04" && num(row, "duration_s") == 0.8 &&
+                    row.at("state") == "dilute";
+  EXPECT_TRUE(extended_end) << r.output;
+  const Table result = read_table(dir + "/critical.csv");
+  ASSERT_EQ(result.rows.size(), 1u);
+  EXPECT_FALSE(result.rows[0].at("critical_exit_width_m").empty()) << result.rows[0].at("note");
+}
+
 TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
   // The dual view: at a fixed exit, the critical inflow. 2000 /s through 22 mm is dilute; 5000 /s
   // is dense; one halving to 3500 /s meets the tolerance of 1500 /s. A pipeline test in 0.6 s
