@@ -39,7 +39,7 @@ def main():
     if not rows:
         sys.exit("qc_hou_table.py: no critical inflow in the directories given")
     with open(a.out, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
         w.writeheader()
         w.writerows(rows)
     print(f"wrote {len(rows)} rows to {a.out}")

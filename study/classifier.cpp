@@ -101,7 +101,10 @@ std::string describe_rule(const ClassifierRule& r) {
          tol + " x the scene's inflow rate. dense: G - " + z +
          " s_G > T, or the inflow queue grows faster than T while the outflow is below the "
          "target inflow by more than T + " +
-         z + " s_out. dilute: |G| + " + z + " s_G < T and |outflow - inflow| < T + " + z +
+         z + " s_out and the pile above the exit (when measured) is at least " +
+         fmt("%g", r.dense_pile_height_m) +
+         " m (a lower pile: the insertion band limits the flow, undecided). dilute: |G| + " + z +
+         " s_G < T and |outflow - inflow| < T + " + z +
          " s_diff. With inflow.fixed_n reached in the window the count is held: dense when the "
          "pile above the exit is at least " +
          fmt("%g", r.dense_pile_height_m) + " m, else undecided. Anything else: undecided.";
@@ -193,10 +196,22 @@ Classification classify(const RunSeries& run, const ClassifierRule& rule) {
                               span;
   if (queue_growth > tolerance &&
       c.outflow.value < run.target_inflow_per_s - tolerance - z * c.outflow.error) {
+    const std::string blocked = "the inflow cannot place its grains (its queue grows at " +
+                                fmt("%.4g", queue_growth) + " /s) and the outflow " +
+                                rate_text(c.outflow) + " is below the target inflow " +
+                                fmt("%.4g", run.target_inflow_per_s) + " /s";
+    // Dense when the pile has filled the channel up to the band; with a low pile the band
+    // itself cannot take the rate, and the exit was never asked to pass it.
+    if (run.pile_height_m && *run.pile_height_m < rule.dense_pile_height_m) {
+      c.reason = blocked + ", but the pile above the exit stands " +
+                 fmt("%.3g", *run.pile_height_m) + " m, below " +
+                 fmt("%g", rule.dense_pile_height_m) +
+                 " m: the insertion band, not the exit, limits the flow (raise "
+                 "inflow.band_height_m or lower inflow.rate_per_s)";
+      return c;
+    }
     c.state = FlowState::dense;
-    c.reason = "the inflow cannot place its grains (its queue grows at " +
-               fmt("%.4g", queue_growth) + " /s) and the outflow " + rate_text(c.outflow) +
-               " is below the target inflow " + fmt("%.4g", run.target_inflow_per_s) + " /s";
+    c.reason = blocked;
     return c;
   }
   const double balance = c.outflow.value - c.inflow.value;

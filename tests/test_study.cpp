@@ -125,6 +125,23 @@ TEST(Classifier, ABlockedInflowWithLowOutflowIsDense) {
   EXPECT_NE(c.reason.find("cannot place"), std::string::npos) << c.reason;
 }
 
+// The same blocked inflow with a low pile over the exit: the insertion band cannot take the
+// rate (a narrow channel at v0 = 0), so the exit's state is unknown, not dense.
+TEST(Classifier, ABlockedInflowOverALowPileIsUndecided) {
+  RunSeries r = synthetic(2, 3000, 0, 3);
+  r.outflow_time_s.clear();
+  for (double t = 0.0005; t < 2; t += 1e-3) r.outflow_time_s.push_back(t);
+  for (std::size_t i = 0; i < r.queue.size(); ++i) r.queue[i] = 2000 * r.queue_time_s[i];
+  for (std::size_t i = 0; i < r.inserted.size(); ++i) r.inserted[i] = 1000 * r.inserted_time_s[i];
+  r.pile_height_m = 0.012;
+  const auto c = classify(r, ClassifierRule{});
+  EXPECT_EQ(c.state, FlowState::undecided) << c.reason;
+  EXPECT_NE(c.reason.find("the insertion band, not the exit, limits the flow"), std::string::npos)
+      << c.reason;
+  r.pile_height_m = 0.08;  // a pile up to the band: dense
+  EXPECT_EQ(classify(r, ClassifierRule{}).state, FlowState::dense);
+}
+
 TEST(Classifier, ASteadyCountWhoseOutflowMissesTheInflowIsUndecided) {
   // Half the grains leave the channel other than through the exit: the count is steady, but
   // what comes in does not go out, and the run is not called dilute.
