@@ -5,12 +5,14 @@
 // dilute inflow scene, (c) hexagonal packings of 10^3 ... 10^6 grains in a wide closed box, so
 // cost versus N is visible. Paper contact law and stiffness throughout.
 #include <omp.h>
+#include <unistd.h>
 
 #include <array>
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -23,6 +25,7 @@
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
 #include "dem/channel.hpp"
+#include "dem/h5md_writer.hpp"
 #include "dem/inflow.hpp"
 #include "dem/law_registry.hpp"
 #include "dem/run_driver.hpp"
@@ -225,6 +228,8 @@ void write_lammps_data(const PaperSim& sim, const std::string& path) {
 // Gaussian w = 1 mm): particle-frames per second on the direct and FFT paths, and how the cost
 // grows with particles, grid points and width. Frames are random grains in the channel (the cost
 // does not depend on where they are, only on how many grid points each one reaches).
+namespace fs = std::filesystem;
+
 int bench_cg() {
   using namespace granflow::cg;
   class Frames : public TrajectoryReader {
@@ -298,6 +303,59 @@ int bench_cg() {
   one(1000, 0.5e-3, 1e-3);
   one(1000, 1e-3, 2e-3);
   one(1000, 1e-3, 4e-3);
+
+  // A file as long as a 15 s run of the paper's scene at 100 frames/s (1500 frames of 800
+  // grains, 1.2e6 particle-frames), written as granflow H5MD to the temporary directory: the
+  // reader alone, then the whole coarse-graining of the file (reader included).
+  const std::size_t file_grains = 800, file_frames = 1500;
+  const fs::path file =
+      fs::temp_directory_path() / ("granflow_bench_cg_" + std::to_string(::getpid()) + ".h5");
+  {
+    granflow::H5mdWriter w(file.string(), 2, file_grains, {0, 0}, {0.06, 0.3}, "", "");
+    Frames gen(file_grains, file_frames);
+    Frame f;
+    std::int64_t step = 0;
+    while (gen.next(f)) {
+      const std::vector<double> spin(f.size(), 0.0);
+      granflow::FrameData fd;
+      fd.step = step++;
+      fd.time_s = f.time_s;
+      fd.count = f.size();
+      fd.position = f.x.data();
+      fd.velocity = f.v.data();
+      fd.angular_velocity = spin.data();
+      fd.radius = f.radius.data();
+      fd.mass = f.mass.data();
+      fd.id = f.id.data();
+      w.write_frame(fd);
+    }
+  }
+  try {
+    const double pf = static_cast<double>(file_grains * file_frames);
+    auto reader = open_trajectory(file.string(), ReaderOptions{});
+    const auto r0 = std::chrono::steady_clock::now();
+    Frame f;
+    std::size_t read = 0;
+    while (reader->next(f)) ++read;
+    const double read_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    reader->rewind();
+    const auto c0 = std::chrono::steady_clock::now();
+    CgOptions o;
+    o.path = cg::CgPath::direct;
+    coarse_grain(*reader, grid(1e-3), Kernel::make("gaussian", 1e-3, 2), o);
+    const double cg_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+    std::printf(
+        "file: %zu frames of %zu grains (a 15 s paper run at 100 frames/s), granflow H5MD: "
+        "reader alone %.3f s (%.3g p-fr/s), coarse-grained with the reader %.3f s (%.3g p-fr/s; "
+        "1 mm Gaussian, 1 mm grid, direct)\n",
+        read, file_grains, read_s, pf / read_s, cg_s, pf / cg_s);
+  } catch (...) {
+    fs::remove(file);
+    throw;
+  }
+  fs::remove(file);
   return 0;
 }
 
