@@ -308,15 +308,16 @@ const char* cg_path_name(CgPath p) {
   return "?";
 }
 
-double memory_bytes(const Grid& g, std::size_t blocks, const CgOptions& o) {
+double memory_bytes(const Grid& g, const CgOptions& o) {
   const double d = g.dim, points = static_cast<double>(g.points());
-  // Additive fields (number, mass, volume, momentum, flux, contact, boundary) per block, for the
-  // running total and the frame; derived fields and their standard errors; the FFT path's
-  // finer deposition grid, real and complex, for one field at a time.
+  // Additive fields (number, mass, volume, momentum, flux, contact, boundary) for the block being
+  // filled, the running total and a reduced copy; derived fields for the mean, one block, and
+  // the standard errors' mean and sum of squares and result; the FFT path's finer deposition
+  // grid, real and complex, for one field at a time.
   const double raw = 3 + d + d * d + d * d + d;
   const double derived = 3 + 2 * d + 3 * d * d;
   const double fine = o.path == CgPath::direct ? 0.0 : 3.0 * std::pow(o.refine, d);
-  return 8.0 * points * (raw * (static_cast<double>(blocks) + 2) + 2 * derived + fine);
+  return 8.0 * points * (3 * raw + 5 * derived + fine);
 }
 
 CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
@@ -345,10 +346,10 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
   }
   const std::size_t nf = in_window.size();
   const std::size_t nb = std::max<std::size_t>(1, std::min<std::size_t>(o.blocks, nf));
-  io::require_memory(memory_bytes(g, nb, o),
-                     "coarse-graining onto " + std::to_string(g.n[0]) + " x " +
-                         std::to_string(g.n[1]) +
-                         (g.dim == 3 ? " x " + std::to_string(g.n[2]) : "") + " points");
+  io::require_memory(memory_bytes(g, o), "coarse-graining onto " + std::to_string(g.n[0]) + " x " +
+                                             std::to_string(g.n[1]) +
+                                             (g.dim == 3 ? " x " + std::to_string(g.n[2]) : "") +
+                                             " points");
   // With every axis resolved the reduction is the identity (x * 1 exactly): no copy.
   bool all_resolved = true;
   for (int a = 0; a < g.dim; ++a) all_resolved = all_resolved && o.resolve[a];

@@ -102,8 +102,9 @@ struct CgResult {
 // Throws io::MemoryRequestError when the grid's fields need more memory than the machine has.
 CgResult coarse_grain(TrajectoryReader& r, const Grid& g, const Kernel& k, const CgOptions& o);
 
-// An upper estimate of the memory coarse_grain needs for `blocks` blocks on `g`, bytes.
-double memory_bytes(const Grid& g, std::size_t blocks, const CgOptions& o);
+// An upper estimate of the memory coarse_grain needs on `g`, bytes (one block is held at a time,
+// whatever the number of blocks).
+double memory_bytes(const Grid& g, const CgOptions& o);
 
 // Averages additive fields over the axes not resolved (e.g. profiles along y only): the result
 // lives on a grid with one point along each averaged axis.
