@@ -113,13 +113,21 @@ TEST(Classifier, FixedNReachedIsDenseOnlyWithATallPile) {
   EXPECT_NE(low.reason.find("fixed N = 500"), std::string::npos) << low.reason;
 }
 
-TEST(Classifier, ABlockedInflowWithLowOutflowIsDense) {
-  // The channel is full: the count stays, 1000 /s leave, the rest of the 3000 /s queue up.
+namespace {
+// The count stays, 1000 /s leave, the rest of the 3000 /s queue up at the insertion band.
+RunSeries blocked_inflow() {
   RunSeries r = synthetic(2, 3000, 0, 3);
   r.outflow_time_s.clear();
   for (double t = 0.0005; t < 2; t += 1e-3) r.outflow_time_s.push_back(t);
   for (std::size_t i = 0; i < r.queue.size(); ++i) r.queue[i] = 2000 * r.queue_time_s[i];
   for (std::size_t i = 0; i < r.inserted.size(); ++i) r.inserted[i] = 1000 * r.inserted_time_s[i];
+  return r;
+}
+}  // namespace
+
+TEST(Classifier, ABlockedInflowWithLowOutflowIsDense) {
+  // The channel is full (no pile height measured: the queue alone tells).
+  const RunSeries r = blocked_inflow();
   const auto c = classify(r, ClassifierRule{});
   EXPECT_EQ(c.state, FlowState::dense) << c.reason;
   EXPECT_NE(c.reason.find("cannot place"), std::string::npos) << c.reason;
@@ -128,11 +136,7 @@ TEST(Classifier, ABlockedInflowWithLowOutflowIsDense) {
 // The same blocked inflow with a low pile over the exit: the insertion band cannot take the
 // rate (a narrow channel at v0 = 0), so the exit's state is unknown, not dense.
 TEST(Classifier, ABlockedInflowOverALowPileIsUndecided) {
-  RunSeries r = synthetic(2, 3000, 0, 3);
-  r.outflow_time_s.clear();
-  for (double t = 0.0005; t < 2; t += 1e-3) r.outflow_time_s.push_back(t);
-  for (std::size_t i = 0; i < r.queue.size(); ++i) r.queue[i] = 2000 * r.queue_time_s[i];
-  for (std::size_t i = 0; i < r.inserted.size(); ++i) r.inserted[i] = 1000 * r.inserted_time_s[i];
+  RunSeries r = blocked_inflow();
   r.pile_height_m = 0.012;
   const auto c = classify(r, ClassifierRule{});
   EXPECT_EQ(c.state, FlowState::undecided) << c.reason;
