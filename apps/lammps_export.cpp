@@ -83,7 +83,7 @@ LammpsDeck make_lammps_deck(Scene s, double match_speed_m_s) {
   if (!(match_speed_m_s > 0))
     throw SceneError("--match-speed " + num(match_speed_m_s) + " m/s: allowed (0, inf) m/s");
 
-  const TimeStepCheck tc = check_time_step(s);  // resolves dt exactly as `granflow run` does
+  const TimeStepCheck tc = check_time_step(s);  // refuses what `granflow run` refuses
   LammpsDeck d;
   d.dt_s = s.dt_s;
   const bool three_d = s.dimension == 3;

@@ -108,6 +108,7 @@ study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
   study::PointRecord r;
   r.name = p.name;
   r.scene_key = p.key;
+  r.scene_key_version = study::kSceneKeyVersion;
   r.varied = p.point.varied;
   r.seed = p.point.seed;
   r.state = study::to_string(a.state.state);
@@ -135,6 +136,26 @@ study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
   return r;
 }
 
+void SweepRunner::tell_old_keys() {
+  told_old_keys_ = true;
+  std::size_t old = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fs::path(s_.dir) / "runs", ec)) {
+    if (e.path().extension() != ".row") continue;
+    try {
+      if (study::read_record(e.path().string()).scene_key_version < study::kSceneKeyVersion) ++old;
+    } catch (const std::exception&) {
+      // An unreadable record is reported when its point comes up.
+    }
+  }
+  if (old > 0)
+    std::fprintf(stderr,
+                 "granflow sweep: %zu finished run(s) in %s were keyed by an older scene-key "
+                 "version (< %d: before the automatic time step was part of the key); they are "
+                 "kept but not reused, and their points run again\n",
+                 old, (fs::path(s_.dir) / "runs").string().c_str(), study::kSceneKeyVersion);
+}
+
 void SweepRunner::keep_row(const study::PointRecord& r) {
   records_[r.name] = r;
   write_tables();
@@ -152,6 +173,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
   SweepOutcome out;
   out.planned = points.size();
   fs::create_directories(fs::path(s_.dir) / "runs");
+  if (!told_old_keys_) tell_old_keys();
   std::vector<Prepared> prepared;
   for (const auto& p : points) {
     prepared.push_back(prepare(p));
@@ -327,6 +349,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
         study::PointRecord rec;
         rec.name = p.name;
         rec.scene_key = p.key;
+        rec.scene_key_version = study::kSceneKeyVersion;
         rec.varied = p.point.varied;
         rec.seed = p.point.seed;
         rec.run_status = "stopped by the stability guard";

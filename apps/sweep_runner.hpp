@@ -67,6 +67,8 @@ class SweepRunner {
   study::PointRecord finish(const Prepared& p, double wall_s);
   void keep_row(const study::PointRecord& r);  // into the table, and the table written
   void write_tables() const;
+  // Says once how many finished runs an older scene-key version made (they are not reused).
+  void tell_old_keys();
 
   SweepSettings s_;
   const std::atomic<int>* stop_;
@@ -74,6 +76,7 @@ class SweepRunner {
   // the table (a later call, as critical's next bisection step makes, adds to it).
   std::vector<std::string> order_;
   std::map<std::string, study::PointRecord> records_;
+  bool told_old_keys_ = false;
 };
 
 }  // namespace granflow::app

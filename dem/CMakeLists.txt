@@ -4,6 +4,7 @@ add_library(granflow_scene
   scene_keys.cpp
   scene.cpp
   law_registry.cpp
+  scene_resolve.cpp
 )
 target_include_directories(granflow_scene PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(granflow_scene PUBLIC Boost::program_options)

@@ -24,6 +24,7 @@
 #include "dem/law_registry.hpp"
 #include "dem/progress.hpp"
 #include "dem/scene_geometry.hpp"
+#include "dem/scene_resolve.hpp"
 #include "dem/simulation.hpp"
 #include "dem/time_grid.hpp"
 #include "io/output_file.hpp"
@@ -32,29 +33,8 @@ namespace granflow {
 
 namespace {
 
-// Below this the impact-speed estimate is replaced by it: a scene with g = 0 and v0 = 0 still
-// gets a finite Hertz contact time (own choice, 0.1 m/s).
-constexpr double kMinImpactSpeed = 0.1;
-// Default dt: t_contact / 50 (physics.md 1.6).
-constexpr double kAutoStepsPerContact = 50.0;
-
 // Steps between progress-line updates (the line itself throttles to its interval in seconds).
 constexpr std::int64_t kProgressEvery = 1024;
-
-// The largest expected impact speed: the arrival speed, at least kMinImpactSpeed.
-double expected_impact_speed(const Scene& s) {
-  return std::max(arrival_speed_m_s(s), kMinImpactSpeed);
-}
-
-// x rounded down to 6 significant digits: an advised limit printed this way is itself accepted
-// (rounded to nearest, 1.02848e-06 could print as a value just above the limit).
-double round_down_6(double x) {
-  if (!(x > 0) || !std::isfinite(x)) return x;
-  const double unit = std::pow(10.0, std::floor(std::log10(x)) - 5);
-  double r = std::floor(x / unit) * unit;
-  while (r > x) r -= unit;
-  return r;
-}
 
 std::string fmt(double x) {
   std::ostringstream o;
@@ -678,50 +658,7 @@ class Runner {
 
 }  // namespace
 
-GrainSpec grain_spec(const Scene& s) {
-  return {s.min_radius(), s.max_radius(), s.density_kg_m3, s.shape == "disc", s.disc_thickness_m};
-}
-
-std::string TimeStepCheck::explain() const {
-  std::ostringstream o;
-  o << "dt = " << dt_s << " s; contact time " << contact_time_s << " s at the largest expected "
-    << "impact speed " << impact_speed_m_s << " m/s; dt / t_contact = " << dt_s / contact_time_s
-    << " (limit " << dt_limit_s / contact_time_s << ", i.e. dt <= " << round_down_6(dt_limit_s)
-    << " s";
-  if (dt_limit_s == damping_limit_s)
-    o << ", set by the damping: m_eff / gamma = " << damping_limit_s << " s";
-  o << ")";
-  return o.str();
-}
-
-TimeStepCheck check_time_step(Scene& s) {
-  TimeStepCheck c;
-  c.impact_speed_m_s = expected_impact_speed(s);
-  const double m_eff = 0.5 * grain_spec(s).mass(s.min_radius());
-  const NormalLaw law = make_normal(s);
-  c.contact_time_s =
-      std::visit([&](const auto& l) { return l.contact_time(m_eff, c.impact_speed_m_s); }, law);
-  // An explicit dashpot overshoots once dt exceeds m_eff / gamma (gamma = dF/dxi_dot at the
-  // largest overlap of the impact): the limit of strongly damped contacts.
-  const double gamma = std::visit(
-      [&](const auto& l) { return l.damping(l.max_overlap(m_eff, c.impact_speed_m_s)); }, law);
-  c.damping_limit_s = gamma > 0 ? m_eff / gamma : std::numeric_limits<double>::infinity();
-  if (s.dt_s == 0.0) {
-    s.dt_s = std::min(c.contact_time_s / kAutoStepsPerContact, 0.5 * c.damping_limit_s);
-    s.values["run.dt_s"] = fmt(s.dt_s) + "  # auto";
-  }
-  c.dt_s = s.dt_s;
-  c.dt_limit_s = std::min(c.contact_time_s / s.min_steps_per_contact, c.damping_limit_s);
-  if (s.guard_enabled && c.dt_s > c.dt_limit_s * (1 + 1e-12)) {
-    std::ostringstream o;
-    o << "key 'run.dt_s' = " << s.dt_s << " s is above the stability limit: " << c.explain()
-      << "; allowed: (0, " << round_down_6(c.dt_limit_s) << "] s (or guard.enabled = false)";
-    throw SceneError(o.str());
-  }
-  return c;
-}
-
-RunSummary run_scene(Scene s, const RunOptions& opt) {
+RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   const TimeStepCheck tc = check_time_step(s);
   if (opt.log) *opt.log << "granflow: " << tc.explain() << "\n";
   if (s.threads > 0) omp_set_num_threads(s.threads);

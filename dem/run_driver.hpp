@@ -11,6 +11,7 @@
 
 #include "dem/inflow.hpp"
 #include "dem/scene.hpp"
+#include "dem/scene_resolve.hpp"
 
 namespace granflow {
 
@@ -19,22 +20,6 @@ class StabilityError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
-
-// The scene's grains: radii, density, sphere or disc (mass and inertia from them).
-GrainSpec grain_spec(const Scene& s);
-
-struct TimeStepCheck {
-  double impact_speed_m_s;  // largest expected impact speed, sqrt(v0^2 + 2 g L)
-  double contact_time_s;    // of a pair of the smallest grains at that speed
-  double dt_s;              // resolved time step
-  double dt_limit_s;        // min(contact_time / guard.min_steps_per_contact, damping limit)
-  double damping_limit_s;   // m_eff / (dF/dxi_dot at the largest overlap): explicit dashpot
-  std::string explain() const;
-};
-
-// Resolves run.dt_s = 0 and checks dt against the limit; throws SceneError when above it (with
-// guard.enabled).
-TimeStepCheck check_time_step(Scene& scene);
 
 struct RunOptions {
   bool write_output = true;
@@ -73,6 +58,6 @@ struct RunSummary {
 // ends complete or stopped by the guard; an interrupted run leaves it at the partial name, so a
 // previous result under the final name survives. Throws io::OutputError when a write fails (the
 // partial then holds what was written before the failure).
-RunSummary run_scene(Scene scene, const RunOptions& options);
+RunSummary run_scene(const Scene& scene, const RunOptions& options);
 
 }  // namespace granflow

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dem/scene_keys.hpp"
+#include "dem/scene_resolve.hpp"
 
 namespace po = boost::program_options;
 
@@ -175,15 +176,6 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   for (const auto& k : scene_keys())
     s.values[k.name] = given.count(k.name) ? given[k.name] : k.default_value;
   for (const auto& k : scene_keys()) k.assign(s, s.values.at(k.name));
-  // Softening that keeps every binary collision's restitution (physics.md 7): e depends on
-  // beta ~ kappa_n k_n^{-3/5}; each stiffness-like key's exponent is in the key table.
-  const double f = s.stiffness_scale;
-  for (const auto& k : scene_keys()) {
-    if (k.softening_exponent == 0) continue;
-    double& x = s.*(k.real_member);
-    x = k.softening_exponent == -1 ? x / f : x * std::pow(f, k.softening_exponent);
-  }
-
   // Cross-key checks.
   if (s.radius_distribution == "uniform" && s.radius_min_m > s.radius_max_m)
     cross_error("particles.radius_min_m", s.radius_min_m,
@@ -218,6 +210,7 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   if (s.shape == "disc" && s.dimension == 3)
     throw SceneError("key 'particles.shape' = disc needs 'scene.dimension' = 2");
 
+  resolve(s);
   s.source_text = ini_text;
   s.source_origin = origin;
   s.overrides = overrides;
@@ -256,40 +249,50 @@ std::string given_ini(const Scene& s) {
   return g.str();
 }
 
-std::string resolved_ini(const Scene& s) {
-  std::ostringstream o;
-  std::string section;
+namespace {
+
+// Walks the key table in order: `section(name, first)` before each section's first key, then
+// `key(spec, name within the section)`.
+template <class Section, class Key>
+void each_key_by_section(Section&& section, Key&& key) {
+  std::string current;
   for (const auto& k : scene_keys()) {
     const auto dot = k.name.find('.');
     const std::string sec = k.name.substr(0, dot);
-    if (sec != section) {
-      o << (section.empty() ? "" : "\n") << "[" << sec << "]\n";
-      section = sec;
+    if (sec != current) {
+      section(sec, current.empty());
+      current = sec;
     }
-    o << k.name.substr(dot + 1) << " = " << s.values.at(k.name);
-    if (!k.unit.empty() && k.unit != "1") o << "  # " << k.unit;
-    o << "\n";
+    key(k, k.name.substr(dot + 1));
   }
+}
+
+}  // namespace
+
+std::string resolved_ini(const Scene& s) {
+  std::ostringstream o;
+  each_key_by_section(
+      [&](const std::string& sec, bool first) { o << (first ? "" : "\n") << "[" << sec << "]\n"; },
+      [&](const KeySpec& k, const std::string& name) {
+        o << name << " = " << s.values.at(k.name);
+        if (!k.unit.empty() && k.unit != "1") o << "  # " << k.unit;
+        o << "\n";
+      });
   return o.str();
 }
 
 std::string describe_keys() {
   std::ostringstream o;
-  std::string section;
-  for (const auto& k : scene_keys()) {
-    const auto dot = k.name.find('.');
-    const std::string sec = k.name.substr(0, dot);
-    if (sec != section) {
-      o << "\n[" << sec << "]\n";
-      section = sec;
-    }
-    o << "  " << std::left << std::setw(26) << k.name.substr(dot + 1) << " " << k.help << "\n"
-      << "  " << std::setw(26) << ""
-      << " unit: " << (k.unit.empty() ? "-" : k.unit) << "  default: " << k.default_value
-      << "  allowed: " << k.range_text() << "\n"
-      << "  " << std::setw(26) << ""
-      << " source: " << k.source << "\n";
-  }
+  each_key_by_section([&](const std::string& sec, bool) { o << "\n[" << sec << "]\n"; },
+                      [&](const KeySpec& k, const std::string& name) {
+                        o << "  " << std::left << std::setw(26) << name << " " << k.help << "\n"
+                          << "  " << std::setw(26) << ""
+                          << " unit: " << (k.unit.empty() ? "-" : k.unit)
+                          << "  default: " << k.default_value << "  allowed: " << k.range_text()
+                          << "\n"
+                          << "  " << std::setw(26) << ""
+                          << " source: " << k.source << "\n";
+                      });
   return o.str();
 }
 

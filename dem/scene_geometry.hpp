@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "dem/scene.hpp"
+#include "dem/scene_resolve.hpp"  // arrival_speed_m_s
 #include "io/channel_geometry.hpp"
 
 namespace granflow {
@@ -31,13 +32,6 @@ inline io::ChannelGeometry channel_geometry(const Scene& s) {
   g.exit_lo_x_m = e.lo_x_m;
   g.exit_hi_x_m = e.hi_x_m;
   return g;
-}
-
-// The speed at the exit of a grain inserted at v0 that falls the channel's height,
-// sqrt(v0^2 + 2 g L) (the paper's arrival speed; physics.md 1.6): the largest expected impact
-// speed, and the speed the pile-height model is calibrated at.
-inline double arrival_speed_m_s(const Scene& s) {
-  return std::sqrt(s.inflow_speed_m_s * s.inflow_speed_m_s + 2.0 * s.g_m_s2 * s.height_m);
 }
 
 }  // namespace granflow

@@ -122,21 +122,23 @@ std::vector<SweepPoint> plan_sweep(const std::vector<Variation>& variations,
   return out;
 }
 
+std::uint64_t fnv1a_64(std::string_view text, std::uint64_t h) {
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;  // FNV prime
+  }
+  return h;
+}
+
 std::uint64_t scene_key(const Scene& s) {
-  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64-bit offset basis
-  auto mix = [&h](const std::string& text) {
-    for (unsigned char c : text) {
-      h ^= c;
-      h *= 1099511628211ull;  // FNV prime
-    }
-  };
+  std::uint64_t h = fnv1a_64("scene_key_version=" + std::to_string(kSceneKeyVersion) + "\n");
   // Keys that change how the run is watched, not what it computes: the output's name, and the
   // wall-clock intervals of the progress line and the checkpoints (a restart continues bit for
   // bit whatever they are: tests/test_restart.cpp).
   for (const auto& [key, value] : s.values)
     if (key != "output.file" && key != "run.progress_interval_s" &&
         key != "run.checkpoint_interval_s")
-      mix(key + "=" + value + "\n");
+      h = fnv1a_64(key + "=" + value + "\n", h);
   return h;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -36,10 +37,17 @@ struct SweepPoint {
 std::vector<SweepPoint> plan_sweep(const std::vector<Variation>& variations,
                                    std::uint64_t first_seed, int seeds);
 
-// A stable 64-bit key of the resolved scene: every key's final value (FNV-1a over "key=value\n"
-// in key order) but output.file, run.progress_interval_s and run.checkpoint_interval_s, which do
-// not change the trajectory; the same on every machine and build.
+// What the scene key covers, versioned so that a sweep can tell runs keyed another way from runs
+// of other scenes. 1: the keys as read; 2: the resolved scene, the automatic run.dt_s included.
+inline constexpr int kSceneKeyVersion = 2;
+
+// A stable 64-bit key of the resolved scene: FNV-1a over "scene_key_version=N\n" and then every
+// key's final value ("key=value\n" in key order) but output.file, run.progress_interval_s and
+// run.checkpoint_interval_s, which do not change the trajectory; the same on every machine and
+// build.
 std::uint64_t scene_key(const Scene& s);
+// FNV-1a, 64 bits (Fowler, Noll, Vo), continuing from `h`.
+std::uint64_t fnv1a_64(std::string_view text, std::uint64_t h = 14695981039346656037ull);
 std::string hex_key(std::uint64_t key);  // 16 hex digits
 
 }  // namespace granflow::study

@@ -31,7 +31,8 @@ std::string exact_text(double v) {
 void write_record(const std::string& path, const PointRecord& r) {
   std::ostringstream o;
   o << "# granflow sweep point; one key = value per line\n";
-  o << "name = " << r.name << "\nscene_key = " << r.scene_key << "\n";
+  o << "name = " << r.name << "\nscene_key = " << r.scene_key
+    << "\nscene_key_version = " << r.scene_key_version << "\n";
   for (const auto& [k, v] : r.varied) o << "varied " << k << " = " << v << "\n";
   o << "seed = " << r.seed << "\nrun_status = " << one_line(r.run_status) << "\nstate = " << r.state
     << "\nreason = " << one_line(r.reason) << "\n";
@@ -85,6 +86,8 @@ PointRecord read_record(const std::string& path) {
   };
   r.name = text("name");
   r.scene_key = text("scene_key");
+  r.scene_key_version =
+      kv.count("scene_key_version") ? static_cast<int>(number("scene_key_version")) : 1;
   r.seed = static_cast<unsigned long long>(number("seed"));
   r.run_status = text("run_status");
   r.state = text("state");

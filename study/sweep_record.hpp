@@ -10,8 +10,9 @@
 namespace granflow::study {
 
 struct PointRecord {
-  std::string name;       // file stem under DIR/runs/
-  std::string scene_key;  // hex_key(scene_key(resolved scene))
+  std::string name;           // file stem under DIR/runs/
+  std::string scene_key;      // hex_key(scene_key(resolved scene))
+  int scene_key_version = 1;  // kSceneKeyVersion when made; records without one are 1
   std::vector<std::pair<std::string, std::string>> varied;
   unsigned long long seed = 0;
   // How the run ended: "complete", or "stopped by the stability guard" (the reason says why).

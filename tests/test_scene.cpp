@@ -95,6 +95,29 @@ TEST(Scene, TimeStepAboveLimitIsRefused) {
   EXPECT_EQ(error_of("[run]\ndt_s = 1e-6\n[guard]\nenabled = false\n"), "");
 }
 
+// Every scene comes resolved from the parser: the automatic dt is set once, recorded with all its
+// digits (the resolved scene given back as a file runs with this very step), and checking it
+// changes nothing. A Scene made by hand, never resolved, is refused with the key named.
+TEST(Scene, TheTimeStepIsResolvedOnceWhenTheSceneIsRead) {
+  const Scene s = scene_from_text("", {"contact.stiffness_scale=30"});
+  ASSERT_GT(s.dt_s, 0.0);
+  const std::string text = s.values.at("run.dt_s");
+  EXPECT_EQ(std::strtod(text.c_str(), nullptr), s.dt_s) << text;
+  const Scene again = scene_from_text(resolved_ini(s), {});
+  EXPECT_EQ(again.dt_s, s.dt_s);
+  EXPECT_EQ(again.values.at("run.dt_s").find("auto"), std::string::npos);  // given, not auto
+  EXPECT_EQ(check_time_step(s).dt_s, s.dt_s);
+  EXPECT_EQ(again.k_n, s.k_n);  // the resolved stiffness is not softened a second time
+  Scene unresolved;
+  unresolved.guard_enabled = false;
+  try {
+    check_time_step(unresolved);
+    FAIL() << "an unresolved scene was accepted";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("'run.dt_s'"), std::string::npos) << e.what();
+  }
+}
+
 // A key set twice by --set is an error, as it is in a file: which value was meant is unknown.
 TEST(Scene, KeySetTwiceIsAnError) {
   try {

@@ -217,9 +217,26 @@ TEST(SweepPlan, TheSceneKeyFollowsThePhysicsAndNotTheOutputName) {
   EXPECT_NE(scene_key(a), scene_key(c));
   EXPECT_EQ(hex_key(0x1234).size(), 16u);
   EXPECT_EQ(hex_key(0x1234), "0000000000001234");
-  // FNV-1a of the empty input is its offset basis (Fowler, Noll, Vo; the published constant).
+  // FNV-1a against its published test vectors (Fowler, Noll, Vo): the empty input gives the
+  // offset basis.
+  EXPECT_EQ(fnv1a_64(""), 0xcbf29ce484222325ull);
+  EXPECT_EQ(fnv1a_64("a"), 0xaf63dc4c8601ec8cull);
+  EXPECT_EQ(fnv1a_64("foobar"), 0x85944171f73967e8ull);
+  EXPECT_EQ(fnv1a_64("bar", fnv1a_64("foo")), fnv1a_64("foobar"));
+  // A scene with no keys is keyed by the version line alone.
   Scene empty;
-  EXPECT_EQ(scene_key(empty), 0xcbf29ce484222325ull);
+  EXPECT_EQ(scene_key(empty),
+            fnv1a_64("scene_key_version=" + std::to_string(kSceneKeyVersion) + "\n"));
+}
+
+// The automatic time step is part of the resolved scene, so of the key: a softer contact gives
+// another dt, and the key changes with it even though no key naming dt was set.
+TEST(SweepPlan, TheAutomaticTimeStepIsPartOfTheKey) {
+  const Scene a = load_scene("", {});
+  const Scene b = load_scene("", {"contact.stiffness_scale=100"});
+  EXPECT_NE(a.values.at("run.dt_s"), b.values.at("run.dt_s"));
+  EXPECT_NE(a.values.at("run.dt_s").find("# auto"), std::string::npos);
+  EXPECT_NE(scene_key(a), scene_key(b));
 }
 
 TEST(SweepRecord, ARecordReadsBackExactly) {
@@ -235,9 +252,12 @@ TEST(SweepRecord, ARecordReadsBackExactly) {
   r.pile_height_m = -1;
   r.steps = 123456789012;
   r.trajectory = "";
+  r.scene_key_version = kSceneKeyVersion;
   const std::string path = granflow::testing::scratch_path("classifier", "a.row");
   write_record(path, r);
   const PointRecord b = read_record(path);
+  EXPECT_EQ(b.scene_key, r.scene_key);
+  EXPECT_EQ(b.scene_key_version, kSceneKeyVersion);
   EXPECT_EQ(b.name, r.name);
   EXPECT_EQ(b.varied, r.varied);
   EXPECT_EQ(b.seed, 3u);

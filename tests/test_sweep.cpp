@@ -455,6 +455,36 @@ TEST(Sweep, AnUndecidedPointFinishedBeforeIsExtendedWhenAllowed) {
       << third.output;
 }
 
+// Runs keyed by an older scene-key version (before the automatic dt was part of the key) have
+// other names and keys: they are not reused, and the sweep says so instead of re-running their
+// points in silence.
+TEST(Sweep, RunsOfAnOlderSceneKeyVersionAreNamedAndNotReused) {
+  const std::string dir = scratch("old_keys");
+  fs::remove_all(dir);
+  const std::string cmd =
+      on_test_scene("sweep", "0.4") + "--vary channel.exit_width_m=0.04 --keep none -o " + dir;
+  const auto first = shell_command(cmd);
+  ASSERT_EQ(first.code, 0) << first.output;
+  ASSERT_EQ(files_ending(dir + "/runs", ".row"), 1u);
+  fs::path row;
+  for (const auto& e : fs::directory_iterator(dir + "/runs"))
+    if (e.path().extension() == ".row") row = e.path();
+  std::ifstream in(row);
+  std::ofstream old(dir + "/runs/old_point.row");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("scene_key_version = ", 0) == 0) continue;  // version 1 wrote none
+    old << (line.rfind("scene_key = ", 0) == 0 ? "scene_key = 00000000deadbeef" : line) << "\n";
+  }
+  old.close();
+  const auto again = shell_command(cmd);
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("1 finished run(s) in " + dir + "/runs were keyed by an older"),
+            std::string::npos)
+      << again.output;
+  EXPECT_NE(again.output.find("1 finished before (reused), 0 to run"), std::string::npos)
+      << again.output;
+}
+
 // A search reads an extended point's longest run: the dilute end, undecided after 0.4 s (still
 // draining its first pile), is dilute after 0.8 s and the bisection goes on from it.
 TEST(Critical, AnExtendedEndDecidesTheSearch) {
