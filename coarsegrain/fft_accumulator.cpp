@@ -11,7 +11,7 @@ FftAccumulator::FftAccumulator(const Grid& out, const Kernel& k, int refine)
   if (refine < 1 || refine % 2 == 0)
     throw std::invalid_argument("FFT refine factor must be odd and >= 1");
   // components: number, mass, volume, momentum (dim), flux (dim*dim)
-  components_ = 3 + dim_ + dim_ * dim_;
+  components_ = particle_components(dim_);
   for (int a = 0; a < 3; ++a) {
     if (a >= dim_) {
       fine_n_[a] = total_n_[a] = 1;
@@ -78,14 +78,7 @@ void FftAccumulator::deposit(const Frame& f) {
   for (std::size_t p = 0; p < f.size(); ++p) {
     const double* x = &f.x[p * dim];
     const double* v = &f.v[p * dim];
-    const double m = f.mass[p];
-    q[0] = 1;
-    q[1] = m;
-    q[2] = vol_factor * std::pow(f.radius[p], dim);
-    for (int a = 0; a < dim; ++a) {
-      q[3 + a] = m * v[a];
-      for (int b = 0; b < dim; ++b) q[3 + dim + a * dim + b] = m * v[a] * v[b];
-    }
+    particle_values(dim, f.mass[p], vol_factor * std::pow(f.radius[p], dim), v, q.data());
     // Cloud-in-cell: fine node j sits at lo + (j + 0.5) h_f.
     std::array<long, 3> base{0, 0, 0};
     std::array<double, 3> frac{0, 0, 0};
@@ -121,7 +114,14 @@ RawFields FftAccumulator::fields(double frames) const {
   out.resize(out_.points(), dim_);
   const double norm = 1.0 / (static_cast<double>(total_) * frames);
   const int off = (refine_ - 1) / 2;
+  // Component k of the deposit is component k - first of the particle row it falls in.
+  std::size_t row = 0;
+  int first = 0;
   for (int k = 0; k < components_; ++k) {
+    while (k >= first + components(kRawFields[row].rank, dim_))
+      first += components(kRawFields[row++].rank, dim_);
+    const int n = components(kRawFields[row].rank, dim_);
+    std::vector<double>& field = out.*kRawFields[row].member;
     std::memcpy(real_, deposit_[k].data(), sizeof(double) * total_);
     fftw_execute(forward_);
     for (std::size_t s = 0; s < spectral_; ++s) {
@@ -137,18 +137,7 @@ RawFields FftAccumulator::fields(double frames) const {
         for (int ix = 0; ix < out_.n[0]; ++ix) {
           const std::array<long, 3> node{pad_[0] + ix * refine_ + off, pad_[1] + jy * refine_ + off,
                                          dim_ == 3 ? pad_[2] + kz * refine_ + off : 0};
-          const double val = real_[fine_index(node)] * norm;
-          const std::size_t q = out_.index(ix, jy, kz);
-          if (k == 0)
-            out.number[q] = val;
-          else if (k == 1)
-            out.mass[q] = val;
-          else if (k == 2)
-            out.volume[q] = val;
-          else if (k < 3 + dim_)
-            out.momentum[q * dim_ + (k - 3)] = val;
-          else
-            out.flux[q * dim_ * dim_ + (k - 3 - dim_)] = val;
+          field[out_.index(ix, jy, kz) * n + (k - first)] = real_[fine_index(node)] * norm;
         }
   }
   return out;
@@ -161,7 +150,7 @@ double direct_over_fft_cost(const Grid& g, const Kernel& k, double particles, do
     stencil *= 2 * k.cutoff_m / g.h(a) + 1;
     padded *= g.n[a] * refine + 2 * (k.cutoff_m / (g.h(a) / refine) + 1);
   }
-  const int components = 3 + g.dim + g.dim * g.dim;
+  const int components = particle_components(g.dim);
   // Direct: each particle visits its stencil and adds all components. FFT: deposit 2^D nodes per
   // particle, then one forward and one backward transform per component per block (10 blocks).
   const double direct = particles * frames * stencil * components;

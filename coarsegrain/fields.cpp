@@ -9,37 +9,56 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace granflow::cg {
 
 void RawFields::resize(std::size_t points, int dim) {
-  number.assign(points, 0.0);
-  mass.assign(points, 0.0);
-  volume.assign(points, 0.0);
-  momentum.assign(points * dim, 0.0);
-  flux.assign(points * dim * dim, 0.0);
+  for (const auto& f : kRawFields) {
+    auto& v = this->*f.member;
+    if (f.source == RawSource::particle)
+      v.assign(points * static_cast<std::size_t>(components(f.rank, dim)), 0.0);
+    else
+      v.clear();
+  }
 }
 
 void RawFields::add(const RawFields& o) {
-  auto plus = [](std::vector<double>& a, const std::vector<double>& b) {
+  for (const auto& f : kRawFields) {
+    auto& a = this->*f.member;
+    const auto& b = o.*f.member;
     if (a.empty() && !b.empty()) a.assign(b.size(), 0.0);
     for (std::size_t i = 0; i < b.size(); ++i) a[i] += b[i];
-  };
-  plus(number, o.number);
-  plus(mass, o.mass);
-  plus(volume, o.volume);
-  plus(momentum, o.momentum);
-  plus(flux, o.flux);
-  plus(contact, o.contact);
-  plus(boundary, o.boundary);
+  }
 }
 
 void RawFields::scale(double s) {
-  for (auto* v : {&number, &mass, &volume, &momentum, &flux, &contact, &boundary})
-    for (double& x : *v) x *= s;
+  for (const auto& f : kRawFields)
+    for (double& x : this->*f.member) x *= s;
 }
 
 namespace {
+
+// Row R of kRawFields at point q: its components of a particle's values, weighted by phi. The
+// row, its size and offset are constants here, so each row's loop unrolls (a loop over rows
+// with the sizes looked up ran the deposit 1.8-2.5x slower, `granflow bench --case cg`).
+template <int D, std::size_t R>
+inline void deposit_row(double* field, const double* values, std::size_t q, double phi) {
+  constexpr int n = components(kRawFields[R].rank, D);
+  constexpr int offset = [] {
+    int o = 0;
+    for (std::size_t r = 0; r < R; ++r) o += components(kRawFields[r].rank, D);
+    return o;
+  }();
+  for (int c = 0; c < n; ++c) field[q * n + c] += values[offset + c] * phi;
+}
+
+template <int D, std::size_t... R>
+inline void deposit_particle_rows(const std::array<double*, kParticleRawFields>& field,
+                                  const double* values, std::size_t q, double phi,
+                                  std::index_sequence<R...>) {
+  (deposit_row<D, R>(field[R], values, q, phi), ...);
+}
 
 // One frame onto the grid, for one dimension (compiled apart, so the component loops unroll).
 // The Gaussian is separable, phi = norm exp(-dx^2/2w^2) exp(-dy^2/2w^2) (...) inside the cutoff:
@@ -51,19 +70,16 @@ void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& o
   const double c = k.cutoff_m, c2 = c * c;
   const double vol_factor = D == 2 ? M_PI : 4.0 / 3.0 * M_PI;  // disc area (2D: spheres' cut)
   const bool separable = k.kind == KernelKind::Gaussian;
-  double* const number = out.number.data();
-  double* const mass = out.mass.data();
-  double* const volume = out.volume.data();
-  double* const momentum = out.momentum.data();
-  double* const flux = out.flux.data();
+  constexpr int C = particle_components(D);
+  std::array<double*, kParticleRawFields> field{};
+  for (std::size_t r = 0; r < kParticleRawFields; ++r)
+    field[r] = (out.*kRawFields[r].member).data();
   // Per axis and point of the particle's span: the squared distance and the Gaussian's factor.
   std::array<std::vector<double>, 3> d2, factor;
   std::array<int, 3> lo_idx{0, 0, 0}, hi_idx{0, 0, 0};
   for (std::size_t p = 0; p < f.size(); ++p) {
     const double* x = &f.x[p * D];
     const double* v = &f.v[p * D];
-    const double m = f.mass[p];
-    const double vol = vol_factor * std::pow(f.radius[p], D);
     bool outside = false;
     for (int a = 0; a < D; ++a) {
       const double h = g.h(a);
@@ -83,11 +99,8 @@ void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& o
         if (separable) factor[a][i] = std::exp(-d * d * k.inv_2w2);
       }
     }
-    double mv[D], mvv[D * D];
-    for (int a = 0; a < D; ++a) {
-      mv[a] = m * v[a];
-      for (int b = 0; b < D; ++b) mvv[a * D + b] = m * v[a] * v[b];
-    }
+    double values[C];
+    particle_values(D, f.mass[p], vol_factor * std::pow(f.radius[p], D), v, values);
     const int kz0 = D == 3 ? lo_idx[2] : 0, kz1 = D == 3 ? hi_idx[2] : 0;
     for (int kz = kz0; kz <= kz1; ++kz) {
       const double dz2 = D == 3 ? d2[2][static_cast<std::size_t>(kz - kz0)] : 0.0;
@@ -106,13 +119,8 @@ void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& o
           const double phi = separable ? fyz * fx[i] : k(r2);
           if (phi == 0.0) continue;
           const std::size_t q = q0 + static_cast<std::size_t>(i);
-          number[q] += phi;
-          mass[q] += m * phi;
-          volume[q] += vol * phi;
-          for (int a = 0; a < D; ++a) {
-            momentum[q * D + a] += mv[a] * phi;
-            for (int b = 0; b < D; ++b) flux[(q * D + a) * D + b] += mvv[a * D + b] * phi;
-          }
+          deposit_particle_rows<D>(field, values, q, phi,
+                                   std::make_index_sequence<kParticleRawFields>{});
         }
       }
     }
@@ -223,36 +231,26 @@ RawFields reduce(const RawFields& r, const Grid& g, const std::array<bool, 3>& r
   const int dim = g.dim;
   for (int a = 0; a < dim; ++a)
     if (!resolve[a]) out.n[a] = 1;
-  RawFields o;
-  o.resize(out.points(), dim);
   std::size_t merged = 1;
   for (int a = 0; a < dim; ++a)
     if (!resolve[a]) merged *= static_cast<std::size_t>(g.n[a]);
+  RawFields o;
   const int nz = dim == 3 ? g.n[2] : 1;
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < g.n[1]; ++j)
-      for (int i = 0; i < g.n[0]; ++i) {
-        const std::size_t q = g.index(i, j, k);
-        const std::size_t t =
-            out.index(resolve[0] ? i : 0, resolve[1] ? j : 0, (dim == 3 && resolve[2]) ? k : 0);
-        o.number[t] += r.number[q];
-        o.mass[t] += r.mass[q];
-        o.volume[t] += r.volume[q];
-        for (int a = 0; a < dim; ++a) {
-          o.momentum[t * dim + a] += r.momentum[q * dim + a];
-          for (int b = 0; b < dim; ++b)
-            o.flux[(t * dim + a) * dim + b] += r.flux[(q * dim + a) * dim + b];
+  for (const auto& f : kRawFields) {
+    const auto& from = r.*f.member;
+    if (from.empty()) continue;
+    const auto n = static_cast<std::size_t>(components(f.rank, dim));
+    auto& to = o.*f.member;
+    to.assign(out.points() * n, 0.0);
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < g.n[1]; ++j)
+        for (int i = 0; i < g.n[0]; ++i) {
+          const std::size_t q = g.index(i, j, k);
+          const std::size_t t =
+              out.index(resolve[0] ? i : 0, resolve[1] ? j : 0, (dim == 3 && resolve[2]) ? k : 0);
+          for (std::size_t c = 0; c < n; ++c) to[t * n + c] += from[q * n + c];
         }
-        if (!r.contact.empty()) {
-          if (o.contact.empty()) o.contact.assign(out.points() * dim * dim, 0.0);
-          for (int c = 0; c < dim * dim; ++c)
-            o.contact[t * dim * dim + c] += r.contact[q * dim * dim + c];
-        }
-        if (!r.boundary.empty()) {
-          if (o.boundary.empty()) o.boundary.assign(out.points() * dim, 0.0);
-          for (int c = 0; c < dim; ++c) o.boundary[t * dim + c] += r.boundary[q * dim + c];
-        }
-      }
+  }
   o.scale(1.0 / static_cast<double>(merged));
   return o;
 }

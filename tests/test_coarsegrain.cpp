@@ -809,3 +809,49 @@ TEST(CoarseGrain, BlockStandardErrorsAreTheSpreadOfTheBlockMeans) {
   }
   EXPECT_GT(checked, 20u);
 }
+
+// The raw-field table (coarsegrain/raw_fields.hpp) sizes every field and drives the reduction
+// over unresolved axes: each row, the contact rows too, becomes its mean over the merged points,
+// computed here by hand; a row the frames did not fill stays empty.
+TEST(CoarseGrain, ReducingAnAxisAveragesEveryRawFieldOverIt) {
+  Grid g;
+  g.dim = 2;
+  g.n = {4, 3, 1};
+  g.hi = {0.04, 0.03, 0};
+  RawFields r;
+  r.resize(g.points(), g.dim);
+  for (const auto& f : kRawFields) {
+    const auto& v = r.*f.member;
+    EXPECT_EQ(v.size(), f.source == RawSource::particle
+                            ? g.points() * static_cast<std::size_t>(components(f.rank, g.dim))
+                            : 0u)
+        << f.name;
+  }
+  EXPECT_EQ(particle_components(2), 3 + 2 + 4);
+  EXPECT_EQ(particle_components(3), 3 + 3 + 9);
+  r.contact.assign(g.points() * 4, 0.0);  // as accumulate_contacts leaves it; boundary unfilled
+  double seed = 0.25;
+  for (const auto& f : kRawFields)
+    for (double& x : r.*f.member) x = (seed += 1.125);
+  Grid out;
+  const RawFields o = reduce(r, g, {false, true, false}, out);
+  ASSERT_EQ(out.n[0], 1);
+  ASSERT_EQ(out.n[1], 3);
+  for (const auto& f : kRawFields) {
+    const auto& from = r.*f.member;
+    const auto& to = o.*f.member;
+    if (from.empty()) {
+      EXPECT_TRUE(to.empty()) << f.name;
+      continue;
+    }
+    const auto n = static_cast<std::size_t>(components(f.rank, g.dim));
+    ASSERT_EQ(to.size(), 3 * n) << f.name;
+    for (int j = 0; j < 3; ++j)
+      for (std::size_t c = 0; c < n; ++c) {
+        double mean = 0;
+        for (int i = 0; i < 4; ++i) mean += from[g.index(i, j) * n + c] / 4;
+        EXPECT_NEAR(to[static_cast<std::size_t>(j) * n + c], mean, 1e-12 * std::abs(mean))
+            << f.name << " row " << j << " component " << c;
+      }
+  }
+}
