@@ -23,10 +23,10 @@ namespace granflow {
 // force), the lists and the walls. Raw pointers held by value: a store into a force slice cannot
 // alias them, so the hot loop keeps them in registers (through references to the containers a
 // 3D block ran 25% slower, reloading them after every pair).
-template <int D>
+template <int D, class WallT = Wall<D>>
 struct ContactInputs {
   ContactInputs(const Particles<D>& p, const Vec<D>* vp_, const Spin<D>* wp_,
-                const NeighbourList<D>& nl, const std::vector<Wall<D>>& walls_)
+                const NeighbourList<D>& nl, const std::vector<WallT>& walls_)
       : x(p.x.data()),
         radius(p.radius.data()),
         vp(vp_),
@@ -42,12 +42,13 @@ struct ContactInputs {
   const std::uint32_t* second;
   const std::uint32_t* wall_begin;  // particle i's wall entries: [wall_begin[i], wall_begin[i+1])
   const std::uint32_t* wall_entry;
-  const Wall<D>* walls;
+  const WallT* walls;
 };
 
-template <int D, class Normal, class Tangential>
+template <int D, class Normal, class Tangential, class WallT = Wall<D>>
 class ContactKernel {
  public:
+  using Inputs = ContactInputs<D, WallT>;
   using History = ContactHistory<D, Tangential::has_history>;
 
   // Per particle and block: the force (and torque, only with tangential force) summed so far.
@@ -75,7 +76,7 @@ class ContactKernel {
     Spin<D> spin = zero_spin<D>();
   };
   template <bool kAdvance = true>
-  PairForce pair(const ContactInputs<D>& in, std::uint32_t i, std::uint32_t j, Vec<D>* hist) const {
+  PairForce pair(const Inputs& in, std::uint32_t i, std::uint32_t j, Vec<D>* hist) const {
     PairForce out;
     const Vec<D> d = in.x[i] - in.x[j];
     const double sum = in.radius[i] + in.radius[j];
@@ -117,10 +118,9 @@ class ContactKernel {
     Vec<D> spring = Vec<D>::Zero();  // updated history (laws with history only)
   };
   template <bool kAdvance = true>
-  WallContact wall(const ContactInputs<D>& in, const History& history, std::size_t i,
-                   std::uint32_t e) const {
+  WallContact wall(const Inputs& in, const History& history, std::size_t i, std::uint32_t e) const {
     WallContact out;
-    const Wall<D>& wall = in.walls[in.wall_entry[e]];
+    const WallT& wall = in.walls[in.wall_entry[e]];
     const Vec<D> d = in.x[i] - wall.closest_point(in.x[i]);
     const double r2 = d.squaredNorm();
     const double ri = in.radius[i];
@@ -154,7 +154,7 @@ class ContactKernel {
 
   // Block b's pairs and its rows' walls into its slice of `buffer` (zero on entry: the
   // per-particle pass that read it last cleared it), counting its contacts for the next split.
-  void block(const ContactInputs<D> in, ForceBlocks& blocks, Accumulator* buffer, History& history,
+  void block(const Inputs in, ForceBlocks& blocks, Accumulator* buffer, History& history,
              std::uint32_t b) const {
     std::uint32_t touching = 0;
     Accumulator* const slice = buffer + blocks.offset(b);
@@ -226,8 +226,8 @@ class ContactKernel {
   }
 
   // Row i's pairs into `own` and the slice (first particle lo); returns its contacts.
-  std::uint32_t planar_viscous_row(const ContactInputs<D>& in, const ForceBlocks& blocks,
-                                   std::uint32_t i, std::uint32_t lo, Accumulator* __restrict slice,
+  std::uint32_t planar_viscous_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
+                                   std::uint32_t lo, Accumulator* __restrict slice,
                                    Accumulator& own) const {
     const double* __restrict const x = in.x->data();
     const double* __restrict const v = in.vp->data();

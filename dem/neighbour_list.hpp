@@ -41,7 +41,8 @@ class NeighbourList {
 
   // Re-orders `p` spatially (if reorder) and rebuilds all lists. Returns the permutation applied
   // (new slot k holds old slot order[k]).
-  std::vector<std::uint32_t> build(Particles<D>& p, const std::vector<Wall<D>>& walls,
+  template <class WallT = Wall<D>>
+  std::vector<std::uint32_t> build(Particles<D>& p, const std::vector<WallT>& walls,
                                    bool reorder = true) {
     ++builds_;
     const std::size_t n = p.size();

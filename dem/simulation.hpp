@@ -57,7 +57,9 @@ struct ContactStats {
   double mean_contacts_per_particle = 0.0;  // each pair counts for both, each wall contact once
 };
 
-template <int D, class Normal, class Tangential>
+// WallT: the walls' geometry, one type per simulation (flat patches, walls.hpp, or surfaces of
+// revolution, revolved_wall.hpp), so the wall kernel has no branch on the kind of wall.
+template <int D, class Normal, class Tangential, class WallT = Wall<D>>
 class Simulation {
  public:
   static constexpr int dim = D;
@@ -65,7 +67,7 @@ class Simulation {
   using tangential_law = Tangential;
 
   Simulation(Normal normal, Tangential tangential, SimulationConfig<D> config,
-             std::vector<Wall<D>> walls = {})
+             std::vector<WallT> walls = {})
       : kernel_(normal, tangential, config.dt_s),
         cfg_(config),
         walls_(std::move(walls)),
@@ -73,7 +75,7 @@ class Simulation {
 
   Particles<D>& particles() { return p_; }
   const Particles<D>& particles() const { return p_; }
-  const std::vector<Wall<D>>& walls() const { return walls_; }
+  const std::vector<WallT>& walls() const { return walls_; }
   const NeighbourList<D>& neighbours() const { return nl_; }
   const Normal& normal() const { return kernel_.normal(); }
   const Tangential& tangential() const { return kernel_.tangential(); }
@@ -297,10 +299,10 @@ class Simulation {
   }
 
  private:
-  using Kernel = ContactKernel<D, Normal, Tangential>;
+  using Kernel = ContactKernel<D, Normal, Tangential, WallT>;
   using Accumulator = typename Kernel::Accumulator;
 
-  ContactInputs<D> inputs() const {
+  ContactInputs<D, WallT> inputs() const {
     return {p_, predicted_v_.data(), predicted_w_.data(), nl_, walls_};
   }
 
@@ -562,7 +564,7 @@ class Simulation {
 
   Kernel kernel_;
   SimulationConfig<D> cfg_;
-  std::vector<Wall<D>> walls_;
+  std::vector<WallT> walls_;
   Particles<D> p_;
   NeighbourList<D> nl_;
   double time_s_ = 0.0, time0_s_ = 0.0;
