@@ -177,7 +177,7 @@ SceneRow run_one(const std::string& file, std::vector<std::string> sets, const s
   g.dim = s.dimension;
   const io::ChannelGeometry ch = channel_geometry(s);
   g.lo = {ch.exit_lo_x_m, ch.exit_plane_y_m, 0.0};
-  g.hi = {ch.exit_hi_x_m, ch.exit_plane_y_m + 0.02, s.depth_m};
+  g.hi = {ch.exit_hi_x_m, ch.exit_plane_y_m + 0.02, ch.depth_m};
   g.n = {std::max(1, static_cast<int>(s.exit_width_m / 1e-3)), 20, s.dimension == 3 ? 5 : 1};
   cg::CgOptions o;
   o.t_from = 0.5 * s.duration_s;

@@ -65,6 +65,10 @@ double hertz_mean_sqrt_overlap_fraction() {
 }
 
 LammpsDeck make_lammps_deck(Scene s, double match_speed_m_s) {
+  if (s.channel_shape != "slot")
+    throw SceneError("key 'channel.shape' = " + s.channel_shape +
+                     ": the LAMMPS export writes the slot channel only (its walls are planes); "
+                     "allowed here: slot");
   if (s.radius_distribution != "mono")
     throw SceneError("key 'particles.radius_distribution' = " + s.radius_distribution +
                      ": the LAMMPS export inserts one grain size (one molecule template); "

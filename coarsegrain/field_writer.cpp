@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "io/hdf5_attributes.hpp"
 #include "io/hdf5_errors.hpp"
 #include "io/output_file.hpp"
 
@@ -20,28 +21,11 @@ namespace {
 using io::hdf5_outcome;
 using io::throw_if_failed;
 
-void attr_write(hid_t obj, const char* name, hid_t type, const void* value) {
-  hid_t s = H5Screate(H5S_SCALAR);
-  hid_t a = H5Acreate2(obj, name, type, s, H5P_DEFAULT, H5P_DEFAULT);
-  io::Hdf5Outcome o = hdf5_outcome(a);
-  if (a >= 0) o = hdf5_outcome(H5Awrite(a, type, value));
-  if (a >= 0) H5Aclose(a);
-  H5Sclose(s);
-  throw_if_failed(o, "attribute write");
-}
 void attr_str(hid_t obj, const char* name, const std::string& v) {
-  hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, std::max<std::size_t>(v.size(), 1));
-  try {
-    attr_write(obj, name, t, v.c_str());
-  } catch (...) {
-    H5Tclose(t);
-    throw;
-  }
-  H5Tclose(t);
+  io::write_text_attribute(obj, name, v);
 }
 void attr_num(hid_t obj, const char* name, double v) {
-  attr_write(obj, name, H5T_NATIVE_DOUBLE, &v);
+  io::write_scalar_attribute(obj, name, H5T_NATIVE_DOUBLE, &v);
 }
 void dataset(hid_t parent, const char* name, const std::vector<hsize_t>& dims,
              const std::vector<double>& data) {

@@ -25,6 +25,9 @@ class Inflow {
     Vec<D> band_lo, band_hi;  // box the grain centres (less a radius) must fit in
     std::int64_t max_attempts = 50;
     std::int64_t fixed_n = 0;
+    // A tube's band (3D): centres within this radius less a grain's of the band's axis, the
+    // vertical line through the middle of the box (0: the whole box).
+    double disc_radius_m = 0;
   };
 
   Inflow(Config c, GrainSpec g, std::uint64_t seed) : cfg_(c), grain_(g), rng_(seed) {}
@@ -89,8 +92,7 @@ class Inflow {
                            : rng_.uniform(grain_.radius_min_m, grain_.radius_max_m);
       bool placed = false;
       for (std::int64_t k = 0; k < cfg_.max_attempts && !placed; ++k) {
-        Vec<D> x;
-        for (int a = 0; a < D; ++a) x[a] = rng_.uniform(cfg_.band_lo[a] + r, cfg_.band_hi[a] - r);
+        Vec<D> x = place(r);
         bool free = true;
         for (const auto& n : near_) {
           const double s = n.r + r;
@@ -117,6 +119,24 @@ class Inflow {
   }
 
  private:
+  // A uniform position for a grain of radius r in the band: in the box less r, or (a tube) in the
+  // disc less r, drawn from its square until inside (on average 4 / pi draws).
+  Vec<D> place(double r) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = rng_.uniform(cfg_.band_lo[a] + r, cfg_.band_hi[a] - r);
+    if constexpr (D == 3) {
+      if (cfg_.disc_radius_m > 0) {
+        const double cx = 0.5 * (cfg_.band_lo[0] + cfg_.band_hi[0]),
+                     cz = 0.5 * (cfg_.band_lo[2] + cfg_.band_hi[2]), q = cfg_.disc_radius_m - r;
+        while ((x[0] - cx) * (x[0] - cx) + (x[2] - cz) * (x[2] - cz) > q * q) {
+          x[0] = rng_.uniform(cx - q, cx + q);
+          x[2] = rng_.uniform(cz - q, cz + q);
+        }
+      }
+    }
+    return x;
+  }
+
   struct Near {
     Vec<D> x;
     double r;

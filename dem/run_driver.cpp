@@ -13,6 +13,7 @@
 #include <numeric>
 #include <ostream>
 #include <sstream>
+#include <type_traits>
 #include <variant>
 
 #include "dem/adaptive_team.hpp"
@@ -43,13 +44,14 @@ std::string fmt(double x) {
   return o.str();
 }
 
-template <int D, class Normal, class Tangential>
+// WallT: flat patches for the slot channel, walls of revolution for the tube (channel.hpp).
+template <int D, class Normal, class Tangential, class WallT = Wall<D>>
 class Runner {
  public:
   Runner(const Scene& s, Normal normal, Tangential tangential, const RunOptions& opt)
       : s_(s),
         opt_(opt),
-        channel_(build_channel<D>(s.width_m, s.height_m, s.exit_width_m, s.depth_m)),
+        channel_(build_channel<D, WallT>(s)),
         sim_(normal, tangential, sim_config(s), channel_.walls),
         inflow_(inflow_config(s, channel_), grain_spec(s), s.seed) {
     energy_ref_ = Vec<D>::Zero();
@@ -354,7 +356,7 @@ class Runner {
     c.integrator = s.integrator == "gear5" ? Integrator::gear5 : Integrator::velocity_verlet;
     return c;
   }
-  static typename Inflow<D>::Config inflow_config(const Scene& s, const Channel<D>& ch) {
+  static typename Inflow<D>::Config inflow_config(const Scene& s, const Channel<D, WallT>& ch) {
     typename Inflow<D>::Config c;
     c.rate_per_s = s.inflow_rate_per_s;
     c.speed_m_s = s.inflow_speed_m_s;
@@ -363,6 +365,7 @@ class Runner {
     c.band_lo[1] = s.height_m - s.band_height_m;
     c.max_attempts = s.max_attempts;
     c.fixed_n = s.fixed_n;
+    c.disc_radius_m = ch.disc_radius_m;
     return c;
   }
 
@@ -409,7 +412,7 @@ class Runner {
     return n;
   }
 
-  // A centre beyond a side wall, the lid or (3D) a front/back wall has crossed it.
+  // A centre beyond a side wall, the lid or (3D) a front/back wall or the tube has crossed it.
   void check_lost() {
     const auto& p = sim_.particles();
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -418,7 +421,13 @@ class Runner {
       bool out = x[1] > channel_.hi[1];
       if (x[1] >= channel_.lo[1]) {
         out = out || x[0] < channel_.lo[0] || x[0] > channel_.hi[0];
-        if constexpr (D == 3) out = out || x[2] < channel_.lo[2] || x[2] > channel_.hi[2];
+        if constexpr (D == 3) {
+          out = out || x[2] < channel_.lo[2] || x[2] > channel_.hi[2];
+          if constexpr (std::is_same_v<WallT, RevolvedWall>) {
+            const double dx = x[0] - 0.5 * channel_.hi[0], dz = x[2] - 0.5 * channel_.hi[2];
+            out = out || dx * dx + dz * dz > channel_.disc_radius_m * channel_.disc_radius_m;
+          }
+        }
       }
       if (out) {
         std::ostringstream o;
@@ -621,8 +630,8 @@ class Runner {
 
   const Scene& s_;
   const RunOptions& opt_;
-  Channel<D> channel_;
-  Simulation<D, Normal, Tangential> sim_;
+  Channel<D, WallT> channel_;
+  Simulation<D, Normal, Tangential, WallT> sim_;
   Inflow<D> inflow_;
   H5mdWriter* writer_ = nullptr;
   std::string partial_;
@@ -668,6 +677,8 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       [&](const auto& n, const auto& t) -> RunSummary {
         using N = std::decay_t<decltype(n)>;
         using T = std::decay_t<decltype(t)>;
+        if (s.dimension == 3 && s.channel_shape == "tube")
+          return Runner<3, N, T, RevolvedWall>(s, n, t, opt).run();
         if (s.dimension == 3) return Runner<3, N, T>(s, n, t, opt).run();
         return Runner<2, N, T>(s, n, t, opt).run();
       },

@@ -200,7 +200,11 @@ Scene scene_from_text(const std::string& ini_text, const std::vector<std::string
   if (s.band_height_m < d_grain)
     cross_error("inflow.band_height_m", s.band_height_m,
                 "is thinner than a grain; allowed: >= 2 r_max = " + std::to_string(d_grain) + " m");
-  if (s.dimension == 3 && s.depth_m < d_grain)
+  if (s.channel_shape == "tube" && s.dimension != 3)
+    throw SceneError(
+        "key 'channel.shape' = tube needs 'scene.dimension' = 3 (a tube has no 2D "
+        "form here; the 2D analogue is the slot)");
+  if (s.dimension == 3 && s.channel_shape == "slot" && s.depth_m < d_grain)
     cross_error("channel.depth_m", s.depth_m,
                 "is thinner than a grain; allowed: >= " + std::to_string(d_grain) + " m");
   if (s.tangential_law == "cundall_strack" && s.mu == 0)

@@ -19,6 +19,7 @@ class SceneError : public std::runtime_error {
 struct Scene {
   int dimension = 2;
   // channel
+  std::string channel_shape = "slot";  // or "tube" (3D)
   double width_m = 0, height_m = 0, exit_width_m = 0, depth_m = 0, removal_depth_m = 0;
   // particles
   double radius_m = 0;

@@ -26,7 +26,8 @@ inline io::ChannelGeometry channel_geometry(const Scene& s) {
   g.dimension = s.dimension;
   g.width_m = s.width_m;
   g.height_m = s.height_m;
-  g.depth_m = s.dimension == 3 ? s.depth_m : 0.0;
+  g.shape = s.channel_shape;
+  g.depth_m = s.dimension == 2 ? 0.0 : s.channel_shape == "tube" ? s.width_m : s.depth_m;
   g.exit_plane_y_m = 0;
   const ExitEdges e = centred_exit(s.width_m, s.exit_width_m);
   g.exit_lo_x_m = e.lo_x_m;

@@ -63,21 +63,28 @@ std::vector<KeySpec> make_table() {
   const std::string paper = "Huang et al., Acta Phys. Sin. 55 (2006), Sec. 3";
   return {
       integer("scene.dimension", "1", "2", paper + " (2D simulation)", 2, 3,
-              "2: discs/spheres moving in a plane; 3: spheres in a box with a slot exit")
+              "2: discs/spheres moving in a plane; 3: spheres in a box with a slot exit, or in a "
+              "tube (channel.shape)")
           .to(&Scene::dimension),
+      choice("channel.shape", "slot", paper + ": the 2D channel", {"slot", "tube"},
+             "slot: walls at x = 0 and W (3D: and at z = 0 and depth), an exit of width D "
+             "across the bottom plate; tube (3D only): a vertical tube of inner diameter W about "
+             "the axis x = z = W/2 with a centred circular orifice of diameter D in its bottom "
+             "plate, the experiment of Huang et al. 2006, Sec. 2")
+          .to(&Scene::channel_shape),
       real("channel.width_m", "m", "0.06", paper + ": W_s = 60 mm", 0, 10, false, true,
-           "channel width W")
+           "channel width W (tube: inner diameter)")
           .to(&Scene::width_m),
       real("channel.height_m", "m", "0.3", paper + ": L_s = 300 mm", 0, 100, false, true,
            "channel height L (exit plane at y = 0, lid at y = L)")
           .to(&Scene::height_m),
       real("channel.exit_width_m", "m", "0.018", paper + ", Figs. 5-6: d = 18 mm", 0, kInf, true,
            false,
-           "exit width D, centred in the bottom plate; 0 closes the channel; otherwise "
-           "2 r_max <= D < W")
+           "exit width D (tube: orifice diameter), centred in the bottom plate; 0 closes the "
+           "channel; otherwise 2 r_max <= D < W")
           .to(&Scene::exit_width_m),
       real("channel.depth_m", "m", "0.01", "own choice: 5 grain diameters (3D only)", 0, 10, false,
-           true, "extent along z of the 3D channel")
+           true, "extent along z of the 3D slot channel (a tube's is its diameter)")
           .to(&Scene::depth_m),
       real("channel.removal_depth_m", "m", "0.01", "own choice: 10 mm, clear of the exit rims", 0,
            1, false, true,

@@ -5,6 +5,7 @@ add_library(granflow_io
   hdf5_errors.cpp
   system_memory.cpp
   channel_geometry.cpp
+  hdf5_attributes.cpp
 )
 target_include_directories(granflow_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -1,11 +1,13 @@
 #include "io/channel_geometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
+#include "io/hdf5_attributes.hpp"
 #include "io/hdf5_errors.hpp"
 
 namespace granflow::io {
@@ -13,6 +15,7 @@ namespace granflow::io {
 namespace {
 
 const char* const kDimension = "channel_dimension";
+const char* const kShape = "channel_shape";
 
 // The real-valued attributes, with the member each one is.
 std::vector<std::pair<const char*, double ChannelGeometry::*>> real_attributes() {
@@ -22,16 +25,6 @@ std::vector<std::pair<const char*, double ChannelGeometry::*>> real_attributes()
           {"exit_plane_y_m", &ChannelGeometry::exit_plane_y_m},
           {"exit_lo_x_m", &ChannelGeometry::exit_lo_x_m},
           {"exit_hi_x_m", &ChannelGeometry::exit_hi_x_m}};
-}
-
-void write_scalar(hid_t obj, const char* name, hid_t type, const void* value) {
-  const hid_t space = H5Screate(H5S_SCALAR);
-  const hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-  Hdf5Outcome o = hdf5_outcome(a);
-  if (a >= 0) o = hdf5_outcome(H5Awrite(a, type, value));
-  if (a >= 0) H5Aclose(a);
-  H5Sclose(space);
-  throw_if_failed(o, "attribute write");
 }
 
 bool read_scalar(hid_t obj, const char* name, hid_t type, void* value) {
@@ -45,9 +38,10 @@ bool read_scalar(hid_t obj, const char* name, hid_t type, void* value) {
 }  // namespace
 
 void write_channel_geometry(hid_t obj, const ChannelGeometry& g) {
-  write_scalar(obj, kDimension, H5T_NATIVE_INT, &g.dimension);
+  write_scalar_attribute(obj, kDimension, H5T_NATIVE_INT, &g.dimension);
+  write_text_attribute(obj, kShape, g.shape);
   for (const auto& [name, member] : real_attributes())
-    write_scalar(obj, name, H5T_NATIVE_DOUBLE, &(g.*member));
+    write_scalar_attribute(obj, name, H5T_NATIVE_DOUBLE, &(g.*member));
 }
 
 std::optional<ChannelGeometry> read_channel_geometry(hid_t obj, const std::string& where) {
@@ -67,6 +61,12 @@ std::optional<ChannelGeometry> read_channel_geometry(hid_t obj, const std::strin
         !std::isfinite(g.*member))
       throw std::runtime_error(where + ": the channel attribute " + name +
                                " is missing or not a finite number");
+  }
+  if (H5Aexists(obj, kShape) > 0) {
+    const std::optional<std::string> shape = read_text_attribute(obj, kShape);
+    if (!shape || (*shape != "slot" && *shape != "tube"))
+      throw std::runtime_error(where + ": " + kShape + " is not 'slot' or 'tube'");
+    g.shape = *shape;
   }
   if (!(g.width_m > 0) || !(g.exit_lo_x_m <= g.exit_hi_x_m))
     throw std::runtime_error(where +

@@ -12,6 +12,11 @@ namespace granflow::io {
 
 struct ChannelGeometry {
   int dimension = 2;
+  // "slot" (the paper's channel: width W, depth along z in 3D, an exit slot from exit_lo_x_m to
+  // exit_hi_x_m) or "tube" (3D: inner diameter W about x = z = W/2, a circular orifice whose
+  // diameter spans exit_lo_x_m .. exit_hi_x_m through the axis; depth_m = W). Files written
+  // before the tube existed have no shape: slot.
+  std::string shape = "slot";
   double width_m = 0, height_m = 0, depth_m = 0;  // depth: 3D only (0 in 2D)
   double exit_plane_y_m = 0;                      // the bottom plate
   double exit_lo_x_m = 0, exit_hi_x_m = 0;        // the exit's edges (equal: closed)

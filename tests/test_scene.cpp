@@ -118,6 +118,29 @@ TEST(Scene, TheTimeStepIsResolvedOnceWhenTheSceneIsRead) {
   }
 }
 
+// The experiment's tube is 3D only; the slot is the 2D form of a channel.
+TEST(Scene, ATubeNeedsThreeDimensions) {
+  const std::string e = error_of("[channel]\nshape = tube\n");
+  EXPECT_NE(e.find("'channel.shape' = tube needs 'scene.dimension' = 3"), std::string::npos) << e;
+  EXPECT_EQ(error_of("[scene]\ndimension = 3\n[channel]\nshape = tube\n"), "");
+  EXPECT_NE(error_of("[channel]\nshape = cone\n").find("channel.shape"), std::string::npos);
+}
+
+// The experiment's scene (data/scenes/experiment3d.ini) against the numbers it cites: beads reach
+// the orifice at the free-fall speed of the 100 cm tube, the inflow is the paper's 24.90 g/s, and
+// the contact constants are the paper's rescaled to the beads' radius (sqrt(R)), then softened.
+TEST(Scene, TheExperimentSceneKeepsThePapersNumbers) {
+  const Scene s =
+      load_scene(std::string(GRANFLOW_SOURCE_DIR) + "/data/scenes/experiment3d.ini", {});
+  EXPECT_EQ(s.channel_shape, "tube");
+  EXPECT_NEAR(arrival_speed_m_s(s) / std::sqrt(2 * 9.8 * 1.0), 1.0, 1e-6);
+  EXPECT_NEAR(s.inflow_rate_per_s * grain_spec(s).mass(s.radius_m) / 24.90e-3, 1.0, 1e-5);
+  const double f = s.stiffness_scale;
+  EXPECT_NEAR(s.k_n * f / (5.0e9 * std::sqrt(0.275)), 1.0, 1e-4);
+  EXPECT_NEAR(s.kappa_n * std::pow(f, 0.6) / (300 * std::sqrt(0.275)), 1.0, 1e-4);
+  EXPECT_NO_THROW(check_time_step(s));
+}
+
 // A key set twice by --set is an error, as it is in a file: which value was meant is unknown.
 TEST(Scene, KeySetTwiceIsAnError) {
   try {
