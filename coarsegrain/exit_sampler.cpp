@@ -13,28 +13,40 @@ ExitRegion exit_region(const io::ChannelGeometry& channel) {
   r.x_centre_m = channel.exit_centre_x_m();
   r.exit_width_m = channel.exit_width_m();
   r.plate_y_m = channel.exit_plane_y_m;
+  if (channel.shape == "tube") {
+    r.tube = true;
+    r.z_centre_m = 0.5 * channel.depth_m;  // the axis: x = z = W/2, the depth being W
+  }
   return r;
 }
 
 double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m) {
-  if (f.dim != 2)
-    throw TrajectoryError("the pile top is measured in 2D; the trajectory is " +
-                          std::to_string(f.dim) + "D");
+  const bool tube = f.dim == 3 && r.tube;
+  if (f.dim != 2 && !tube)
+    throw TrajectoryError(
+        "the pile top is measured in 2D or over a tube's orifice; the "
+        "trajectory is a " +
+        std::to_string(f.dim) + "D slot");
   if (!(r.exit_width_m > 0) || !(r.band_height_m > 0) || !(up_to_m > 0))
     throw TrajectoryError("the pile top needs an exit width, bin height and column > 0 m");
   const auto bins = static_cast<std::size_t>(std::ceil(up_to_m / r.band_height_m));
-  std::vector<double> area(bins, 0.0);
+  std::vector<double> filled(bins, 0.0);  // area (2D) or volume (tube) of the grains in each bin
   const double half = 0.5 * r.exit_width_m;
+  const auto d = static_cast<std::size_t>(f.dim);
   for (std::size_t i = 0; i < f.size(); ++i) {
-    const double x = f.x[2 * i], y = f.x[2 * i + 1] - r.plate_y_m;
-    if (std::abs(x - r.x_centre_m) >= half || y < 0 || y >= up_to_m) continue;
+    const double dx = f.x[d * i] - r.x_centre_m, y = f.x[d * i + 1] - r.plate_y_m;
+    const bool over =
+        tube ? std::hypot(dx, f.x[d * i + 2] - r.z_centre_m) < half : std::abs(dx) < half;
+    if (!over || y < 0 || y >= up_to_m) continue;
     const auto k = std::min(bins - 1, static_cast<std::size_t>(y / r.band_height_m));
-    area[k] += std::numbers::pi * f.radius[i] * f.radius[i];
+    const double R = f.radius[i];
+    filled[k] += tube ? 4.0 / 3.0 * std::numbers::pi * R * R * R : std::numbers::pi * R * R;
   }
-  const double bin_area = r.exit_width_m * r.band_height_m;
+  const double bin =
+      tube ? std::numbers::pi * half * half * r.band_height_m : r.exit_width_m * r.band_height_m;
+  const double dense = tube ? r.dense_volume_fraction : r.dense_area_fraction;
   for (std::size_t k = 0; k < bins; ++k)
-    if (area[k] / bin_area < 0.5 * r.dense_area_fraction)
-      return static_cast<double>(k) * r.band_height_m;
+    if (filled[k] / bin < 0.5 * dense) return static_cast<double>(k) * r.band_height_m;
   return up_to_m;
 }
 

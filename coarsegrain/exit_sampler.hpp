@@ -30,11 +30,18 @@ struct ExitRegion {
   double column_height_m = 0.05;  // own choice: well above the piles the paper shows
   // Random close packing of monodisperse discs (Berryman, PRA 27, 1053 (1983): 0.82).
   double dense_area_fraction = 0.82;
+  // A tube (3D, io::ChannelGeometry::shape): the regions are cylinders of the orifice's radius
+  // about the axis (x_centre_m, z_centre_m) instead of strips; their packing is measured as a
+  // volume fraction against random close packing of monodisperse spheres (Scott & Kilgour,
+  // J. Phys. D 2, 863 (1969): 0.637).
+  bool tube = false;
+  double z_centre_m = std::numeric_limits<double>::quiet_NaN();
+  double dense_volume_fraction = 0.637;
   std::size_t min_band_grains = 3;  // fewer: no spread to measure, the frame is skipped
 };
 
-// The region over a channel's exit: centre, width and plate from the channel record; the band
-// and column keep their defaults.
+// The region over a channel's exit: centre, width and plate from the channel record (and for a
+// tube its axis); the band and column keep their defaults.
 ExitRegion exit_region(const io::ChannelGeometry& channel);
 
 struct ExitSample {
@@ -49,7 +56,9 @@ struct ExitSample {
 // and the exit's width wide, the lower edge of the first bin whose area fraction (sum of pi R^2
 // of the grains centred in it over its area) is below half of dense_area_fraction; `up_to_m`
 // above the plate at most. Unlike pile_height_m of ExitSample, grains falling through the
-// column do not add to it: it is 0 over an exit that no pile covers. 2D.
+// column do not add to it: it is 0 over an exit that no pile covers. 2D, or 3D over a tube's
+// orifice (bins are discs of the orifice's diameter; volume fractions against
+// dense_volume_fraction).
 double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m);
 
 // nullopt when the band holds fewer than min_band_grains. Throws TrajectoryError for a 3D frame

@@ -855,3 +855,44 @@ TEST(CoarseGrain, ReducingAnAxisAveragesEveryRawFieldOverIt) {
       }
   }
 }
+
+// Over a tube's orifice (3D) the pile top is the first disc-shaped bin, of the orifice's
+// diameter, whose volume fraction falls below half of random close packing: a simple cubic
+// packing (volume fraction pi/6 = 0.52) 5.5 mm deep over the orifice, a few falling grains above
+// it, and a taller packing beside the orifice that does not count.
+TEST(CoarseGrain, TheDensePileTopOverATubesOrifice) {
+  constexpr double R = 0.275e-3, W = 7e-3, D = 3e-3, top = 5.5e-3;
+  Frame f;
+  f.dim = 3;
+  auto add = [&](double x, double y, double z) {
+    f.x.insert(f.x.end(), {x, y, z});
+    f.v.insert(f.v.end(), {0.0, 0.0, 0.0});
+    f.radius.push_back(R);
+    f.mass.push_back(1e-7);
+    f.id.push_back(static_cast<std::int64_t>(f.id.size()));
+  };
+  for (double y = R; y < 10e-3; y += 2 * R)
+    for (double x = R; x < W; x += 2 * R)
+      for (double z = R; z < W; z += 2 * R) {
+        const double rho = std::hypot(x - W / 2, z - W / 2);
+        if (rho < W / 2 - R && (rho >= D / 2 || y < top)) add(x, y, z);
+      }
+  for (int k = 0; k < 4; ++k) add(W / 2, 7e-3 + 0.5e-3 * k, W / 2);  // falling onto the pile
+  granflow::io::ChannelGeometry g;
+  g.dimension = 3;
+  g.shape = "tube";
+  g.width_m = g.depth_m = W;
+  g.height_m = 0.03;
+  g.exit_lo_x_m = (W - D) / 2;
+  g.exit_hi_x_m = (W + D) / 2;
+  ExitRegion r = exit_region(g);
+  ASSERT_TRUE(r.tube);
+  EXPECT_DOUBLE_EQ(r.z_centre_m, W / 2);
+  r.band_height_m = 4 * R;
+  const double h = dense_pile_top(f, r, 0.03);
+  EXPECT_GE(h, top - r.band_height_m);
+  EXPECT_LE(h, top + r.band_height_m);
+  // A 3D slot has no such region.
+  r.tube = false;
+  EXPECT_THROW(dense_pile_top(f, r, 0.03), TrajectoryError);
+}
