@@ -21,8 +21,10 @@ struct Channel {
   std::vector<WallT> walls;
   Vec<D> lo, hi;  // the interior box: [0, W] x [0, L] (x [0, depth]; a tube's [0, W])
   double exit_lo_x = 0, exit_hi_x = 0;
-  // A tube's cross-section: the disc of this radius about the box's axis (0: the box itself).
+  // A tube's cross-section: the disc of this radius about the vertical axis through
+  // (axis_x_m, axis_z_m) (radius 0: the box itself).
   double disc_radius_m = 0;
+  double axis_x_m = 0, axis_z_m = 0;
 };
 
 template <int D>
@@ -81,6 +83,8 @@ inline Channel<3, RevolvedWall> build_tube(double diameter_m, double height_m, d
   c.lo = Vec<3>(0, 0, 0);
   c.hi = Vec<3>(diameter_m, height_m, diameter_m);
   c.disc_radius_m = r;
+  c.axis_x_m = ax;
+  c.axis_z_m = az;
   return c;
 }
 

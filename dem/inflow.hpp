@@ -25,9 +25,10 @@ class Inflow {
     Vec<D> band_lo, band_hi;  // box the grain centres (less a radius) must fit in
     std::int64_t max_attempts = 50;
     std::int64_t fixed_n = 0;
-    // A tube's band (3D): centres within this radius less a grain's of the band's axis, the
-    // vertical line through the middle of the box (0: the whole box).
+    // A tube's band (3D): centres within this radius less a grain's of the tube's axis, the
+    // vertical line through (disc_x_m, disc_z_m) (radius 0: the whole box).
     double disc_radius_m = 0;
+    double disc_x_m = 0, disc_z_m = 0;
   };
 
   Inflow(Config c, GrainSpec g, std::uint64_t seed) : cfg_(c), grain_(g), rng_(seed) {}
@@ -126,8 +127,7 @@ class Inflow {
     for (int a = 0; a < D; ++a) x[a] = rng_.uniform(cfg_.band_lo[a] + r, cfg_.band_hi[a] - r);
     if constexpr (D == 3) {
       if (cfg_.disc_radius_m > 0) {
-        const double cx = 0.5 * (cfg_.band_lo[0] + cfg_.band_hi[0]),
-                     cz = 0.5 * (cfg_.band_lo[2] + cfg_.band_hi[2]), q = cfg_.disc_radius_m - r;
+        const double cx = cfg_.disc_x_m, cz = cfg_.disc_z_m, q = cfg_.disc_radius_m - r;
         while ((x[0] - cx) * (x[0] - cx) + (x[2] - cz) * (x[2] - cz) > q * q) {
           x[0] = rng_.uniform(cx - q, cx + q);
           x[2] = rng_.uniform(cz - q, cz + q);

@@ -366,6 +366,8 @@ class Runner {
     c.max_attempts = s.max_attempts;
     c.fixed_n = s.fixed_n;
     c.disc_radius_m = ch.disc_radius_m;
+    c.disc_x_m = ch.axis_x_m;
+    c.disc_z_m = ch.axis_z_m;
     return c;
   }
 
@@ -424,7 +426,7 @@ class Runner {
         if constexpr (D == 3) {
           out = out || x[2] < channel_.lo[2] || x[2] > channel_.hi[2];
           if constexpr (std::is_same_v<WallT, RevolvedWall>) {
-            const double dx = x[0] - 0.5 * channel_.hi[0], dz = x[2] - 0.5 * channel_.hi[2];
+            const double dx = x[0] - channel_.axis_x_m, dz = x[2] - channel_.axis_z_m;
             out = out || dx * dx + dz * dz > channel_.disc_radius_m * channel_.disc_radius_m;
           }
         }
