@@ -23,6 +23,7 @@
 #include "io/hdf5_errors.hpp"
 #include "io/output_file.hpp"
 #include "study/bisection.hpp"
+#include "study/run_analysis.hpp"
 #include "theory/pile_calibration.hpp"
 
 namespace po = boost::program_options;
@@ -324,19 +325,19 @@ int cmd_critical(int argc, char** argv) {
       pred.note = "no bisection finished";
     } else if (s.keep != Keep::all) {
       pred.note = "no model prediction: the calibration reads the runs' frames (--keep all)";
-    } else if (gs.dimension != 2) {
-      pred.note = "no model prediction: the exit sampler is 2D";
+    } else if (!study::exit_is_sampled(gs)) {
+      pred.note = "no model prediction: a 3D slot's exit is not sampled (2D or a tube only)";
     } else {
       // Every run of this group (any seed) at the dense end of the first finished bracket.
-      // The runs record their channel (the exit's centre and plane); the searched exit is
-      // checked against it.
-      cg::ExitRegion region;
+      // The runs record their channel (the exit's centre and plane, a tube's axis); the searched
+      // exit is checked against it.
+      cg::ExitRegion region = study::scene_exit_region(gs);
       region.exit_width_m = common_dense;
       RegionGiven given;
       given.exit_width = true;
       given.exit_option = "the searched exit";
       cg::ReaderOptions ro;
-      ro.dimension = 2;
+      ro.dimension = gs.dimension;
       PileSampleSet set;
       try {
         for (const auto& [name, rec] : by_name) {
@@ -361,8 +362,10 @@ int cmd_critical(int argc, char** argv) {
       pred.frames = set.samples.size();
       if (pred.note.empty()) {
         try {
+          theory::PileParameters start;
+          start.dimension = gs.dimension;
           const theory::PileCalibration cal =
-              theory::calibrate_pile(set.samples, common_dense, arrival);
+              theory::calibrate_pile(set.samples, common_dense, arrival, start);
           const auto dc = theory::critical_exit_size_with_error(
               cal, gs.inflow_rate_per_s, arrival, 2.5 * gs.radius_m, gs.width_m - gs.radius_m);
           const auto mx = theory::calibrated_maximum(cal);

@@ -76,6 +76,7 @@ int cmd_fit_pile(int argc, char** argv) {
       po::value<std::size_t>(&fit_options.min_bin_frames)
           ->default_value(fit_options.min_bin_frames),
       "frames a bin needs to be fitted and to count for the measured peak")(
+      "tube", "--samples: the samples were taken over a tube's circular orifice (3D)")(
       "dt", po::value<double>(&ro.dump_dt_s),
       "LAMMPS dumps: time step, s (default: from DUMP.granflow, when there is one)")(
       "json", "machine-readable output");
@@ -95,7 +96,10 @@ int cmd_fit_pile(int argc, char** argv) {
     return 2;
   }
   const bool json = vm.count("json");
-  ro.dimension = 2;  // the exit sampling is 2D; a 2D LAMMPS dump still carries z columns
+  // 2D, or 3D over a tube's orifice: the dimension from the data (a 2D LAMMPS dump still carries
+  // z columns, constant, with vz = 0).
+  ro.dimension = 0;
+  region.tube = vm.count("tube") > 0;
   try {
     PileSampleSet set;
     for (const char* key : {"samples", "trajectory"})
@@ -116,12 +120,16 @@ int cmd_fit_pile(int argc, char** argv) {
         out << s.time_s << "," << s.pile_height_m << "," << s.column_grains << "," << s.band_grains
             << "," << s.n_per_m2 << "," << s.u_m_s << "," << s.sigma_m_s << ","
             << s.direct_flux_per_s << ","
-            << effusion_flux(s.n_per_m2, region.exit_width_m, s.u_m_s, s.sigma_m_s) << "\n";
+            << effusion_flux(s.n_per_m2, exit_measure(set.dimension(), region.exit_width_m),
+                             s.u_m_s, s.sigma_m_s)
+            << "\n";
       if (!out) throw std::runtime_error("cannot write " + path);
     };
     if (!samples_csv.empty()) write_samples(samples_csv);
+    PileParameters start;
+    start.dimension = set.dimension();
     const PileCalibration cal =
-        calibrate_pile(samples, region.exit_width_m, speed, PileParameters{}, fit_options);
+        calibrate_pile(samples, region.exit_width_m, speed, start, fit_options);
     int plot_rc = 0;
     if (!plot_png.empty()) {
       // Beside the PNG, what it draws: the frames (PNG.samples.csv) and the fitted laws sampled
@@ -157,7 +165,8 @@ int cmd_fit_pile(int argc, char** argv) {
     double predicted = 0, measured = 0;
     const double h_lo = cal.h_min_m, h_hi = cal.h_max_m;
     for (const auto& s : kept) {
-      predicted += effusion_flux(s.n_per_m2, region.exit_width_m, s.u_m_s, s.sigma_m_s);
+      predicted += effusion_flux(s.n_per_m2, exit_measure(set.dimension(), region.exit_width_m),
+                                 s.u_m_s, s.sigma_m_s);
       measured += s.direct_flux_per_s;
     }
     const double closure = predicted / measured;
@@ -167,11 +176,14 @@ int cmd_fit_pile(int argc, char** argv) {
     const bool peak_at_edge = peak_found.at_edge;
     // A model-light estimate of d_c: the measured peak carried to other exits as D^(3/2) (a
     // flux n D u with u ~ sqrt(g D) at a fixed exit state, as the floor law and 2D Beverloo
-    // scale); the peak's standard error carries over with the exponent 2/3. The largest of the
-    // bin means is biased upwards by their noise, by about one standard error.
+    // scale; through an orifice n pi D^2/4 u: D^(5/2), 3D Beverloo's); the peak's standard error
+    // carries over with the inverse exponent. The largest of the bin means is biased upwards by
+    // their noise, by about one standard error.
     const bool have_peak = peak_found.found;
-    const double d_peak = have_peak ? region.exit_width_m * std::pow(inflow / peak, 2.0 / 3.0) : 0;
-    const double d_peak_se = d_peak * (2.0 / 3.0) * peak_se / peak;
+    const double inverse_exponent = set.tube ? 2.0 / 5.0 : 2.0 / 3.0;
+    const double d_peak =
+        have_peak ? region.exit_width_m * std::pow(inflow / peak, inverse_exponent) : 0;
+    const double d_peak_se = d_peak * inverse_exponent * peak_se / peak;
     const PileParameters& p = cal.parameters;
     const auto [model_max, model_max_sampled] = calibrated_maximum(cal);
     CriticalSize dc;
@@ -253,9 +265,9 @@ int cmd_fit_pile(int argc, char** argv) {
       std::printf("measured peak: no 2.5 mm bin of h holds 10 frames; no estimate from it\n");
     if (vm.count("inflow") && have_peak)
       std::printf(
-          "from the measured peak alone, carried as D^(3/2): d_c = %.2f +- %.2f mm (biased low by "
+          "from the measured peak alone, carried as D^(%s): d_c = %.2f +- %.2f mm (biased low by "
           "about the peak's standard error)\n",
-          d_peak * 1e3, d_peak_se * 1e3);
+          set.tube ? "5/2" : "3/2", d_peak * 1e3, d_peak_se * 1e3);
     return plot_rc != 0 ? 1 : 0;
   } catch (const cg::TrajectoryError& e) {
     std::cerr << "granflow fit pile: " << e.what() << "\n";

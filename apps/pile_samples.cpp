@@ -64,13 +64,21 @@ cg::ExitRegion region_for(const std::string& path, const cg::TrajectoryReader* t
                      source);
   if (given.plate_y)
     io::check_agrees("--plate-y", r.plate_y_m, "exit plane (m)", channel->exit_plane_y_m, source);
-  r.exit_width_m = channel->exit_width_m();
-  r.x_centre_m = channel->exit_centre_x_m();
-  r.plate_y_m = channel->exit_plane_y_m;
+  const cg::ExitRegion recorded = cg::exit_region(*channel);
+  r.exit_width_m = recorded.exit_width_m;
+  r.x_centre_m = recorded.x_centre_m;
+  r.plate_y_m = recorded.plate_y_m;
+  r.tube = recorded.tube;
+  r.z_centre_m = recorded.z_centre_m;
   return r;
 }
 
-void join_exit(const std::string& path, double exit_width_m, PileSampleSet& out) {
+void join_exit(const std::string& path, double exit_width_m, bool tube, PileSampleSet& out) {
+  if (out.exit_width_m > 0 && tube != out.tube)
+    throw std::invalid_argument("'" + path + "' is " + (tube ? "" : "not ") +
+                                "over a tube's orifice where the files before it are " +
+                                (out.tube ? "" : "not") + ": one calibration needs one geometry");
+  out.tube = tube;
   if (out.exit_width_m > 0 && std::abs(out.exit_width_m - exit_width_m) > 1e-9 * exit_width_m) {
     std::ostringstream o;
     o << "'" << path << "' has an exit of " << exit_width_m << " m where the files before it have "
@@ -90,7 +98,7 @@ void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitR
     out.samples.push_back({s.pile_height_m, s.n_per_m2, s.u_m_s, s.sigma_m_s});
   };
   if (samples_csv) {
-    join_exit(path, region_for(path, nullptr, region, given).exit_width_m, out);
+    join_exit(path, region_for(path, nullptr, region, given).exit_width_m, region.tube, out);
     const theory::Table t = theory::read_csv(path);
     const auto &time = t.column("time_s"), &h = t.column("pile_height_m"),
                &n = t.column("n_per_m2"), &u = t.column("u_m_s"), &sig = t.column("sigma_m_s"),
@@ -111,7 +119,7 @@ void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitR
   }
   auto trajectory = cg::open_trajectory(path, reader);
   const cg::ExitRegion r = region_for(path, trajectory.get(), region, given);
-  join_exit(path, r.exit_width_m, out);
+  join_exit(path, r.exit_width_m, r.tube, out);
   cg::Frame f;
   while (trajectory->next(f)) {
     if (f.time_s < from_s) continue;

@@ -17,6 +17,10 @@ struct PileSampleSet {
   std::vector<cg::ExitSample> kept;         // the same frames with their measured flux
   std::size_t frames = 0, skipped = 0;      // frames read from `from` on; too few grains in band
   double exit_width_m = 0;                  // the exit all the set's files share
+  // Sampled over a tube's circular orifice (3D; the trajectories' channel record, or the
+  // caller's word for a samples CSV) rather than an exit slot's strip: the model's dimension.
+  bool tube = false;
+  int dimension() const { return tube ? 3 : 2; }
 };
 
 // Which region options the user gave; the others come from each trajectory's channel record.
@@ -30,7 +34,8 @@ RegionGiven region_given(const boost::program_options::variables_map& vm);
 // trajectory (granflow H5MD or LAMMPS dump) sampled over `region`. A granflow trajectory's own
 // channel fills what `given` lacks, and a given option that disagrees with it is an error naming
 // both values (std::invalid_argument); without a record (LAMMPS dumps, samples CSV) the exit
-// width must be given. Every file of a set must have the same exit.
+// width must be given, and a samples CSV is over a tube's orifice when `region.tube`. Every file
+// of a set must have the same exit, and all or none must be over a tube's orifice.
 void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitRegion& region,
                       const RegionGiven& given, const cg::ReaderOptions& reader, double from_s,
                       PileSampleSet& out);

@@ -8,6 +8,7 @@ add_library(granflow_coarsegrain
   fft_accumulator.cpp
   field_writer.cpp
   exit_sampler.cpp
+  axial_plane.cpp
 )
 target_include_directories(granflow_coarsegrain PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_coarsegrain SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -15,7 +15,7 @@ ExitRegion exit_region(const io::ChannelGeometry& channel) {
   r.plate_y_m = channel.exit_plane_y_m;
   if (channel.shape == "tube") {
     r.tube = true;
-    r.z_centre_m = 0.5 * channel.depth_m;  // the axis: x = z = W/2, the depth being W
+    r.z_centre_m = channel.tube_axis_z_m();
   }
   return r;
 }
@@ -51,8 +51,11 @@ double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m) {
 }
 
 std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r) {
-  if (f.dim != 2)
-    throw TrajectoryError("exit sampling is 2D; the trajectory is " + std::to_string(f.dim) + "D");
+  const bool tube = f.dim == 3 && r.tube;
+  if (f.dim != 2 && !tube)
+    throw TrajectoryError(
+        "the exit is sampled in 2D or over a tube's orifice; the trajectory is a " +
+        std::to_string(f.dim) + "D slot");
   if (!(r.exit_width_m > 0))
     throw TrajectoryError("exit width must be > 0 m, got " + std::to_string(r.exit_width_m));
   if (!(r.band_height_m > 0) || !(r.column_height_m >= r.band_height_m))
@@ -60,34 +63,44 @@ std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r) {
                           std::to_string(r.band_height_m) + " and " +
                           std::to_string(r.column_height_m));
   const double half = 0.5 * r.exit_width_m;
+  const auto d = static_cast<std::size_t>(f.dim);
   ExitSample s;
   s.time_s = f.time_s;
-  double r2_sum = 0, sum_u = 0, sum_vx = 0, sum_vx2 = 0, sum_vy2 = 0, down = 0;
+  // Per grain: its size (area in 2D, volume over a tube's orifice); per band grain: the sums of
+  // each velocity component and of its square (y as the downward speed -v_y).
+  double size_sum = 0, sum_u = 0, down = 0;
+  double sum_v[3] = {0, 0, 0}, sum_v2[3] = {0, 0, 0};
   for (std::size_t i = 0; i < f.size(); ++i) {
-    const double x = f.x[2 * i], y = f.x[2 * i + 1] - r.plate_y_m;
-    if (std::abs(x - r.x_centre_m) >= half || y < 0 || y >= r.column_height_m) continue;
+    const double dx = f.x[d * i] - r.x_centre_m, y = f.x[d * i + 1] - r.plate_y_m;
+    const bool over =
+        tube ? std::hypot(dx, f.x[d * i + 2] - r.z_centre_m) < half : std::abs(dx) < half;
+    if (!over || y < 0 || y >= r.column_height_m) continue;
     ++s.column_grains;
-    r2_sum += f.radius[i] * f.radius[i];
+    const double R = f.radius[i];
+    size_sum += tube ? 4.0 / 3.0 * std::numbers::pi * R * R * R : std::numbers::pi * R * R;
     if (y >= r.band_height_m) continue;
     ++s.band_grains;
-    const double vx = f.v[2 * i], vy = f.v[2 * i + 1];
-    sum_u -= vy;
-    sum_vx += vx;
-    sum_vx2 += vx * vx;
-    sum_vy2 += vy * vy;
-    down += std::max(0.0, -vy);
+    for (std::size_t a = 0; a < d; ++a) {
+      const double v = f.v[d * i + a];
+      sum_v[a] += v;
+      sum_v2[a] += v * v;
+    }
+    sum_u -= f.v[d * i + 1];
+    down += std::max(0.0, -f.v[d * i + 1]);
   }
-  if (s.column_grains > 0)
-    s.pile_height_m = std::numbers::pi * r2_sum / (r.dense_area_fraction * r.exit_width_m);
+  // The exit's measure: its width (2D) or the orifice's area; the pile fills it at the dense
+  // packing.
+  const double exit_measure = tube ? std::numbers::pi * half * half : r.exit_width_m;
+  const double dense = tube ? r.dense_volume_fraction : r.dense_area_fraction;
+  if (s.column_grains > 0) s.pile_height_m = size_sum / (dense * exit_measure);
   if (s.band_grains < r.min_band_grains) return std::nullopt;
   const auto nb = static_cast<double>(s.band_grains);
-  s.n_per_m2 = nb / (r.exit_width_m * r.band_height_m);
+  s.n_per_m2 = nb / (exit_measure * r.band_height_m);
   s.u_m_s = sum_u / nb;
-  const double mean_vx = sum_vx / nb;
-  // Unbiased variances of each component about its own mean.
-  const double var_x = (sum_vx2 - nb * mean_vx * mean_vx) / (nb - 1);
-  const double var_y = (sum_vy2 - nb * s.u_m_s * s.u_m_s) / (nb - 1);
-  s.sigma_m_s = std::sqrt(std::max(0.0, 0.5 * (var_x + var_y)));
+  // Unbiased variances of each component about its own mean, averaged over the components.
+  double var_sum = 0;
+  for (std::size_t a = 0; a < d; ++a) var_sum += (sum_v2[a] - sum_v[a] * sum_v[a] / nb) / (nb - 1);
+  s.sigma_m_s = std::sqrt(std::max(0.0, var_sum / static_cast<double>(d)));
   s.direct_flux_per_s = down / r.band_height_m;
   return s;
 }

@@ -1,5 +1,5 @@
 // The state just above a channel's exit, frame by frame, for calibrating the pile-height model
-// (theory/pile_calibration.hpp). 2D.
+// (theory/pile_calibration.hpp). 2D, or 3D over a tube's orifice.
 //
 // Regions (x measured across the channel, y up, the plate at plate_y):
 //   band:   |x - x_centre| < D/2, plate_y <= y < plate_y + band_height  (the exit's mouth)
@@ -10,6 +10,9 @@
 // flux the effusion formula models). From the column: the pile height as an accumulated count,
 // h = N_column pi <R^2> / (phi_dense D), the height the column's grains would fill at the dense
 // packing phi_dense.
+// Over a tube's orifice (3D) the regions are cylinders of the orifice's diameter about the tube's
+// axis: n is per volume, N_band / (pi D^2/4 band_height), sigma averages the three components'
+// variances, and h = N_column 4/3 pi <R^3> / (phi_dense pi D^2/4) at the spheres' packing.
 #pragma once
 
 #include <limits>
@@ -48,6 +51,8 @@ struct ExitSample {
   double time_s = 0;
   std::size_t band_grains = 0, column_grains = 0;
   double pile_height_m = 0;
+  // n_per_m2: grains per m^2 (2D) or per m^3 (a tube; the name is the 2D one, kept for the
+  // samples CSV's column).
   double n_per_m2 = 0, u_m_s = 0, sigma_m_s = 0;
   double direct_flux_per_s = 0;
 };
@@ -61,8 +66,8 @@ struct ExitSample {
 // dense_volume_fraction).
 double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m);
 
-// nullopt when the band holds fewer than min_band_grains. Throws TrajectoryError for a 3D frame
-// or a region that does not make sense (the message names the value).
+// nullopt when the band holds fewer than min_band_grains. Throws TrajectoryError for a 3D slot's
+// frame or a region that does not make sense (the message names the value).
 std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r);
 
 }  // namespace granflow::cg

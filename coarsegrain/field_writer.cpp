@@ -2,12 +2,14 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 
+#include "coarsegrain/axial_plane.hpp"
 #include "io/hdf5_attributes.hpp"
 #include "io/hdf5_errors.hpp"
 #include "io/output_file.hpp"
@@ -106,6 +108,45 @@ std::vector<double> padded_to_3d(const std::vector<double>& v, int rank) {
   return out;
 }
 
+// A tube's axial plane (axial_plane.hpp) in annuli as wide as the grid's coarser spacing in x
+// and z: axial_plane/{r, y, points} and one dataset per field, shape [ny][nr] (velocity
+// [ny][nr][3], components r, y, theta).
+void write_axial_plane(hid_t f, const CgResult& r, const io::ChannelGeometry& c) {
+  const AxialPlaneFields a = axial_plane(r, c.tube_axis_x_m(), c.tube_axis_z_m(), c.tube_radius_m(),
+                                         std::max(r.grid.h(0), r.grid.h(2)));
+  hid_t grp = group(f, "axial_plane");
+  attr_str(grp, "about",
+           "the fields averaged over the azimuth about the tube's axis, in annuli dr_m wide: the "
+           "additive fields' area means, velocity (v_r, v_y, v_theta), speed and temperature "
+           "formed from them; NaN where an annulus has no grid point or no mass");
+  attr_num(grp, "dr_m", a.dr_m);
+  const auto nr = static_cast<hsize_t>(a.n_r), ny = static_cast<hsize_t>(a.n_y);
+  dataset(grp, "r", {nr}, a.r_m);
+  dataset(grp, "y", {ny}, a.y_m);
+  dataset(grp, "points", {nr}, std::vector<double>(a.points.begin(), a.points.end()));
+  const struct {
+    const char* name;
+    const char* unit;
+    const std::vector<double>* values;
+    bool vector;
+  } rows[] = {{"number_density", "m-3", &a.number_density, false},
+              {"mass_density", "kg m-3", &a.mass_density, false},
+              {"volume_fraction", "1", &a.volume_fraction, false},
+              {"velocity", "m s-1", &a.velocity, true},
+              {"speed", "m s-1", &a.speed, false},
+              {"granular_temperature", "m2 s-2", &a.temperature, false}};
+  for (const auto& row : rows) {
+    std::vector<hsize_t> dims{ny, nr};
+    if (row.vector) dims.push_back(3);
+    dataset(grp, row.name, dims, *row.values);
+    hid_t d = H5Dopen2(grp, row.name, H5P_DEFAULT);
+    throw_if_failed(hdf5_outcome(d), "dataset open");
+    attr_str(d, "unit", row.unit);
+    H5Dclose(d);
+  }
+  H5Gclose(grp);
+}
+
 void write_fields_to(const std::string& tmp, const CgResult& r, const std::string& source,
                      const std::optional<io::ChannelGeometry>& channel) {
   const Grid& g = r.grid;
@@ -172,6 +213,7 @@ void write_fields_to(const std::string& tmp, const CgResult& r, const std::strin
     }
     H5Gclose(padded);
   }
+  if (channel && channel->shape == "tube" && dim == 3) write_axial_plane(f, r, *channel);
   file.close();
 }
 

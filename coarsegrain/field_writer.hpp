@@ -4,7 +4,8 @@
 // window, frame and block counts and the source. A 2D result also holds xdmf/, 3D copies of its
 // vectors and tensors (z components 0) for the XDMF. The .xdmf beside it shows every field and
 // its standard error in both of ParaView's XDMF readers, as a 3D rectilinear mesh (one point deep
-// in 2D); it names the .h5 relative to itself, so the two move together.
+// in 2D); it names the .h5 relative to itself, so the two move together. The fields of a tube's
+// trajectory also hold axial_plane/, their average over the azimuth (axial_plane.hpp).
 #pragma once
 
 #include <optional>

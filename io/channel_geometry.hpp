@@ -22,6 +22,10 @@ struct ChannelGeometry {
   double exit_lo_x_m = 0, exit_hi_x_m = 0;        // the exit's edges (equal: closed)
   double exit_width_m() const { return exit_hi_x_m - exit_lo_x_m; }
   double exit_centre_x_m() const { return 0.5 * (exit_lo_x_m + exit_hi_x_m); }
+  // A tube's vertical axis and inner radius (dem/channel.hpp builds it about x = z = W/2).
+  double tube_axis_x_m() const { return 0.5 * width_m; }
+  double tube_axis_z_m() const { return 0.5 * depth_m; }
+  double tube_radius_m() const { return 0.5 * width_m; }
 };
 
 // Writes the geometry as attributes of `obj` (a group); throws io::OutputError on failure.

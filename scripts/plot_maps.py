@@ -10,7 +10,8 @@ Usage: plot_maps.py FIELDS.h5 OUT_PREFIX [--crop Y0:Y1] [--arrows] [--dpi N]
 Writes OUT_PREFIX_area_fraction.png (3D: _volume_fraction) and OUT_PREFIX_speed.png, each with a
 CSV beside it holding the plotted values (x_mm, y_mm, value: the figure's data for checks and
 re-plotting), and prints the key numbers above the exit. 3D fields are shown on the grid plane
-nearest the channel's mid-depth, stated on the figure."""
+nearest the channel's mid-depth, stated on the figure; a tube's (fields.h5 holding axial_plane/)
+in its axial plane, averaged over the azimuth and drawn mirrored about the axis."""
 import argparse
 import sys
 
@@ -59,7 +60,23 @@ with h5py.File(a.fields, "r") as f:
                                        "exit_hi_x_m", "exit_plane_y_m", "channel_depth_m")
                if k in f.attrs}
     plane_note = ""
-    if dim == 3:
+    if "axial_plane" in f:
+        # Mirrored about the axis: x = axis -+ r, the radial velocity pointing away from it.
+        ap_ = f["axial_plane"]
+        r = ap_["r"][:] * 1e3
+        axis = 0.5 * channel["channel_width_m"] * 1e3
+        x = np.concatenate([axis - r[::-1], axis + r])
+        y = ap_["y"][:] * 1e3
+
+        def mirrored(v):
+            return np.concatenate([v[:, ::-1], v], axis=1)
+
+        nu, speed = mirrored(ap_["volume_fraction"][:]), mirrored(ap_["speed"][:])
+        v = ap_["velocity"][:]
+        vx = np.concatenate([-v[:, ::-1, 0], v[:, :, 0]], axis=1)
+        vel = np.stack([vx, mirrored(v[:, :, 1])], axis=-1)
+        plane_note = f", axial plane (azimuthal average, annuli {ap_.attrs['dr_m'] * 1e3:.2f} mm)"
+    elif dim == 3:
         z = f["grid/z"][:]
         mid = 0.5 * channel["channel_depth_m"] if "channel_depth_m" in channel else 0.5 * (z[0] + z[-1])
         k = int(np.argmin(np.abs(z - mid)))

@@ -6,6 +6,16 @@
 
 namespace granflow::study {
 
+cg::ExitRegion scene_exit_region(const Scene& scene) {
+  cg::ExitRegion region = cg::exit_region(channel_geometry(scene));
+  region.band_height_m = 4 * scene.max_radius();
+  return region;
+}
+
+bool exit_is_sampled(const Scene& scene) {
+  return scene.dimension == 2 || scene.channel_shape == "tube";
+}
+
 RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
                         const ClassifierRule& rule) {
   const cg::ObservablesReader observables(trajectory);
@@ -26,14 +36,11 @@ RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
 
   RunAnalysis a;
   a.steps = count.step.empty() ? 0 : count.step.back();
-  // The pile is measured where the state is: on the frames of the classifier's window, in 2D and
-  // over a tube's orifice (a 3D slot's exit is not a strip of the plane). Bins two grain
-  // diameters tall (4 mm in the paper's 2D channel: ExitRegion's default band).
-  // A file without its frames (`sweep --keep observables`) has no pile to measure.
-  if ((scene.dimension == 2 || scene.channel_shape == "tube") && observables.has_frames()) {
+  // The pile is measured where the state is: on the frames of the classifier's window. A file
+  // without its frames (`sweep --keep observables`) has no pile to measure.
+  if (exit_is_sampled(scene) && observables.has_frames()) {
     cg::H5mdReader reader(trajectory);
-    cg::ExitRegion region = cg::exit_region(channel_geometry(scene));
-    region.band_height_m = 4 * scene.max_radius();
+    const cg::ExitRegion region = scene_exit_region(scene);
     const double from = rule.window_start_fraction * scene.duration_s;
     cg::Frame f;
     double sum = 0;

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "coarsegrain/exit_sampler.hpp"
 #include "dem/scene.hpp"
 #include "study/classifier.hpp"
 
@@ -16,6 +17,13 @@ struct RunAnalysis {
   std::size_t pile_frames = 0;
   long long steps = 0;
 };
+
+// The region over the scene's exit (cg::exit_region of its channel) with bands two grain
+// diameters tall: 4 mm in the paper's 2D channel (ExitRegion's default band), 1.1 mm over the
+// experiment's beads. Whether the scene's exit can be sampled at all: in 2D and over a tube's
+// orifice (a 3D slot's exit is not a strip of the plane).
+cg::ExitRegion scene_exit_region(const Scene& scene);
+bool exit_is_sampled(const Scene& scene);
 
 // Reads `trajectory` (a granflow H5MD file the scene wrote) and classifies it. The exit region
 // comes from the scene (centred exit of channel.exit_width_m in a channel.width_m channel, the

@@ -59,6 +59,18 @@ Grid grid_for(int dim, double lo, double hi, int n) {
   return g;
 }
 
+// The channel record of a tube of diameter W, 30 mm tall, with an orifice of diameter D.
+granflow::io::ChannelGeometry tube_record(double W, double D) {
+  granflow::io::ChannelGeometry g;
+  g.dimension = 3;
+  g.shape = "tube";
+  g.width_m = g.depth_m = W;
+  g.height_m = 0.03;
+  g.exit_lo_x_m = (W - D) / 2;
+  g.exit_hi_x_m = (W + D) / 2;
+  return g;
+}
+
 CgResult one_frame(const Frame& f, const Grid& g, const Kernel& k) {
   MemoryReader r({f});
   return coarse_grain(r, g, k, {});
@@ -769,6 +781,45 @@ TEST(CoarseGrain, ExitSamplerAgainstHandCounts) {
   EXPECT_THROW(sample_exit(f, r), TrajectoryError);
 }
 
+// Over a tube's orifice (3D) the band and column are cylinders about the axis: 16 grains in the
+// band with v_x = +-a, v_z = +-c, v_y = -u +- b (unbiased variances a^2, b^2, c^2 times N/(N-1),
+// averaged over the three components); 6 above them in the column; 8 on the plate outside the
+// orifice's disc but inside its bounding square, which count for nothing.
+TEST(CoarseGrain, ExitSamplerOverATubesOrificeAgainstHandCounts) {
+  const double W = 7e-3, D = 4e-3, band = 1.1e-3, R = 0.275e-3, u = 2.0, a = 0.3, b = 0.2, c = 0.5;
+  Frame f;
+  f.dim = 3;
+  auto add = [&](double x, double y, double z, double vx, double vy, double vz) {
+    f.x.insert(f.x.end(), {x, y, z});
+    f.v.insert(f.v.end(), {vx, vy, vz});
+    f.radius.push_back(R);
+    f.mass.push_back(1e-7);
+    f.id.push_back(static_cast<std::int64_t>(f.id.size()));
+  };
+  for (int k = 0; k < 16; ++k) {
+    const double phi = 2 * M_PI * k / 16, rho = 1.5e-3 * (k % 4 + 1) / 4;
+    add(W / 2 + rho * std::cos(phi), 0.1e-3 + 0.05e-3 * k, W / 2 + rho * std::sin(phi),
+        k % 2 ? a : -a, -u + (k / 2 % 2 ? b : -b), k / 4 % 2 ? c : -c);
+  }
+  for (int k = 0; k < 6; ++k) add(W / 2, 3e-3 + 1e-3 * k, W / 2, 0.0, -3.0, 0.0);
+  for (int k = 0; k < 8; ++k) {  // at radius 2.3 mm > D/2, in the square |dx|, |dz| < D/2
+    const double phi = M_PI / 4 + M_PI / 2 * (k % 4);
+    add(W / 2 + 2.3e-3 * std::cos(phi), 0.3e-3, W / 2 + 2.3e-3 * std::sin(phi), 0, -1, 0);
+  }
+  ExitRegion r = exit_region(tube_record(W, D));
+  r.band_height_m = band;
+  const auto s = sample_exit(f, r);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_EQ(s->band_grains, 16u);
+  EXPECT_EQ(s->column_grains, 22u);
+  const double area = M_PI * D * D / 4;
+  EXPECT_NEAR(s->n_per_m2, 16 / (area * band), 1e-6 * 16 / (area * band));
+  EXPECT_NEAR(s->u_m_s, u, 1e-12);
+  EXPECT_NEAR(s->sigma_m_s, std::sqrt(16.0 / 15.0 * (a * a + b * b + c * c) / 3), 1e-12);
+  EXPECT_NEAR(s->direct_flux_per_s, 16 * u / band, 1e-9);
+  EXPECT_NEAR(s->pile_height_m, 22 * 4.0 / 3.0 * M_PI * R * R * R / (0.637 * area), 1e-15);
+}
+
 // The standard errors come from blocks of consecutive frames: SE = std(block values) / sqrt(B)
 // with the sample standard deviation. One grain at rest in position, its velocity changing from
 // frame to frame: each block's velocity field is the mean of its frames' velocities (the kernel
@@ -878,14 +929,7 @@ TEST(CoarseGrain, TheDensePileTopOverATubesOrifice) {
         if (rho < W / 2 - R && (rho >= D / 2 || y < top)) add(x, y, z);
       }
   for (int k = 0; k < 4; ++k) add(W / 2, 7e-3 + 0.5e-3 * k, W / 2);  // falling onto the pile
-  granflow::io::ChannelGeometry g;
-  g.dimension = 3;
-  g.shape = "tube";
-  g.width_m = g.depth_m = W;
-  g.height_m = 0.03;
-  g.exit_lo_x_m = (W - D) / 2;
-  g.exit_hi_x_m = (W + D) / 2;
-  ExitRegion r = exit_region(g);
+  ExitRegion r = exit_region(tube_record(W, D));
   ASSERT_TRUE(r.tube);
   EXPECT_DOUBLE_EQ(r.z_centre_m, W / 2);
   r.band_height_m = 4 * R;

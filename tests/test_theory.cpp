@@ -221,6 +221,39 @@ TEST(PileModel, MaximumMatchesClosedForm) {
   EXPECT_NEAR(effusion_flux(1e5, 0.01, 0.0, 0.5), 1e5 * 0.01 * 0.5 / std::sqrt(2 * M_PI), 1e-9);
 }
 
+// Through a circular orifice (3D) the flux is n pi D^2/4 times the one-way flux of the normal
+// velocity component: against a midpoint quadrature of n A int_0^inf w N(w; u, sigma) dw.
+// With the floor alone (no arrival speed, no spread, a full exit), Q = n_sat pi D^2/4 sqrt(c g D)
+// grows as D^{5/2}, 3D Beverloo's exponent, and d_c is its closed-form inverse.
+TEST(PileModel, ThroughACircularOrificeTheFluxIsTheAreaTimesTheOneWayFlux) {
+  const double n = 4.4e9, D = 4.5e-3, u = 0.7, sigma = 0.4, area = M_PI * D * D / 4;
+  EXPECT_DOUBLE_EQ(exit_measure(3, D), area);
+  EXPECT_DOUBLE_EQ(exit_measure(2, D), D);
+  EXPECT_THROW(exit_measure(1, D), std::invalid_argument);
+  double one_way = 0;
+  const int steps = 200000;
+  const double top = u + 12 * sigma, dw = top / steps;
+  for (int k = 0; k < steps; ++k) {
+    const double w = (k + 0.5) * dw, z = (w - u) / sigma;
+    one_way += w * std::exp(-0.5 * z * z) / (sigma * std::sqrt(2 * M_PI)) * dw;
+  }
+  EXPECT_NEAR(effusion_flux(n, area, u, sigma) / (n * area * one_way), 1.0, 1e-8);
+
+  PileParameters p;
+  p.dimension = 3;
+  p.n_sat_per_m2 = n;
+  p.h_n_m = 1e-9;  // saturated at every pile height sampled
+  p.a = 0;
+  p.s = 0;
+  p.sigma_floor_m_s = 0;
+  p.c = 0.5;
+  const double h = 0.01;
+  EXPECT_NEAR(dilute_flux(p, h, D, 0.0) / (n * area * std::sqrt(p.c * p.g_m_s2 * D)), 1.0, 1e-12);
+  const double inflow = 2e4;  // grains/s: d_c = 5.8 mm, inside the experiment's 7 mm tube
+  const double closed = std::pow(4 * inflow / (M_PI * n * std::sqrt(p.c * p.g_m_s2)), 0.4);
+  EXPECT_NEAR(critical_exit_size(p, inflow, 0.0, 1e-3, 7e-3) / closed, 1.0, 1e-6);
+}
+
 TEST(PileModel, CriticalSizeRootMatchesScanAndFallsWithSpeed) {
   const PileParameters p;
   const double inflow = 3000;

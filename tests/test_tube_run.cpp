@@ -2,7 +2,8 @@
 // are conserved, no centre leaves the tube, grains leave only through the orifice, a closed tube
 // keeps every grain, and the file records the tube. A tube of 4 mm (the experiment's is 7 mm)
 // and 12 mm of height, its beads (0.55 mm, 3.84 g/cm^3), the paper's law softened 1000x
-// (overlaps grow f^(2/5) = 16x; the guard's 5% limit holds) to fit CI's time.
+// (overlaps grow f^(2/5) = 16x; the guard's 5% limit holds) to fit CI's time. `granflow cg` of a
+// tube's trajectory writes its axial plane, which holds every grain of the frames.
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <hdf5.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -120,6 +122,48 @@ TEST(TubeRun, GrainsStayInTheTubeAndLeaveOnlyThroughTheOrifice) {
   EXPECT_DOUBLE_EQ(geometry->depth_m, kTubeD);
   EXPECT_NEAR(geometry->exit_width_m(), kOrificeD, 1e-15);
   std::filesystem::remove(file);
+}
+
+// The axial plane's number density, integrated over the annuli and heights (2 pi r dr dy), is
+// the mean count of grains per frame: the kernel (Gaussian, w = 0.09 mm, cut at 0.27 mm) does not
+// reach through the tube's wall from a centre a bead's radius (0.275 mm) inside it, and a grid of
+// 0.1 mm samples it to 1e-6 (Poisson summation: 2 exp(-2 pi^2 w^2 / h^2)). Allowed 1%.
+TEST(TubeRun, TheAxialPlaneOfATubesFieldsHoldsEveryGrain) {
+  const std::string file = temp_path("tube_cg.h5"), fields = temp_path("tube_fields.h5");
+  ASSERT_EQ(tube_run(file, 0.0).status, "complete");
+  const std::string cmd = std::string(GRANFLOW_BINARY) + " cg '" + file + "' --width 9e-5 " +
+                          "--spacing 1e-4 --from 0.02 -o '" + fields + "' > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  double grains = 0, frames = 0;
+  const auto all = frames_of(file);
+  for (std::size_t k = 10; k < all.size(); ++k, ++frames)  // t = 0.02 ... 0.04 s
+    grains += static_cast<double>(all[k].size());
+  const hid_t f = H5Fopen(fields.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  auto read = [&](const char* name) {
+    const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+    const hid_t sp = H5Dget_space(d);
+    std::vector<double> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp)));
+    H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Sclose(sp);
+    H5Dclose(d);
+    return v;
+  };
+  const auto r = read("/axial_plane/r"), y = read("/axial_plane/y"),
+             n = read("/axial_plane/number_density");
+  H5Fclose(f);
+  ASSERT_EQ(n.size(), r.size() * y.size());
+  const double dr = 1e-4, dy = y[1] - y[0], tube_r = 0.5 * kTubeD;
+  double integral = 0;
+  for (std::size_t j = 0; j < y.size(); ++j)
+    for (std::size_t b = 0; b < r.size(); ++b) {
+      const double inner = static_cast<double>(b) * dr, outer = std::min(inner + dr, tube_r);
+      integral += n[j * r.size() + b] * M_PI * (outer * outer - inner * inner) * dy;
+    }
+  EXPECT_NEAR(integral / (grains / frames), 1.0, 0.01);
+  std::filesystem::remove(file);
+  std::filesystem::remove(fields);
+  std::filesystem::remove(fields.substr(0, fields.size() - 3) + ".xdmf");
 }
 
 TEST(TubeRun, AClosedTubeKeepsEveryGrain) {

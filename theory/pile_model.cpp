@@ -7,6 +7,7 @@
 #include <gsl/gsl_roots.h>
 
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -24,15 +25,22 @@ PileState pile_state(const PileParameters& p, double h, double exit_m, double v)
   return s;
 }
 
-double effusion_flux(double n, double exit_m, double u, double sigma) {
-  if (sigma <= 0) return n * exit_m * std::max(u, 0.0);
+double exit_measure(int dimension, double exit_m) {
+  if (dimension == 2) return exit_m;
+  if (dimension == 3) return std::numbers::pi / 4 * exit_m * exit_m;
+  throw std::invalid_argument("pile model: dimension must be 2 or 3, got " +
+                              std::to_string(dimension));
+}
+
+double effusion_flux(double n, double area, double u, double sigma) {
+  if (sigma <= 0) return n * area * std::max(u, 0.0);
   const double z = u / sigma;
-  return n * exit_m * (u * gsl_cdf_ugaussian_P(z) + sigma * gsl_ran_ugaussian_pdf(z));
+  return n * area * (u * gsl_cdf_ugaussian_P(z) + sigma * gsl_ran_ugaussian_pdf(z));
 }
 
 double dilute_flux(const PileParameters& p, double h, double exit_m, double v) {
   const PileState s = pile_state(p, h, exit_m, v);
-  return effusion_flux(s.n_per_m2, exit_m, s.u_m_s, s.sigma_m_s);
+  return effusion_flux(s.n_per_m2, exit_measure(p.dimension, exit_m), s.u_m_s, s.sigma_m_s);
 }
 
 FluxMaximum max_dilute_flux(const PileParameters& p, double exit_m, double v, double h_limit) {

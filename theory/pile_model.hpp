@@ -4,9 +4,12 @@
 // dilutely: the flow turns dense. The critical exit size d_c(v_arr) is the root of
 // Q_max(D, v_arr) = Q_in.
 //
-// Q(h) is the 2D effusion flux of a gas with number density n, downward mean speed u and
+// Q(h) is the effusion flux of a gas with number density n, downward mean speed u and
 // per-component velocity variance sigma^2 at the exit (physics.md 4, item 4):
-//     Q = n D [u Phi(u/sigma) + sigma phi(u/sigma)]
+//     Q = n A [u Phi(u/sigma) + sigma phi(u/sigma)]
+// with A the exit's measure: its width D in 2D (n per area), the area pi D^2/4 of a circular
+// orifice in 3D (n per volume). The one-way flux through a plane element depends only on the
+// velocity component normal to it, so the same bracket holds in both.
 // with laws for n, u, sigma against h (own proposal, to be calibrated on coarse-grained fields):
 //     n(h)     = n_sat (1 - exp(-h/h_n))
 //     u(h)     = a v_arr exp(-h/h_u) + sqrt(c g D) (1 - b exp(-h/h_r)) exp(-h/h_d)
@@ -29,6 +32,9 @@
 namespace granflow::theory {
 
 struct PileParameters {
+  // 2: an exit slot (n per m^2); 3: a circular orifice (n per m^3: n_sat_per_m2 keeps the 2D
+  // name, as the samples CSV's column does).
+  int dimension = 2;
   double n_sat_per_m2 = 4 * 0.65 / (3.14159265358979 * 4e-6);  // Hou's exit packing 0.65, d = 2 mm
   double h_n_m = 4e-3;      // pile height over which the exit density builds up
   double a = 1.0;           // fraction of the arrival speed kept at the exit
@@ -50,8 +56,11 @@ struct PileState {
 };
 
 PileState pile_state(const PileParameters& p, double h_m, double exit_m, double arrival_m_s);
-// Number flux through the exit [grains/s] (2D: per unit depth folded into n [1/m^2]).
-double effusion_flux(double n_per_m2, double exit_m, double u_m_s, double sigma_m_s);
+// The exit's measure A: its width in 2D, its area pi D^2/4 in 3D.
+double exit_measure(int dimension, double exit_m);
+// Number flux through an exit of measure A [grains/s] (2D: per unit depth folded into n
+// [1/m^2]; 3D: n [1/m^3] through the area A [m^2]).
+double effusion_flux(double n, double exit_measure, double u_m_s, double sigma_m_s);
 double dilute_flux(const PileParameters& p, double h_m, double exit_m, double arrival_m_s);
 
 struct FluxMaximum {
