@@ -3,6 +3,7 @@
 //   The critical exit size (or inflow) by bisection between a dense and a dilute run, for each
 //   arrival speed (and each value of the --vary keys), per seed; simulated d_c with its error
 //   beside the pile-height model calibrated on the runs at the final bracket's dense end.
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <cmath>
 #include <cstdio>
@@ -208,58 +209,71 @@ int cmd_critical(int argc, char** argv) {
   SweepRunner runner(s, &install_stop_signals());
   std::map<std::string, study::PointRecord> by_name;
   SweepOutcome last;
-  std::size_t steps = 0;
-  try {
-    for (;;) {
-      std::vector<study::SweepPoint> batch;
-      std::vector<std::pair<std::size_t, double>> asked;  // search, value
-      for (std::size_t k = 0; k < searches.size(); ++k) {
-        if (!searches[k].failure.empty()) continue;
-        for (double v : searches[k].bisection.wanted()) {
-          study::SweepPoint p = groups[searches[k].group];
-          p.varied.emplace_back(search_key, shown(v));
-          p.seed = searches[k].seed;
-          batch.push_back(p);
-          asked.emplace_back(k, v);
-        }
-      }
-      if (batch.empty()) break;
-      ++steps;
-      last = runner.run(batch);
-      if (last.stop_signal || last.output_failed) break;
-      for (std::size_t i = 0; i < batch.size(); ++i) {
-        Search& sr = searches[asked[i].first];
-        // The point's record, or that of its longest extension (--extend-undecided: the same
-        // keys and a longer run.duration_s after them).
-        const study::PointRecord* rec = nullptr;
-        for (const auto& r : last.rows) {
-          auto keys = r.varied;
-          while (keys.size() > batch[i].varied.size() && keys.back().first == "run.duration_s")
-            keys.pop_back();
-          if (keys == batch[i].varied && r.seed == batch[i].seed &&
-              (!rec || r.duration_s > rec->duration_s))
-            rec = &r;
-        }
-        if (!rec) {
-          sr.failure =
-              "the run at " + shown(asked[i].second) + " failed (its log is in " + s.dir + "/runs)";
-          continue;
-        }
-        by_name[rec->name] = *rec;
-        sr.runs.push_back(rec->name);
-        // A run the guard stopped has no state of the flow: the engine found its numbers
-        // untrustworthy, and the search says so rather than calling the point undecided.
-        const bool stopped = rec->run_status == "stopped by the stability guard";
-        const study::FlowState state = stopped                  ? study::FlowState::stopped
-                                       : rec->state == "dense"  ? study::FlowState::dense
-                                       : rec->state == "dilute" ? study::FlowState::dilute
-                                                                : study::FlowState::undecided;
-        if (stopped)
-          sr.guard_stop = "the stability guard stopped the run at " + shown(asked[i].second) +
-                          " (" + rec->reason + ")";
-        sr.bisection.record(asked[i].second, state, rec->reason);
-      }
+  // The points asked for and not yet answered: each search's next points run as soon as a core
+  // frees (SweepRunner::FollowUp), not in rounds that wait for every search's slowest point.
+  struct Asked {
+    std::size_t search;
+    double value;
+    study::SweepPoint point;
+  };
+  std::vector<Asked> asked;
+  const auto wanted_points = [&](std::size_t k) {
+    std::vector<study::SweepPoint> out;
+    if (!searches[k].failure.empty()) return out;
+    for (double v : searches[k].bisection.wanted()) {
+      study::SweepPoint p = groups[searches[k].group];
+      p.varied.emplace_back(search_key, shown(v));
+      p.seed = searches[k].seed;
+      bool already = false;
+      for (const Asked& a : asked) already |= a.search == k && a.value == v;
+      if (already) continue;
+      asked.push_back({k, v, p});
+      out.push_back(p);
     }
+    return out;
+  };
+  // A point's final record (an extension's for an extended point: the same keys and a longer
+  // run.duration_s after them) answers the searches that asked for it and asks their next.
+  const auto answer = [&](const study::PointRecord& rec) {
+    auto keys = rec.varied;
+    while (!keys.empty() && keys.back().first == "run.duration_s") keys.pop_back();
+    std::vector<study::SweepPoint> next;
+    for (std::size_t i = 0; i < asked.size();) {
+      if (asked[i].point.varied != keys || asked[i].point.seed != rec.seed) {
+        ++i;
+        continue;
+      }
+      const Asked a = asked[i];
+      asked.erase(asked.begin() + static_cast<std::ptrdiff_t>(i));
+      Search& sr = searches[a.search];
+      by_name[rec.name] = rec;
+      sr.runs.push_back(rec.name);
+      // A run the guard stopped has no state of the flow: the engine found its numbers
+      // untrustworthy, and the search says so rather than calling the point undecided.
+      const bool stopped = rec.run_status == "stopped by the stability guard";
+      const study::FlowState state = stopped                 ? study::FlowState::stopped
+                                     : rec.state == "dense"  ? study::FlowState::dense
+                                     : rec.state == "dilute" ? study::FlowState::dilute
+                                                             : study::FlowState::undecided;
+      if (stopped)
+        sr.guard_stop =
+            "the stability guard stopped the run at " + shown(a.value) + " (" + rec.reason + ")";
+      sr.bisection.record(a.value, state, rec.reason);
+      for (auto& p : wanted_points(a.search)) next.push_back(std::move(p));
+    }
+    return next;
+  };
+  try {
+    std::vector<study::SweepPoint> first;
+    for (std::size_t k = 0; k < searches.size(); ++k)
+      for (auto& p : wanted_points(k)) first.push_back(std::move(p));
+    if (!first.empty()) last = runner.run(first, answer);
+    // A point that finished without a record (its run failed) ends its search.
+    if (!last.stop_signal && !last.output_failed)
+      for (const Asked& a : asked)
+        if (searches[a.search].failure.empty())
+          searches[a.search].failure =
+              "the run at " + shown(a.value) + " failed (its log is in " + s.dir + "/runs)";
   } catch (const io::OutputError& e) {
     std::cerr << "granflow critical: output failed: " << e.what() << "\n";
     return exit_after_output_failure();
@@ -440,6 +454,10 @@ int cmd_critical(int argc, char** argv) {
          << (pred.made ? shown(pred.q_max_measured, "%.17g") : "null") << ", \"note\": \""
          << notes + pred.note << "\"}";
   }
+  // Bisection steps: the ends (one step) and then one point per step, for the longest search.
+  std::size_t steps = 0;
+  for (const auto& sr : searches)
+    steps = std::max(steps, sr.runs.size() > 0 ? sr.runs.size() - 1 : 0);
   json << "\n  ],\n  \"bisection_steps\": " << steps << "\n}\n";
   (void)base;
   try {

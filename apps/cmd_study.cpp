@@ -11,13 +11,16 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <set>
+#include <sstream>
 
 #include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
+#include "apps/sweep_runner.hpp"
 #include "dem/scene.hpp"
 #include "dem/scene_geometry.hpp"
+#include "dem/scene_resolve.hpp"
 #include "io/output_file.hpp"
+#include "study/sweep_plan.hpp"
 #include "study/sweep_record.hpp"
 
 namespace po = boost::program_options;
@@ -29,7 +32,8 @@ namespace {
 
 // The study file's keys, each with what it means; one table for the parser and for --help.
 struct StudyFile {
-  std::string scene, speeds, exits, bracket, tolerance, maps_exit, maps_from;
+  std::string scene, speeds, exits, bracket, tolerance, maps_exit, maps_from, maps_width,
+      maps_spacing, dense_pile_height, extend_undecided;
   std::vector<std::string> sets;
   int seeds = 1;
 };
@@ -50,10 +54,20 @@ po::options_description study_keys(StudyFile& f) {
       "dense and dilute ends of the d_c search, m: A,B")(
       "critical.tolerance", po::value<std::string>(&f.tolerance)->required(),
       "width of the final bracket, m")(
+      "critical.dense_pile_height", po::value<std::string>(&f.dense_pile_height),
+      "the classifier's dense pile height for every run, m (--dense-pile-height; omitted: its "
+      "default, for the paper's 300 mm channel)")(
+      "critical.extend_undecided", po::value<std::string>(&f.extend_undecided),
+      "run an undecided point again, longer, up to this many simulated seconds "
+      "(--extend-undecided; omitted: 0, report it undecided)")(
       "maps.exit", po::value<std::string>(&f.maps_exit),
       "exit width of the density and speed maps (the paper's Figs. 5-6: 0.018), m; omitted: no "
       "maps")("maps.from", po::value<std::string>(&f.maps_from)->default_value("0"),
-              "the maps average the frames from this time on, s");
+              "the maps average the frames from this time on, s")(
+      "maps.width", po::value<std::string>(&f.maps_width),
+      "the maps' kernel width, m (granflow cg --width; omitted: its default, 1 mm, for the "
+      "paper's 2 mm grains)")("maps.spacing", po::value<std::string>(&f.maps_spacing),
+                              "the maps' grid spacing, m (granflow cg --spacing; omitted: 1 mm)");
   return d;
 }
 
@@ -117,6 +131,11 @@ int cmd_study(int argc, char** argv) {
   std::vector<std::string> common{scene.string()};
   for (const auto& s : f.sets) common.insert(common.end(), {"--set", s});
   common.insert(common.end(), {"--seeds", std::to_string(f.seeds), "--jobs", jobs});
+  // The classifier's settings: every sweep of the study classifies its runs alike.
+  if (!f.dense_pile_height.empty())
+    common.insert(common.end(), {"--dense-pile-height", f.dense_pile_height});
+  if (!f.extend_undecided.empty())
+    common.insert(common.end(), {"--extend-undecided", f.extend_undecided});
   const auto start = std::chrono::steady_clock::now();
   Scene base;
   try {
@@ -174,38 +193,55 @@ int cmd_study(int argc, char** argv) {
   }
 
   if (!f.maps_exit.empty()) {
-    // One run per speed at the maps' exit, with its frames, then its fields.
+    // One run per speed at the maps' exit, with its frames, then its fields. A run of the
+    // search at that exit is the same run (the same resolved scene, so the same key, and its
+    // frames kept): it is used as it is, and only the speeds without one are run.
     const fs::path maps = fs::path(dir) / "maps";
-    std::vector<std::string> runs{"sweep"};
-    runs.insert(runs.end(), common.begin(), common.end());
-    runs.insert(runs.end(),
-                {"--vary", "inflow.speed_m_s=" + f.speeds, "--vary",
-                 "channel.exit_width_m=" + f.maps_exit, "--keep", "all", "-o", maps.string()});
-    if (const int rc = step(runs, cmd_sweep); rc != 0) return rc;
-    // This sweep's points are the rows of its table; each line ends with its scene key (an
-    // older study's records in the same directory are left alone).
-    std::set<std::string> keys;
+    std::map<std::string, fs::path> trajectory;  // speed -> the run's file
+    std::vector<std::string> speeds;
     {
-      std::ifstream table(maps / "sweep.csv");
-      std::string line;
-      std::getline(table, line);
-      while (std::getline(table, line)) keys.insert(line.substr(line.rfind(',') + 1));
+      std::stringstream list(f.speeds);
+      for (std::string v; std::getline(list, v, ',');) speeds.push_back(v);
     }
-    for (const auto& entry : fs::directory_iterator(maps / "runs")) {
-      if (entry.path().extension() != ".row") continue;
-      const study::PointRecord r = study::read_record(entry.path().string());
-      if (!keys.count(r.scene_key)) continue;
-      std::string speed;
-      for (const auto& [k, v] : r.varied)
-        if (k == "inflow.speed_m_s") speed = v;
-      const std::string name = r.trajectory;
-      if (name.empty() || speed.empty()) continue;
+    std::map<std::string, std::string> key_of;  // scene key -> speed
+    for (const std::string& v : speeds) {
+      study::SweepPoint p;
+      p.varied = {{"inflow.speed_m_s", v}, {"channel.exit_width_m", f.maps_exit}};
+      p.seed = base.seed;
+      key_of[sweep_point_key(scene.string(), f.sets, p)] = v;
+    }
+    auto take_runs = [&](const fs::path& runs_dir) {
+      if (!fs::is_directory(runs_dir)) return;
+      for (const auto& entry : fs::directory_iterator(runs_dir)) {
+        if (entry.path().extension() != ".row") continue;
+        const study::PointRecord r = study::read_record(entry.path().string());
+        const auto it = key_of.find(r.scene_key);
+        if (it == key_of.end() || r.seed != base.seed || r.trajectory.empty()) continue;
+        trajectory.emplace(it->second, runs_dir / r.trajectory);
+      }
+    };
+    take_runs(fs::path(dir) / "critical" / "runs");
+    std::string missing;
+    for (const std::string& v : speeds)
+      if (!trajectory.count(v)) missing += (missing.empty() ? "" : ",") + v;
+    if (!missing.empty()) {
+      std::vector<std::string> runs{"sweep"};
+      runs.insert(runs.end(), common.begin(), common.end());
+      runs.insert(runs.end(),
+                  {"--vary", "inflow.speed_m_s=" + missing, "--vary",
+                   "channel.exit_width_m=" + f.maps_exit, "--keep", "all", "-o", maps.string()});
+      if (const int rc = step(runs, cmd_sweep); rc != 0) return rc;
+      take_runs(maps / "runs");
+    }
+    fs::create_directories(maps);
+    for (const auto& [speed, run] : trajectory) {
       const std::string fields = (maps / ("fields_v" + speed + ".h5")).string();
       if (fs::exists(fields)) continue;  // made by an earlier invocation
-      if (const int rc = step(
-              {"cg", (maps / "runs" / name).string(), "--from", f.maps_from, "-o", fields}, cmd_cg);
-          rc != 0)
-        return rc;
+      const std::string name = run.string();
+      std::vector<std::string> cg{"cg", name, "--from", f.maps_from, "-o", fields};
+      if (!f.maps_width.empty()) cg.insert(cg.end(), {"--width", f.maps_width});
+      if (!f.maps_spacing.empty()) cg.insert(cg.end(), {"--spacing", f.maps_spacing});
+      if (const int rc = step(cg, cmd_cg); rc != 0) return rc;
     }
   }
   const double wall =
@@ -214,10 +250,18 @@ int cmd_study(int argc, char** argv) {
   if (vm.count("no-figures")) return 0;
   std::string command = "granflow study";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  // The experiment weighed its outflow (g/s): a tube's study tables it so, at the mean grain's
+  // mass (a tube's beads are monodisperse unless the scene says otherwise).
+  std::string grain_mass;
+  if (base.channel_shape == "tube") {
+    char m[40];
+    std::snprintf(m, sizeof m, "%.17g", grain_spec(base).mass(base.radius_m));
+    grain_mass = std::string(" --grain-mass-kg ") + m;
+  }
   const int rc = run_script_beside_executable(
       "plot_study.py", "'" + dir + "' --wall-s " + std::to_string(wall) + " --command '" + command +
                            "' --study '" + path + "'" +
-                           (f.maps_exit.empty() ? "" : " --maps-exit " + f.maps_exit));
+                           (f.maps_exit.empty() ? "" : " --maps-exit " + f.maps_exit) + grain_mass);
   if (rc != 0) {
     std::cerr << "granflow study: the figures were not made (plot_study.py failed; matplotlib "
                  "installed? scripts/install-deps.sh installs it)\n";

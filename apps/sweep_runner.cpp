@@ -60,15 +60,21 @@ std::vector<std::string> point_overrides(const SweepSettings& s, const study::Sw
 
 }  // namespace
 
+std::string sweep_point_key(const std::string& scene_path, const std::vector<std::string>& sets,
+                            const study::SweepPoint& p) {
+  SweepSettings s;
+  s.sets = sets;
+  return study::hex_key(study::scene_key(load_scene(scene_path, point_overrides(s, p))));
+}
+
 SweepRunner::SweepRunner(SweepSettings settings, const std::atomic<int>* stop_request)
     : s_(std::move(settings)), stop_(stop_request) {}
 
 SweepRunner::Prepared SweepRunner::prepare(const study::SweepPoint& p) const {
   Prepared r;
   r.point = p;
-  const Scene scene = load_scene(s_.scene_path, point_overrides(s_, p));
-  r.key = study::hex_key(study::scene_key(scene));
-  r.duration_s = scene.duration_s;
+  r.key = sweep_point_key(s_.scene_path, s_.sets, p);
+  r.duration_s = load_scene(s_.scene_path, point_overrides(s_, p)).duration_s;
   r.name = p.label() + "_" + r.key.substr(0, 8);
   const std::string runs = (fs::path(s_.dir) / "runs").string();
   r.trajectory = (fs::path(runs) / (r.name + ".h5")).string();
@@ -169,7 +175,7 @@ void SweepRunner::write_tables() const {
   study::write_sweep_h5((fs::path(s_.dir) / "sweep.h5").string(), rows, s_.table);
 }
 
-SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
+SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const FollowUp& follow_up) {
   SweepOutcome out;
   out.planned = points.size();
   fs::create_directories(fs::path(s_.dir) / "runs");
@@ -194,8 +200,20 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
     order_.push_back(prepared.back().name);
     return std::string(v);
   };
-  for (std::size_t i = 0; i < prepared.size(); ++i) {
-    const Prepared p = prepared[i];  // a copy: an extension below grows the vector
+  // A final record asks the caller what to run next: those points join `prepared`, and the
+  // admission below reuses or schedules them as it does the first ones.
+  const auto follow = [&](const study::PointRecord& r) {
+    if (!follow_up) return;
+    for (const auto& q : follow_up(r)) {
+      prepared.push_back(prepare(q));
+      if (std::find(order_.begin(), order_.end(), prepared.back().name) == order_.end())
+        order_.push_back(prepared.back().name);
+    }
+  };
+  // Reused when its record exists (same resolved scene), else pending.
+  std::size_t admitted = 0;
+  const auto admit = [&](std::size_t i) {
+    const Prepared p = prepared[i];  // a copy: an extension or a follow-up grows the vector
     if (fs::exists(p.record)) {
       try {
         study::PointRecord r = study::read_record(p.record);
@@ -203,12 +221,14 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
           done[i] = r;
           records_[r.name] = r;
           ++out.reused;
-          // Finished undecided before, with a longer run now allowed: the loop meets the
+          // Finished undecided before, with a longer run now allowed: the admission meets the
           // extension next (reused too if it ran, else pending).
           if (s_.extend_undecided_to_s > r.duration_s && r.state == "undecided")
             std::fprintf(stderr, "granflow sweep: %s was undecided: extended to %s s\n",
                          p.name.c_str(), extension(p, r.duration_s).c_str());
-          continue;
+          else
+            follow(r);
+          return;
         }
       } catch (const std::exception& e) {
         std::fprintf(stderr, "granflow sweep: %s; the point runs again\n", e.what());
@@ -216,7 +236,8 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
     }
     if (fs::exists(checkpoint_path(p.trajectory))) ++resumed;
     pending.push_back(i);
-  }
+  };
+  while (admitted < prepared.size()) admit(admitted++);
   auto table_rows = [&] {
     out.rows.clear();
     for (const auto& [i, r] : done) out.rows.push_back(r);
@@ -340,11 +361,10 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
                       rec.state.c_str(), rec.outflow_per_s, rec.outflow_stderr_per_s,
                       rec.growth_per_s, rec.growth_stderr_per_s, minutes_text(wall).c_str());
         line = b;
-        if (s_.extend_undecided_to_s > p.duration_s && rec.state == "undecided") {
-          const std::string v = extension(p, p.duration_s);
-          pending.push_back(prepared.size() - 1);
-          line += "; extended to " + v + " s";
-        }
+        if (s_.extend_undecided_to_s > p.duration_s && rec.state == "undecided")
+          line += "; extended to " + extension(p, p.duration_s) + " s";
+        else
+          follow(rec);
       } else if (code == 3) {
         study::PointRecord rec;
         rec.name = p.name;
@@ -361,6 +381,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
         done[r.index] = rec;
         ++out.ran;
         line = ": stopped by the stability guard (" + rec.reason + "); " + p.log;
+        follow(rec);
       } else if (stopping && (code == 130 || code == 143)) {
         ++out.interrupted;
         line = ": interrupted; continues from " + checkpoint_path(p.trajectory);
@@ -388,6 +409,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points) {
       stopping = true;
       pool->stop_all();
     }
+    while (admitted < prepared.size()) admit(admitted++);  // extensions and follow-ups
   }
   clear_progress();
   table_rows();

@@ -13,6 +13,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -47,14 +48,23 @@ struct SweepOutcome {
   bool output_failed = false;  // a run or a table could not be written: exit 5
 };
 
+// The scene key of one point of a sweep over `scene_path` with the user's `sets` (each run with
+// one thread): what names its files and finds it again (study::scene_key).
+std::string sweep_point_key(const std::string& scene_path, const std::vector<std::string>& sets,
+                            const study::SweepPoint& p);
+
 class SweepRunner {
  public:
   SweepRunner(SweepSettings settings, const std::atomic<int>* stop_request);
   // Checks every point's scene before anything runs (throws SceneError naming the point).
   void check(const std::vector<study::SweepPoint>& points) const;
-  // Runs (or reuses) every point; returns after all are done or a stop request. The outcome's
-  // rows are this call's points that finished, in their order.
-  SweepOutcome run(std::vector<study::SweepPoint> points);
+  // What a point's final record (run now or reused; an undecided point that is extended gives
+  // its extension's) asks to run next: the points are added to this call as a core frees, so a
+  // search that needs one point after another never waits for the others' slow points.
+  using FollowUp = std::function<std::vector<study::SweepPoint>(const study::PointRecord&)>;
+  // Runs (or reuses) every point, and those `follow_up` adds; returns after all are done or a
+  // stop request. The outcome's rows are this call's points that finished, in their order.
+  SweepOutcome run(std::vector<study::SweepPoint> points, const FollowUp& follow_up = {});
 
  private:
   struct Prepared {

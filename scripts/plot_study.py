@@ -13,7 +13,9 @@ when there, DIR/discharge/sweep.csv (granflow sweep), and writes, in DIR:
                                  with its error and the calibrated pile-height model's (Fig. 3)
   fig5_density_maps.png,         with [maps] in the study: area fraction and speed over the exit,
   fig6_speed_maps.png            one panel per speed (the fastest first, as the paper), one colour
-                                 scale, walls and exit drawn, y up to 100 mm
+                                 scale, walls and exit drawn, y up to 100 mm (a tube: its axial
+                                 plane, the azimuthal average mirrored about the axis, volume
+                                 fraction, the whole tube)
   summary.md                     the d_c table, the dense outflow at each exit against speed,
                                  the wall time and the command
 The numbers behind the figures are the two CSV files themselves.
@@ -46,6 +48,22 @@ def number(text):
     return float(text) if text not in ("", None) else math.nan
 
 
+def map_planes(f):
+    """x, y (mm), fraction and speed of a fields file: its own 2D grid, or a tube's axial plane
+    mirrored about the axis (granflow cg writes axial_plane/ for a tube's trajectory)."""
+    if "axial_plane" in f:
+        ap_ = f["axial_plane"]
+        r, axis = ap_["r"][:] * 1e3, 0.5 * f.attrs["channel_width_m"] * 1e3
+
+        def mirrored(v):
+            return np.concatenate([v[:, ::-1], v], axis=1)
+
+        return (np.concatenate([axis - r[::-1], axis + r]), ap_["y"][:] * 1e3,
+                mirrored(ap_["volume_fraction"][:]), mirrored(ap_["speed"][:]))
+    return (f["grid/x"][:] * 1e3, f["grid/y"][:] * 1e3, f["fields/volume_fraction/mean"][:],
+            f["fields/speed/mean"][:])
+
+
 def plot_maps(paths, exit_mm, out_dir, ymax_mm=100.0):
     """The paper's Figs. 5-6: the maps of each speed side by side on one colour scale, the walls
     and exit from each fields file's channel record (granflow cg copies it from the run), no-grain
@@ -53,17 +71,20 @@ def plot_maps(paths, exit_mm, out_dir, ymax_mm=100.0):
     import h5py
     import matplotlib.patheffects as pe
     fields = []
+    tube = False
     for p in paths:
         with h5py.File(p, "r") as f:
-            x, y = f["grid/x"][:] * 1e3, f["grid/y"][:] * 1e3
+            x, y, nu, speed = map_planes(f)
+            tube = tube or "axial_plane" in f
             walls = None
             if "exit_lo_x_m" in f.attrs:
                 walls = (f.attrs["channel_width_m"] * 1e3, f.attrs["exit_lo_x_m"] * 1e3,
                          f.attrs["exit_hi_x_m"] * 1e3, f.attrs["exit_plane_y_m"] * 1e3)
-            fields.append((os.path.basename(p)[len("fields_v"):-3], x, y,
-                           f["fields/volume_fraction/mean"][:], f["fields/speed/mean"][:], walls))
+                ymax_mm = min(ymax_mm, f.attrs["channel_height_m"] * 1e3)
+            fields.append((os.path.basename(p)[len("fields_v"):-3], x, y, nu, speed, walls))
     halo = [pe.Stroke(linewidth=4, foreground="white"), pe.Normal()]
-    for name, index, label, cmap in (("fig5_density_maps", 3, "area fraction", "viridis"),
+    fraction = "volume fraction (axial plane)" if tube else "area fraction"
+    for name, index, label, cmap in (("fig5_density_maps", 3, fraction, "viridis"),
                                      ("fig6_speed_maps", 4, "speed |V| (m/s)", "magma")):
         colours = plt.get_cmap(cmap).copy()
         colours.set_bad("0.55")
@@ -98,6 +119,9 @@ def main():
     ap.add_argument("--command", default="")
     ap.add_argument("--study", default="")
     ap.add_argument("--maps-exit", type=float, default=None, help="exit width of the maps, m")
+    ap.add_argument("--grain-mass-kg", type=float, default=None,
+                    help="one grain's mass: the outflow is then also drawn and tabled in g/s "
+                         "(the experiment's unit, Huang et al. 2006 Fig. 2)")
     a = ap.parse_args()
     runs = read(os.path.join(a.dir, "critical", "sweep.csv"))
     discharge = os.path.join(a.dir, "discharge", "sweep.csv")
@@ -110,6 +134,12 @@ def main():
     colours = dict(zip(speeds, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
     dc = {r["inflow.speed_m_s"]: r for r in crit}
 
+    # Grains/s, or g/s with a grain's mass.
+    unit = 1e3 * a.grain_mass_kg if a.grain_mass_kg else 1.0
+    unit_name = "g/s" if a.grain_mass_kg else "grains/s"
+
+    def shown(q):
+        return f"{q:.2f}" if a.grain_mass_kg else f"{q:.0f}"
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     inflow = None
     for v in speeds:
@@ -122,20 +152,21 @@ def main():
             if not sel:
                 continue
             ax.errorbar([1e3 * float(r["channel.exit_width_m"]) for r in sel],
-                        [float(r["outflow_per_s"]) for r in sel],
-                        yerr=[float(r["outflow_stderr_per_s"]) for r in sel], fmt=marker,
+                        [unit * float(r["outflow_per_s"]) for r in sel],
+                        yerr=[unit * float(r["outflow_stderr_per_s"]) for r in sel], fmt=marker,
                         mfc=face, mec=colours[v], ecolor=colours[v], ms=6, capsize=2,
                         label=f"v0 = {v} m/s, {state}")
         ax.plot([1e3 * float(r["channel.exit_width_m"]) for r in rows],
-                [float(r["outflow_per_s"]) for r in rows], "-", color=colours[v], lw=0.6)
+                [unit * float(r["outflow_per_s"]) for r in rows], "-", color=colours[v], lw=0.6)
         if v in dc and dc[v]["critical_exit_width_m"]:
             ax.axvline(1e3 * float(dc[v]["critical_exit_width_m"]), ls="--", color=colours[v],
                        lw=1)
         inflow = max(float(r["inflow_achieved_per_s"]) for r in rows)
     if inflow:
-        ax.axhline(inflow, color="grey", lw=0.8, ls=":", label=f"inflow {inflow:.0f} /s")
+        ax.axhline(unit * inflow, color="grey", lw=0.8, ls=":",
+                   label=f"inflow {unit * inflow:.4g} {unit_name}")
     ax.set_xlabel("exit width D (mm)")
-    ax.set_ylabel("steady outflow Q (grains/s)")
+    ax.set_ylabel(f"steady outflow Q ({unit_name})")
     ax.set_title("Outflow against exit width (dashed: d_c of each speed)")
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
@@ -187,7 +218,7 @@ def main():
                    f"{mm(r['critical_exit_width_m'], r['error'])} | "
                    f"{mm(r['predicted'], r['predicted_error'])} | "
                    f"{number(r['model_q_max_per_s']):.0f} | {r['runs']} | {r['note']} |")
-    out += ["", "## Outflow at each exit (1/s; state)", "",
+    out += ["", f"## Outflow at each exit ({unit_name}; state)", "",
             "| D (mm) | " + " | ".join(f"v0 = {v} m/s" for v in speeds) + " |",
             "|---" * (len(speeds) + 1) + "|"]
     exits = sorted({r["channel.exit_width_m"] for r in runs}, key=float)
@@ -196,8 +227,9 @@ def main():
         for v in speeds:
             sel = [r for r in runs if r["channel.exit_width_m"] == d and r["inflow.speed_m_s"] == v]
             cells.append("; ".join("stopped by the stability guard" if guard_stopped(r) else
-                                   f"{float(r['outflow_per_s']):.0f} ± "
-                                   f"{float(r['outflow_stderr_per_s']):.0f} {r['state']}"
+                                   f"{shown(unit * float(r['outflow_per_s']))} ± "
+                                   f"{shown(unit * float(r['outflow_stderr_per_s']))} "
+                                   f"{r['state']}"
                                    for r in sel) or "-")
         out.append(f"| {1e3 * float(d):.1f} | " + " | ".join(cells) + " |")
     out += ["", "Figures: `fig4_outflow_against_exit.png`, `fig3_dc_against_arrival.png`, "

@@ -341,10 +341,13 @@ TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
   // One seed: the error is the bracket's, half-width / sqrt(3).
   EXPECT_NEAR(num(result.rows[0], "error"), 0.5 * (dilute_min - dense_max) / std::sqrt(3.0), 1e-9);
   EXPECT_NE(first.output.find("\"critical\": "), std::string::npos) << first.output;
-  // The same command again runs nothing and gives the same answer.
+  // The same command again runs nothing and gives the same answer: every point of the search,
+  // each the one the last asked for next, is found finished as it is asked for.
   const auto again = shell_command(cmd);
   ASSERT_EQ(again.code, 0) << again.output;
-  EXPECT_NE(again.output.find("2 finished before (reused), 0 to run"), std::string::npos)
+  EXPECT_NE(again.output.find(std::to_string(runs.rows.size()) +
+                              " finished before (reused), 0 to run"),
+            std::string::npos)
       << again.output;
   EXPECT_EQ(read_table(dir + "/critical.csv").rows[0].at("critical_exit_width_m"),
             result.rows[0].at("critical_exit_width_m"));
@@ -400,6 +403,10 @@ TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
   // The outflow against pile height is measured on the run at the dense end (0.004 m here).
   EXPECT_NE(r.output.find("granflow study: granflow fit pile"), std::string::npos) << r.output;
   EXPECT_GE(read_table(dir + "/fig_pile_v2.png.samples.csv").rows.size(), 10u);
+  // The maps' exit (0.022 m) is the search's midpoint: its run, the same scene, is the maps' run
+  // (no maps sweep), and its fields are made from it.
+  EXPECT_FALSE(std::filesystem::exists(dir + "/maps/runs")) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/maps/fields_v2.h5")) << r.output;
 }
 
 TEST(Study, AStudyFileWithAnUnknownOrMissingKeyIsRefused) {
