@@ -179,12 +179,20 @@ def main():
                 [1e3 * float(r["critical_exit_width_m"]) for r in sim],
                 yerr=[1e3 * float(r["error"]) for r in sim], fmt="o", capsize=3,
                 label="simulated (bisection)")
-    pred = [r for r in crit if r["predicted"]]
+    # A model whose maximum lies outside the pile heights its frames sampled predicts nothing
+    # (granflow critical's note says so): drawn apart, not as a prediction.
+    outside = "outside the sampled pile heights"
+    pred = [r for r in crit if r["predicted"] and outside not in r["note"]]
     if pred:
         ax.errorbar([float(r["arrival_m_s"]) for r in pred],
                     [1e3 * float(r["predicted"]) for r in pred],
                     yerr=[1e3 * float(r["predicted_error"]) for r in pred], fmt="s", mfc="none",
                     capsize=3, label="pile-height model, calibrated at the dense end")
+    unsampled = [r for r in crit if r["predicted"] and outside in r["note"]]
+    if unsampled:
+        ax.plot([float(r["arrival_m_s"]) for r in unsampled],
+                [1e3 * float(r["predicted"]) for r in unsampled], "x", color="0.6",
+                label="model with its maximum outside the sampled piles (not a result)")
     ax.set_xlabel("arrival speed sqrt(v0^2 + 2 g L) (m/s)")
     ax.set_ylabel("critical exit width d_c (mm)")
     ax.legend(fontsize=8)
