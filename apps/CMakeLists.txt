@@ -40,6 +40,8 @@ configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_maps.py ${CMAKE_CURRENT_BINARY
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_fit.py ${CMAKE_CURRENT_BINARY_DIR}/plot_fit.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_pile.py ${CMAKE_CURRENT_BINARY_DIR}/plot_pile.py COPYONLY)
 configure_file(${PROJECT_SOURCE_DIR}/scripts/plot_study.py ${CMAKE_CURRENT_BINARY_DIR}/plot_study.py COPYONLY)
+# The tube's mirrored axial plane, which plot_maps.py and plot_study.py import.
+configure_file(${PROJECT_SOURCE_DIR}/scripts/axial_plane.py ${CMAKE_CURRENT_BINARY_DIR}/axial_plane.py COPYONLY)
 # `granflow bench`'s default dense case is the poured pile, found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/data/bench/dense_poured_3000.csv
                ${CMAKE_CURRENT_BINARY_DIR}/dense_poured_3000.csv COPYONLY)

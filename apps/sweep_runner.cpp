@@ -60,11 +60,18 @@ std::vector<std::string> point_overrides(const SweepSettings& s, const study::Sw
 
 }  // namespace
 
-std::string sweep_point_key(const std::string& scene_path, const std::vector<std::string>& sets,
-                            const study::SweepPoint& p) {
+namespace {
+Scene point_scene(const std::string& scene_path, const std::vector<std::string>& sets,
+                  const study::SweepPoint& p) {
   SweepSettings s;
   s.sets = sets;
-  return study::hex_key(study::scene_key(load_scene(scene_path, point_overrides(s, p))));
+  return load_scene(scene_path, point_overrides(s, p));
+}
+}  // namespace
+
+std::string sweep_point_key(const std::string& scene_path, const std::vector<std::string>& sets,
+                            const study::SweepPoint& p) {
+  return study::hex_key(study::scene_key(point_scene(scene_path, sets, p)));
 }
 
 SweepRunner::SweepRunner(SweepSettings settings, const std::atomic<int>* stop_request)
@@ -73,8 +80,9 @@ SweepRunner::SweepRunner(SweepSettings settings, const std::atomic<int>* stop_re
 SweepRunner::Prepared SweepRunner::prepare(const study::SweepPoint& p) const {
   Prepared r;
   r.point = p;
-  r.key = sweep_point_key(s_.scene_path, s_.sets, p);
-  r.duration_s = load_scene(s_.scene_path, point_overrides(s_, p)).duration_s;
+  const Scene scene = point_scene(s_.scene_path, s_.sets, p);  // read once: key and duration
+  r.key = study::hex_key(study::scene_key(scene));
+  r.duration_s = scene.duration_s;
   r.name = p.label() + "_" + r.key.substr(0, 8);
   const std::string runs = (fs::path(s_.dir) / "runs").string();
   r.trajectory = (fs::path(runs) / (r.name + ".h5")).string();

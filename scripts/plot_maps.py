@@ -18,6 +18,8 @@ import sys
 import h5py
 import numpy as np
 
+from axial_plane import mirrored_axial_plane
+
 try:
     import matplotlib
 except ImportError:
@@ -61,21 +63,9 @@ with h5py.File(a.fields, "r") as f:
                if k in f.attrs}
     plane_note = ""
     if "axial_plane" in f:
-        # Mirrored about the axis: x = axis -+ r, the radial velocity pointing away from it.
-        ap_ = f["axial_plane"]
-        r = ap_["r"][:] * 1e3
-        axis = 0.5 * channel["channel_width_m"] * 1e3
-        x = np.concatenate([axis - r[::-1], axis + r])
-        y = ap_["y"][:] * 1e3
-
-        def mirrored(v):
-            return np.concatenate([v[:, ::-1], v], axis=1)
-
-        nu, speed = mirrored(ap_["volume_fraction"][:]), mirrored(ap_["speed"][:])
-        v = ap_["velocity"][:]
-        vx = np.concatenate([-v[:, ::-1, 0], v[:, :, 0]], axis=1)
-        vel = np.stack([vx, mirrored(v[:, :, 1])], axis=-1)
-        plane_note = f", axial plane (azimuthal average, annuli {ap_.attrs['dr_m'] * 1e3:.2f} mm)"
+        x, y, nu, speed, vel = mirrored_axial_plane(f)
+        plane_note = (f", axial plane (azimuthal average, annuli "
+                      f"{f['axial_plane'].attrs['dr_m'] * 1e3:.2f} mm)")
     elif dim == 3:
         z = f["grid/z"][:]
         mid = 0.5 * channel["channel_depth_m"] if "channel_depth_m" in channel else 0.5 * (z[0] + z[-1])

@@ -33,6 +33,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from axial_plane import mirrored_axial_plane  # noqa: E402
 
 
 def read(path):
@@ -52,14 +53,7 @@ def map_planes(f):
     """x, y (mm), fraction and speed of a fields file: its own 2D grid, or a tube's axial plane
     mirrored about the axis (granflow cg writes axial_plane/ for a tube's trajectory)."""
     if "axial_plane" in f:
-        ap_ = f["axial_plane"]
-        r, axis = ap_["r"][:] * 1e3, 0.5 * f.attrs["channel_width_m"] * 1e3
-
-        def mirrored(v):
-            return np.concatenate([v[:, ::-1], v], axis=1)
-
-        return (np.concatenate([axis - r[::-1], axis + r]), ap_["y"][:] * 1e3,
-                mirrored(ap_["volume_fraction"][:]), mirrored(ap_["speed"][:]))
+        return mirrored_axial_plane(f)[:4]
     return (f["grid/x"][:] * 1e3, f["grid/y"][:] * 1e3, f["fields/volume_fraction/mean"][:],
             f["fields/speed/mean"][:])
 
