@@ -5,6 +5,7 @@ add_executable(granflow
   cmd_run.cpp
   cmd_bench.cpp
   bench_busy_core.cpp
+  bench_tube.cpp
   cpu_clock.cpp
   cmd_fit.cpp
   fit_legend.cpp
@@ -45,3 +46,7 @@ configure_file(${PROJECT_SOURCE_DIR}/scripts/axial_plane.py ${CMAKE_CURRENT_BINA
 # `granflow bench`'s default dense case is the poured pile, found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/data/bench/dense_poured_3000.csv
                ${CMAKE_CURRENT_BINARY_DIR}/dense_poured_3000.csv COPYONLY)
+# `granflow bench --case tube` fills the experiment's tube of this scene, found beside the
+# executable.
+configure_file(${PROJECT_SOURCE_DIR}/data/scenes/experiment3d.ini
+               ${CMAKE_CURRENT_BINARY_DIR}/experiment3d.ini COPYONLY)

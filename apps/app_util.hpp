@@ -32,6 +32,10 @@ inline boost::program_options::typed_value<double>* with_default(double* target,
   return boost::program_options::value<double>(target)->default_value(value, shown.str());
 }
 
+// A number for JSON at full precision; null where JSON has no number (an infinite error: a
+// parameter the data do not determine, theory/fit.hpp).
+std::string json_number(double v);
+
 // The path of a file beside this executable (apps/CMakeLists.txt copies the plotting scripts
 // and the benchmark packing there), so an installed or cloned build finds them from any cwd.
 std::string path_beside_executable(const std::string& name);

@@ -3,7 +3,8 @@
 // channel (by default the poured pile data/bench/dense_poured_3000.csv, copied beside the
 // executable at build time; `--packing lattice` for a hexagonal lattice), (b) the paper's
 // dilute inflow scene, (c) hexagonal packings of 10^3 ... 10^6 grains in a wide closed box, so
-// cost versus N is visible. Paper contact law and stiffness throughout.
+// cost versus N is visible, all with the paper's contact law and stiffness; (d) the experiment's
+// closed tube full of beads (3D, apps/bench_tube.hpp, its scene's softened law).
 #include <omp.h>
 #include <unistd.h>
 
@@ -21,6 +22,7 @@
 
 #include "apps/app_util.hpp"
 #include "apps/bench_busy_core.hpp"
+#include "apps/bench_tube.hpp"
 #include "apps/cpu_clock.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
@@ -368,7 +370,8 @@ int cmd_bench(int argc, char** argv) {
   std::size_t max_n = 0;
   opts.add_options()("help,h", "this help")("case",
                                             po::value<std::string>(&which)->default_value("all"),
-                                            "dense | dilute | scaling | all (engine), cg, "
+                                            "dense | dilute | scaling | tube | all "
+                                            "(engine), cg, "
                                             "busy-core (1, 2 and adaptive threads beside a "
                                             "process spinning on CPU 1)")(
       "steps", po::value<std::int64_t>(&steps)->default_value(2000), "steps timed per case")(
@@ -396,9 +399,9 @@ int cmd_bench(int argc, char** argv) {
     return 0;
   }
   if (which != "all" && which != "dense" && which != "dilute" && which != "scaling" &&
-      which != "cg" && which != "busy-core") {
+      which != "tube" && which != "cg" && which != "busy-core") {
     std::cerr << "granflow bench: --case '" << which
-              << "' unknown; allowed: dense|dilute|scaling|all|cg|busy-core\n";
+              << "' unknown; allowed: dense|dilute|scaling|tube|all|cg|busy-core\n";
     return 2;
   }
   if (which == "cg") return bench_cg();
@@ -474,9 +477,13 @@ int cmd_bench(int argc, char** argv) {
         1e9 / whole_all.particle_steps_per_s);
     // What the timed state is: the cost per grain follows its contacts and listed pairs.
     const ContactStats c = a.contact_stats();
-    std::printf("%-22s at the end: %.2f contacts per grain (pairs and walls), %.2f listed pairs\n",
-                "", c.mean_contacts_per_particle,
-                static_cast<double>(a.listed_pairs()) / static_cast<double>(a.particles().size()));
+    // Per contact: the 2D and 3D kernels compared at their own contact counts.
+    std::printf(
+        "%-22s at the end: %.2f contacts per grain (pairs and walls), %.2f listed pairs; 1 "
+        "thread %.1f ns per contact-step (the whole step over the contacts)\n",
+        "", c.mean_contacts_per_particle,
+        static_cast<double>(a.listed_pairs()) / static_cast<double>(a.particles().size()),
+        1e9 / one.particle_steps_per_s / c.mean_contacts_per_particle);
   };
   if (which == "all" || which == "dense")
     measure(dense, lattice ? "dense packing (lattice)" : "dense packing (poured)");
@@ -495,6 +502,23 @@ int cmd_bench(int argc, char** argv) {
       return sim;
     };
     measure(make, "dilute inflow (0.3 s)");
+  }
+  if (which == "all" || which == "tube") {
+    // The experiment's tube, full of beads: the 3D pair kernel, neighbour search and walls of
+    // revolution (the scene's softened law and its own dt).
+    Scene tube_scene;
+    try {
+      tube_scene = load_scene(path_beside_executable("experiment3d.ini"), {});
+    } catch (const std::exception& e) {
+      std::cerr << "granflow bench: the tube case's scene: " << e.what() << "\n";
+      return 2;
+    }
+    std::printf(
+        "tube case: experiment3d.ini, W = %g mm, h = %g mm, beads of R = %g mm, k_n / f = %.3g N "
+        "m^-3/2 (f = %g), dt = %.4g s, 5000 settling steps\n",
+        tube_scene.width_m * 1e3, tube_scene.height_m * 1e3, tube_scene.radius_m * 1e3,
+        tube_scene.k_n, tube_scene.stiffness_scale, check_time_step(tube_scene).dt_s);
+    measure([&] { return tube_packing(tube_scene, 5000); }, "tube packing (3D)");
   }
   if (which == "all" || which == "scaling") {
     for (std::size_t n = 1000; n <= max_n; n *= 10) {

@@ -393,6 +393,11 @@ int cmd_critical(int argc, char** argv) {
           pred.q_max_measured_error = peak.error_per_s;
           pred.measured_at_edge = peak.at_edge;
           if (!mx.sampled) pred.note = "the model's maximum lies outside the sampled pile heights";
+          if (!std::isfinite(dc.sigma_m))
+            pred.note += (pred.note.empty() ? "" : "; ") +
+                         std::string(
+                             "the predicted d_c's error is not determined: a fitted "
+                             "law's parameter is not");
           if (peak.at_edge)
             pred.note +=
                 (pred.note.empty() ? "" : "; ") +
@@ -409,8 +414,11 @@ int cmd_critical(int argc, char** argv) {
     if (label.empty()) label = "the scene";
     const bool exit_units = by_exit;
     auto shown_value = [&](double v) {
+      if (!std::isfinite(v)) return std::string("(not determined)");
       return exit_units ? shown(v * 1e3, "%.2f") + " mm" : shown(v, "%.0f") + " /s";
     };
+    // An undetermined error (infinite, theory/fit.hpp) is an empty cell and a JSON null.
+    auto cell = [](double v) { return std::isfinite(v) ? shown(v) : std::string(); };
     if (!vm.count("json")) {
       std::printf("%s: ", label.c_str());
       if (est.empty())
@@ -435,7 +443,7 @@ int cmd_critical(int argc, char** argv) {
     csv << shown(arrival) << "," << (est.empty() ? "" : shown(mean)) << ","
         << (est.empty() ? "" : shown(error)) << "," << est.size() << "," << per_seed << "," << runs
         << "," << (pred.made ? shown(pred.d_c) : "") << ","
-        << (pred.made ? shown(pred.d_c_error) : "") << ","
+        << (pred.made ? cell(pred.d_c_error) : "") << ","
         << (pred.made ? shown(pred.calibrated_at) : "") << ","
         << (pred.made ? shown(pred.q_max_model) : "") << ","
         << (pred.made ? shown(pred.q_max_measured) : "") << ","
@@ -448,7 +456,7 @@ int cmd_critical(int argc, char** argv) {
          << ", \"error\": " << (est.empty() ? "null" : shown(error, "%.17g"))
          << ", \"seeds_used\": " << est.size() << ", \"runs\": " << runs
          << ", \"predicted\": " << (pred.made ? shown(pred.d_c, "%.17g") : "null")
-         << ", \"predicted_error\": " << (pred.made ? shown(pred.d_c_error, "%.17g") : "null")
+         << ", \"predicted_error\": " << (pred.made ? json_number(pred.d_c_error) : "null")
          << ", \"model_q_max_per_s\": " << (pred.made ? shown(pred.q_max_model, "%.17g") : "null")
          << ", \"measured_q_max_per_s\": "
          << (pred.made ? shown(pred.q_max_measured, "%.17g") : "null") << ", \"note\": \""

@@ -32,7 +32,7 @@ void print_fit(const FitResult& r, bool json, std::ostream& out) {
     out << "{\"model\": \"" << r.model << "\", \"parameters\": {";
     for (std::size_t k = 0; k < r.values.size(); ++k)
       out << (k ? ", " : "") << "\"" << r.names[k] << "\": {\"value\": " << r.values[k]
-          << ", \"error\": " << r.errors[k] << "}";
+          << ", \"error\": " << json_number(r.errors[k]) << "}";
     out << "}, \"correlation\": [";
     for (std::size_t a = 0; a < r.correlation.size(); ++a) {
       out << (a ? ", " : "") << "[";
@@ -55,8 +55,12 @@ void print_fit(const FitResult& r, bool json, std::ostream& out) {
       << "\n";
   for (std::size_t k = 0; k < r.values.size(); ++k) {
     char line[160];
-    std::snprintf(line, sizeof line, "  %-4s = %-14.8g +- %.3g\n", r.names[k].c_str(), r.values[k],
-                  r.errors[k]);
+    if (std::isfinite(r.errors[k]))
+      std::snprintf(line, sizeof line, "  %-4s = %-14.8g +- %.3g\n", r.names[k].c_str(),
+                    r.values[k], r.errors[k]);
+    else
+      std::snprintf(line, sizeof line, "  %-4s = %-14.8g (not determined by the data)\n",
+                    r.names[k].c_str(), r.values[k]);
     out << line;
   }
   if (r.values.size() > 1) {

@@ -29,18 +29,30 @@ void print_fit(const FitResult& f, bool json, bool last) {
   if (json) {
     std::printf("    \"%s\": {", f.model.c_str());
     for (std::size_t i = 0; i < f.values.size(); ++i)
-      std::printf("%s\"%s\": [%.17g, %.17g]", i ? ", " : "", f.names[i].c_str(), f.values[i],
-                  f.errors[i]);
+      std::printf("%s\"%s\": [%.17g, %s]", i ? ", " : "", f.names[i].c_str(), f.values[i],
+                  json_number(f.errors[i]).c_str());
     std::printf(", \"chi2_per_dof\": %.17g}%s\n", f.chi2_per_dof, last ? "" : ",");
     return;
   }
   std::printf("  %s\n   ", f.model.c_str());
   for (std::size_t i = 0; i < f.values.size(); ++i)
-    std::printf(" %s = %.5g +- %.2g", f.names[i].c_str(), f.values[i], f.errors[i]);
+    if (std::isfinite(f.errors[i]))
+      std::printf(" %s = %.5g +- %.2g", f.names[i].c_str(), f.values[i], f.errors[i]);
+    else
+      std::printf(" %s = %.5g (not determined by the samples)", f.names[i].c_str(), f.values[i]);
   if (f.weighted)
     std::printf("   (chi^2/dof %.3g)\n", f.chi2_per_dof);
   else
     std::printf("   (rms residual %.3g)\n", std::sqrt(f.chi2_per_dof));
+}
+
+// An error in mm, or why there is none: a law's parameter the samples do not determine makes
+// the propagated error infinite (theory/fit.hpp).
+std::string mm_or_undetermined(double sigma_m) {
+  if (!std::isfinite(sigma_m)) return "(error not determined: a fitted parameter is not)";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f mm", sigma_m * 1e3);
+  return b;
 }
 
 }  // namespace
@@ -155,7 +167,7 @@ int cmd_fit_pile(int argc, char** argv) {
       }
       std::ostringstream args;
       args << "'" << csv << "' '" << curves << "' '" << plot_png << "' " << region.exit_width_m
-           << " " << speed;
+           << " " << speed << " " << set.dimension();
       plot_rc = run_script_beside_executable("plot_pile.py", args.str() + " >/dev/null");
       if (plot_rc != 0)
         std::cerr << "granflow fit pile: the plot was not written (plot_pile.py failed)\n";
@@ -202,9 +214,12 @@ int cmd_fit_pile(int argc, char** argv) {
                    model_max.h_at_max_m * 1e3, h_lo * 1e3, h_hi * 1e3);
     if (json) {
       std::printf(
-          "{\n  \"exit_width_m\": %.17g, \"arrival_m_s\": %.17g,\n  \"frames\": %zu, "
-          "\"skipped\": %zu, \"bins_fitted\": %zu, \"h_range_m\": [%.17g, %.17g],\n",
-          region.exit_width_m, speed, frames, skipped, cal.bins, h_lo, h_hi);
+          "{\n  \"exit_width_m\": %.17g, \"arrival_m_s\": %.17g, \"band_m\": %s,\n  "
+          "\"frames\": %zu, \"skipped\": %zu, \"bins_fitted\": %zu, \"h_range_m\": [%.17g, "
+          "%.17g],\n",
+          region.exit_width_m, speed,
+          set.band_height_m > 0 ? json_number(set.band_height_m).c_str() : "null", frames, skipped,
+          cal.bins, h_lo, h_hi);
       std::printf("  \"effusion_over_direct_flux\": %.17g,\n  \"fits\": {\n", closure);
       print_fit(cal.density, true, false);
       print_fit(cal.speed, true, false);
@@ -218,18 +233,21 @@ int cmd_fit_pile(int argc, char** argv) {
           peak_at_edge ? "true" : "false", model_max_sampled ? "true" : "false");
       if (vm.count("inflow"))
         std::printf(
-            ",\n  \"critical_exit_m\": %.17g, \"critical_exit_sigma_m\": %.17g,\n"
+            ",\n  \"critical_exit_m\": %.17g, \"critical_exit_sigma_m\": %s,\n"
             "  \"critical_exit_from_peak_m\": %.17g, "
             "\"critical_exit_from_peak_sigma_m\": %.17g",
-            dc.d_c_m, dc.sigma_m, have_peak ? d_peak : -1.0,
+            dc.d_c_m, json_number(dc.sigma_m).c_str(), have_peak ? d_peak : -1.0,
             have_peak ? d_peak_se : -1.0);  // -1: no estimate
       std::printf("\n}\n");
       return plot_rc != 0 ? 1 : 0;
     }
+    char band_text[48] = "";
+    if (set.band_height_m > 0)
+      std::snprintf(band_text, sizeof band_text, ", %.3g mm tall", set.band_height_m * 1e3);
     std::printf(
         "pile calibration: %zu frames from t = %g s, %zu skipped (fewer than %zu grains in the "
-        "exit band); pile height %.2f - %.2f mm\n",
-        frames, from, skipped, region.min_band_grains, h_lo * 1e3, h_hi * 1e3);
+        "exit band%s); pile height %.2f - %.2f mm\n",
+        frames, from, skipped, region.min_band_grains, band_text, h_lo * 1e3, h_hi * 1e3);
     if (cal.bins > 0)
       std::printf(
           "laws fitted to the means of %zu bins of h (%.2g mm wide, at least %zu frames each), "
@@ -257,10 +275,11 @@ int cmd_fit_pile(int argc, char** argv) {
         p.sigma_floor_m_s, p.a_p, p.h_p_m);
     if (vm.count("inflow"))
       std::printf(
-          "critical exit size d_c = %.3f +- %.3f mm for Q_in = %g grains/s (the laws as measured "
+          "critical exit size d_c = %.3f mm +- %s for Q_in = %g grains/s (the laws as measured "
           "at D = %g mm, carried to other D by the model: n and the decays independent of D, the "
           "floor and the pile-driven drift as sqrt(g D))\n",
-          dc.d_c_m * 1e3, dc.sigma_m * 1e3, inflow, region.exit_width_m * 1e3);
+          dc.d_c_m * 1e3, mm_or_undetermined(dc.sigma_m).c_str(), inflow,
+          region.exit_width_m * 1e3);
     if (!have_peak)
       std::printf("measured peak: no 2.5 mm bin of h holds 10 frames; no estimate from it\n");
     if (vm.count("inflow") && have_peak)

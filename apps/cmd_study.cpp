@@ -257,6 +257,9 @@ int cmd_study(int argc, char** argv) {
     char m[40];
     std::snprintf(m, sizeof m, "%.17g", grain_spec(base).mass(base.radius_m));
     grain_mass = std::string(" --grain-mass-kg ") + m;
+    // The tube is fed from rest at its top (the funnel): each speed is a tube length.
+    std::snprintf(m, sizeof m, "%.17g", base.g_m_s2);
+    grain_mass += std::string(" --tube-length-g ") + m;
   }
   const int rc = run_script_beside_executable(
       "plot_study.py", "'" + dir + "' --wall-s " + std::to_string(wall) + " --command '" + command +

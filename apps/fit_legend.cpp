@@ -10,7 +10,7 @@ namespace {
 std::string with_error(double v, double e) {
   char buf[64];
   if (!(e > 0) || !std::isfinite(e)) {
-    std::snprintf(buf, sizeof buf, "%.4g", v);
+    std::snprintf(buf, sizeof buf, e > 0 ? "%.4g (not determined)" : "%.4g", v);
     return buf;
   }
   const int digits = std::max(0, 1 - static_cast<int>(std::floor(std::log10(e))));

@@ -17,8 +17,9 @@ boost::program_options::options_description exit_region_options(cg::ExitRegion& 
                   "file without one)")(
       "plate-y", with_default(&region.plate_y_m, region.plate_y_m),
       "height of the bottom plate, m (default: the trajectory's channel record, else 0)")(
-      "band", with_default(&region.band_height_m, region.band_height_m),
-      "height of the exit band where n, u, sigma are measured, m")(
+      "band", boost::program_options::value<double>(&region.band_height_m),
+      "height of the exit band where n, u, sigma are measured, m (default: two grain diameters, "
+      "4 times the largest radius in a trajectory's first frame with grains)")(
       "column", with_default(&region.column_height_m, region.column_height_m),
       "height of the column whose grains make the pile height, m")(
       "dense-fraction", with_default(&region.dense_area_fraction, region.dense_area_fraction),
@@ -33,6 +34,7 @@ RegionGiven region_given(const boost::program_options::variables_map& vm) {
   g.exit_width = given("exit-width");
   g.x_centre = given("x-centre");
   g.plate_y = given("plate-y");
+  g.band = given("band");
   return g;
 }
 
@@ -118,10 +120,16 @@ void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitR
     return;
   }
   auto trajectory = cg::open_trajectory(path, reader);
-  const cg::ExitRegion r = region_for(path, trajectory.get(), region, given);
+  cg::ExitRegion r = region_for(path, trajectory.get(), region, given);
   join_exit(path, r.exit_width_m, r.tube, out);
+  bool band_known = given.band;
   cg::Frame f;
   while (trajectory->next(f)) {
+    if (!band_known && f.size() > 0) {
+      r.band_height_m = 4 * *std::max_element(f.radius.begin(), f.radius.end());
+      band_known = true;
+    }
+    if (band_known) out.band_height_m = r.band_height_m;
     if (f.time_s < from_s) continue;
     ++out.frames;
     if (const auto s = cg::sample_exit(f, r))

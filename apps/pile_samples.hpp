@@ -21,11 +21,16 @@ struct PileSampleSet {
   // caller's word for a samples CSV) rather than an exit slot's strip: the model's dimension.
   bool tube = false;
   int dimension() const { return tube ? 3 : 2; }
+  double band_height_m = 0;  // the exit band the trajectories were sampled over (0: none read)
 };
 
 // Which region options the user gave; the others come from each trajectory's channel record.
 struct RegionGiven {
   bool exit_width = false, x_centre = false, plate_y = false;
+  // Without --band the band is two grain diameters, four times the largest radius of a
+  // trajectory's first frame with grains (4 mm for the paper's grains, 1.1 mm for the
+  // experiment's beads; the default of study::scene_exit_region).
+  bool band = false;
   std::string exit_option = "--exit-width";  // how the user gives it, for messages
 };
 RegionGiven region_given(const boost::program_options::variables_map& vm);

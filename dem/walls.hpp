@@ -44,13 +44,6 @@ struct Wall {
 
   double distance(const Vec<D>& p) const { return (p - closest_point(p)).norm(); }
 
-  // Smallest coordinate along axis over the patch (for the potential-energy reference).
-  double min_coordinate(int axis) const {
-    double m = origin[axis];
-    for (int a = 0; a < D - 1; ++a) m += std::min(0.0, edges[a][axis]);
-    return m;
-  }
-
  private:
   std::array<double, D - 1> inv_len2_{};
 };

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Exit state against pile height, the frames and the fitted laws, for `granflow fit pile --plot`.
 
-usage: plot_pile.py SAMPLES.csv CURVES.csv OUT.png D_m V_m_s
+usage: plot_pile.py SAMPLES.csv CURVES.csv OUT.png D_m V_m_s [DIMENSION]
+DIMENSION: 2 (an exit slot of the plane, n per m^2; the default) or 3 (a tube's circular orifice,
+n per m^3).
 SAMPLES.csv: the frames (fit pile --samples-csv); CURVES.csv: the fitted laws n(h), u(h),
 sigma(h) and their effusion flux sampled over the frames' pile heights, with the laws' legends
 (parameters with standard errors) as '# n:', '# u:', '# sigma:' comment lines. granflow writes
@@ -19,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 samples, curves_path, out = sys.argv[1:4]
 D, v = float(sys.argv[4]), float(sys.argv[5])
+tube = len(sys.argv) > 6 and sys.argv[6] == "3"
 rows = list(csv.DictReader(open(samples)))
 lines = open(curves_path).read().splitlines()
 legend = {l[2:].split(":", 1)[0]: l[2:].split(":", 1)[1].strip() for l in lines if l.startswith("# ")}
@@ -27,7 +30,7 @@ h = [float(r["pile_height_m"]) * 1e3 for r in rows]
 hc = [float(r["pile_height_m"]) * 1e3 for r in curves]
 
 fig, axes = plt.subplots(1, 4, figsize=(18, 4.4), dpi=120)
-panels = [("n_per_m2", "number density n at the exit (m$^{-2}$)", "n"),
+panels = [("n_per_m2", "number density n at the exit (m$^{-%d}$)" % (3 if tube else 2), "n"),
           ("u_m_s", "mean downward speed u (m/s)", "u"),
           ("sigma_m_s", "velocity spread $\\sigma$ (m/s)", "sigma")]
 for ax, (col, label, law) in zip(axes, panels):
@@ -45,7 +48,8 @@ ax.plot(hc, [float(r["flux_per_s"]) for r in curves], "r-", label="effusion flux
 ax.set_xlabel("pile height h (mm)")
 ax.set_ylabel("outflow Q (grains/s)")
 ax.legend(fontsize=6)
-fig.suptitle("exit state against pile height, D = %.1f mm, arrival %.2f m/s" % (D * 1e3, v), fontsize=10)
+fig.suptitle("exit state against pile height, %s = %.1f mm, arrival %.2f m/s"
+             % ("orifice d" if tube else "D", D * 1e3, v), fontsize=10)
 fig.tight_layout()
 fig.savefig(out)
 print("wrote", out)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Figures and summary of a `granflow study` directory (apps/cmd_study.cpp runs this).
 
-usage: plot_study.py DIR [--wall-s S] [--command TEXT] [--study FILE]
+usage: plot_study.py DIR [--wall-s S] [--command TEXT] [--study FILE] [--maps-exit D]
+                     [--grain-mass-kg M] [--tube-length-g G]
 
 Reads DIR/critical/critical.csv and the runs of DIR/critical/sweep.csv (granflow critical) and,
 when there, DIR/discharge/sweep.csv (granflow sweep), and writes, in DIR:
@@ -58,7 +59,7 @@ def map_planes(f):
             f["fields/speed/mean"][:])
 
 
-def plot_maps(paths, exit_mm, out_dir, ymax_mm=100.0):
+def plot_maps(paths, exit_mm, out_dir, named, ymax_mm=100.0):
     """The paper's Figs. 5-6: the maps of each speed side by side on one colour scale, the walls
     and exit from each fields file's channel record (granflow cg copies it from the run), no-grain
     regions grey."""
@@ -95,7 +96,7 @@ def plot_maps(paths, exit_mm, out_dir, ymax_mm=100.0):
                 for xs, ys in (([0, 0], [y0, ymax_mm]), ([w, w], [y0, ymax_mm]),
                                ([0, lo], [y0, y0]), ([hi, w], [y0, y0])):
                     ax.plot(xs, ys, color="black", lw=2, path_effects=halo)
-            ax.set_title(f"v0 = {v} m/s")
+            ax.set_title(named(v))
             ax.set_xlabel("x (mm)")
             ax.set_aspect("equal")
         axes[0][0].set_ylabel("y (mm)")
@@ -116,6 +117,10 @@ def main():
     ap.add_argument("--grain-mass-kg", type=float, default=None,
                     help="one grain's mass: the outflow is then also drawn and tabled in g/s "
                          "(the experiment's unit, Huang et al. 2006 Fig. 2)")
+    ap.add_argument("--tube-length-g", type=float, default=None,
+                    help="gravity, m/s^2: name each speed by the tube length L whose free fall "
+                         "from rest gives its arrival speed, L = arrival^2 / (2 g) (the "
+                         "experiment's tubes, Huang et al. 2006 Fig. 2)")
     a = ap.parse_args()
     runs = read(os.path.join(a.dir, "critical", "sweep.csv"))
     discharge = os.path.join(a.dir, "discharge", "sweep.csv")
@@ -127,6 +132,13 @@ def main():
     speeds = sorted({r["inflow.speed_m_s"] for r in runs}, key=float)
     colours = dict(zip(speeds, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
     dc = {r["inflow.speed_m_s"]: r for r in crit}
+
+    def named(v):
+        """How a speed is named: v0, or for a tube the length L of its free fall."""
+        if a.tube_length_g and v in dc:
+            arrival = number(dc[v]["arrival_m_s"])
+            return f"L = {100 * arrival ** 2 / (2 * a.tube_length_g):.0f} cm"
+        return f"v0 = {v} m/s"
 
     # Grains/s, or g/s with a grain's mass.
     unit = 1e3 * a.grain_mass_kg if a.grain_mass_kg else 1.0
@@ -149,7 +161,7 @@ def main():
                         [unit * float(r["outflow_per_s"]) for r in sel],
                         yerr=[unit * float(r["outflow_stderr_per_s"]) for r in sel], fmt=marker,
                         mfc=face, mec=colours[v], ecolor=colours[v], ms=6, capsize=2,
-                        label=f"v0 = {v} m/s, {state}")
+                        label=f"{named(v)}, {state}")
         ax.plot([1e3 * float(r["channel.exit_width_m"]) for r in rows],
                 [unit * float(r["outflow_per_s"]) for r in rows], "-", color=colours[v], lw=0.6)
         if v in dc and dc[v]["critical_exit_width_m"]:
@@ -197,7 +209,7 @@ def main():
     maps = sorted(glob.glob(os.path.join(a.dir, "maps", "fields_v*.h5")),
                   key=lambda p: -float(os.path.basename(p)[len("fields_v"):-3]))
     if maps and a.maps_exit:
-        plot_maps(maps, a.maps_exit * 1e3, a.dir)
+        plot_maps(maps, a.maps_exit * 1e3, a.dir, named)
 
     out = ["# granflow study summary", ""]
     if a.command:
@@ -221,7 +233,7 @@ def main():
                    f"{mm(r['predicted'], r['predicted_error'])} | "
                    f"{number(r['model_q_max_per_s']):.0f} | {r['runs']} | {r['note']} |")
     out += ["", f"## Outflow at each exit ({unit_name}; state)", "",
-            "| D (mm) | " + " | ".join(f"v0 = {v} m/s" for v in speeds) + " |",
+            "| D (mm) | " + " | ".join(named(v) for v in speeds) + " |",
             "|---" * (len(speeds) + 1) + "|"]
     exits = sorted({r["channel.exit_width_m"] for r in runs}, key=float)
     for d in exits:

@@ -190,6 +190,32 @@ TEST(Cli, BenchPrintsCpuClocksAndTheirSpeedUpBound) {
 #endif
 }
 
+// bench's tube case fills the experiment's closed tube (W = 7 mm, h = 30 mm, beads of
+// R = 0.275 mm) on a face-centred cubic lattice of touching beads: its packing fraction lies
+// between a random close packing's 0.64 less the wall's loss and the lattice's 0.74, and after
+// its settling steps gravity loads the contacts (a lattice with gaps rang at 0.07-0.4 contacts
+// per bead), at most the lattice's 12.
+TEST(Cli, BenchsTubeCaseIsAFullLoadedTube) {
+  // One thread for both of its timings: the case's packing is what is checked, and two threads
+  // beside the other tests of ctest -j2 spin at every barrier (5-40x slower).
+  const Result r = granflow::testing::shell_command(
+      "OMP_NUM_THREADS=1 " + std::string(GRANFLOW_BINARY) + " bench --case tube --steps 10");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto at = r.output.find("tube packing (3D)");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  std::size_t n = 0;
+  ASSERT_EQ(std::sscanf(r.output.c_str() + at, "tube packing (3D) N = %zu", &n), 1) << r.output;
+  const double bead = 4.0 / 3.0 * M_PI * std::pow(0.275e-3, 3),
+               tube = M_PI * 3.5e-3 * 3.5e-3 * 0.03;
+  EXPECT_GT(n * bead / tube, 0.55) << n;
+  EXPECT_LT(n * bead / tube, 0.74) << n;
+  const auto c = r.output.find("contacts per grain", at);
+  ASSERT_NE(c, std::string::npos) << r.output;
+  const double contacts = std::stod(r.output.substr(r.output.rfind(':', c) + 1));
+  EXPECT_GT(contacts, 3.0) << r.output;
+  EXPECT_LE(contacts, 12.0) << r.output;
+}
+
 // A packing CSV (bench --pour's format) reaches the LAMMPS export grain for grain, with its
 // velocities; a malformed line or a missing file is refused with its name and exit 2.
 TEST(Cli, BenchPackingFileRoundTrip) {
@@ -574,6 +600,37 @@ TEST(Cli, FitPileTakesTheExitFromTheTrajectorysChannel) {
   std::filesystem::remove(out);
   std::filesystem::remove(fields);
   std::filesystem::remove(fields.substr(0, fields.size() - 3) + ".xdmf");
+}
+
+// Without --band, fit pile measures the exit over two grain diameters of the trajectory's own
+// grains (4 R, study::scene_exit_region's band), not the paper's 4 mm: with R = 0.7 mm the
+// frames it samples are those of --band 0.0028, not of --band 0.004.
+TEST(Cli, FitPilesBandIsTwoDiametersOfTheTrajectorysGrains) {
+  const std::string out = tmp("small_grains.h5");
+  ASSERT_EQ(run("run -q -o " + out +
+                " --set contact.stiffness_scale=100 --set run.duration_s=0.5 "
+                "--set particles.radius_m=0.0007 --set channel.exit_width_m=0.008 "
+                "--set output.frame_interval_s=0.005")
+                .code,
+            0);
+  auto samples = [&](const std::string& band, const std::string& name) {
+    const std::string csv = tmp(name);
+    const Result r =
+        run("fit pile " + out + " --from 0.1 --speed 2.42 --samples-csv " + csv + band);
+    std::ifstream in(csv);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::filesystem::remove(csv);
+    return std::make_pair(r, text.str());
+  };
+  const auto [own, own_csv] = samples("", "band_default.csv");
+  const auto [small, small_csv] = samples(" --band 0.0028", "band_small.csv");
+  const auto [paper, paper_csv] = samples(" --band 0.004", "band_paper.csv");
+  ASSERT_GT(std::count(own_csv.begin(), own_csv.end(), '\n'), 5) << own.output;
+  EXPECT_EQ(own_csv, small_csv);
+  EXPECT_NE(own_csv, paper_csv);
+  EXPECT_NE(own.output.find("2.8 mm tall"), std::string::npos) << own.output;
+  std::filesystem::remove(out);
 }
 
 TEST(Cli, InflowShortfallIsReported) {

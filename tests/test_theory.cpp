@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "theory/beverloo.hpp"
 #include "theory/expression.hpp"
@@ -488,6 +489,55 @@ TEST(PileCalibration, PropagatedCriticalSizeErrorMatchesMonteCarlo) {
   const double mean = sum / draws, sd = std::sqrt(sum2 / draws - mean * mean);
   EXPECT_NEAR(dc.sigma_m / sd, 1.0, 0.25) << "linear " << dc.sigma_m << " m, MC " << sd << " m";
   EXPECT_NEAR(mean, dc.d_c_m, 3 * sd / std::sqrt(draws) + 0.2 * sd);
+}
+
+// A parameter whose Jacobian column vanishes (exp(-x / 1 mm) underflows to 0 at x >= 1 m, as a
+// fitted decay length far below the samples' pile heights does): the data do not determine it,
+// so its error is infinite, not GSL's zero, and no correlation is NaN. The other parameter keeps
+// the straight line's exact error, 1 / sqrt(sum x^2) at unit sigma.
+TEST(Fit, AParameterTheDataDoNotDetermineHasAnInfiniteError) {
+  Model m;
+  m.name = "line plus a vanished decay";
+  m.parameter_names = {"a", "b"};
+  m.value = [](double x, const std::vector<double>& p) {
+    return p[0] * x + p[1] * std::exp(-x / 1e-3);
+  };
+  std::vector<double> x, y, sigma;
+  double sum_x2 = 0;
+  for (int k = 1; k <= 10; ++k) {
+    x.push_back(k);
+    y.push_back(3.0 * k + (k % 2 ? 0.5 : -0.5));
+    sigma.push_back(1.0);
+    sum_x2 += k * k;
+  }
+  const FitResult r = fit(m, x, y, sigma, {1.0, 1.0});
+  EXPECT_NEAR(r.errors[0], 1 / std::sqrt(sum_x2), 1e-6 / std::sqrt(sum_x2));
+  EXPECT_TRUE(std::isinf(r.errors[1]));
+  for (const auto& row : r.correlation)
+    for (double c : row) EXPECT_FALSE(std::isnan(c));
+  EXPECT_EQ(r.correlation[0][1], 0.0);
+  EXPECT_EQ(r.correlation[1][1], 1.0);
+}
+
+// An undetermined parameter (infinite error) in a calibration: a quantity that depends on it has
+// an infinite propagated error (fit pile once printed "d_c +- -nan"), one that does not keeps the
+// error it had.
+TEST(PileCalibration, AnUndeterminedParameterMakesOnlyWhatDependsOnItUnknown) {
+  const PileParameters p = known_pile();
+  const double exit = 0.018, v = 2.42;
+  PileCalibration c = calibrate_pile(pile_samples(p, exit, v, 0.05, 7), exit, v);
+  const double inflow = 0.7 * max_dilute_flux(c.parameters, exit, v).q_max_per_s;
+  auto density_scale = [](const PileParameters& q) { return q.n_sat_per_m2; };
+  const double before = propagated_sigma(c, density_scale);
+  ASSERT_GT(before, 0.0);
+  ASSERT_TRUE(std::isfinite(critical_exit_size_with_error(c, inflow, v, 2.5e-3, 0.059).sigma_m));
+  // The speed law's first parameter, as fit() reports a parameter it cannot determine.
+  ASSERT_FALSE(c.speed.names.empty());
+  c.speed.errors[0] = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < c.speed.correlation.size(); ++k)
+    c.speed.correlation[0][k] = c.speed.correlation[k][0] = k == 0 ? 1.0 : 0.0;
+  EXPECT_TRUE(std::isinf(critical_exit_size_with_error(c, inflow, v, 2.5e-3, 0.059).sigma_m));
+  EXPECT_DOUBLE_EQ(propagated_sigma(c, density_scale), before);
 }
 
 TEST(PileCalibration, RefusesWhatItCannotDetermine) {

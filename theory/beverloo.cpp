@@ -147,8 +147,8 @@ FitResult fit_janda(const DischargeSetup& s, const std::vector<double>& x,
   const double c0 = y[imax] / (s.prefactor * std::pow(x[imax], beverloo_exponent(s.dimension)));
   FitResult r = fit(janda_model(s), x, y, sigma, {c0, 0.5, 2 * s.grain_diameter_m});
   // Over a narrow range of D the deficit term trades off against C, and at alpha1 = 0 alpha2
-  // drops out (a singular Jacobian: GSL reports a zero error for it, unlike exact data, where
-  // every error is zero): refuse rather than report parameters the data do not fix.
+  // drops out (a singular Jacobian: fit() gives it an infinite error; exact data give every
+  // determined parameter a zero one): refuse rather than report parameters the data do not fix.
   const bool all_exact =
       !r.weighted && std::all_of(r.errors.begin(), r.errors.end(), [](double e) { return e == 0; });
   for (std::size_t k = 0; k < r.values.size() && !all_exact; ++k)

@@ -7,6 +7,7 @@
 #include <gsl/gsl_vector.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 
 namespace granflow::theory {
@@ -145,11 +146,21 @@ FitResult fit(const Model& m, const std::vector<double>& x, const std::vector<do
   r.iterations = c.iterations;
   const double scale = r.weighted ? 1.0 : r.chi2_per_dof;
   r.errors.resize(np);
-  for (std::size_t a = 0; a < np; ++a) r.errors[a] = std::sqrt(c.covariance[a][a] * scale);
+  // GSL's covariance zeroes the row and column of a parameter whose Jacobian column depends on
+  // the others' (gsl_multifit_nlinear_covar): the data do not determine it, so its error is
+  // infinite, not zero, and it is uncorrelated with the rest (a 0/0 would make every error
+  // propagated through it NaN).
+  auto determined = [&](std::size_t a) { return c.covariance[a][a] > 0; };
+  for (std::size_t a = 0; a < np; ++a)
+    r.errors[a] = determined(a) ? std::sqrt(c.covariance[a][a] * scale)
+                                : std::numeric_limits<double>::infinity();
   r.correlation.assign(np, std::vector<double>(np));
   for (std::size_t a = 0; a < np; ++a)
     for (std::size_t b = 0; b < np; ++b)
-      r.correlation[a][b] = c.covariance[a][b] / std::sqrt(c.covariance[a][a] * c.covariance[b][b]);
+      r.correlation[a][b] =
+          determined(a) && determined(b)
+              ? c.covariance[a][b] / std::sqrt(c.covariance[a][a] * c.covariance[b][b])
+              : (a == b ? 1.0 : 0.0);
   double rss = 0;
   r.residuals.resize(n);
   for (std::size_t i = 0; i < n; ++i) {

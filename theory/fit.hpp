@@ -31,7 +31,8 @@ std::string point_label(const std::vector<std::size_t>& lines, std::size_t i);
 struct FitResult {
   std::string model;
   std::vector<std::string> names;
-  std::vector<double> values, errors;  // standard errors
+  // standard errors; infinite for a parameter the data do not determine (see fit.cpp)
+  std::vector<double> values, errors;
   std::vector<std::vector<double>> correlation;
   double chi2 = 0, chi2_per_dof = 0;
   int dof = 0;

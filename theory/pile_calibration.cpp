@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 
 namespace granflow::theory {
@@ -365,7 +366,9 @@ double propagated_sigma(const PileCalibration& cal,
     const std::size_t np = f.values.size();
     std::vector<double> grad(np, 0.0);
     for (std::size_t i = 0; i < np; ++i) {
-      const double step = 1e-3 * std::max(std::abs(f.values[i]), f.errors[i]);
+      const double spread = std::isfinite(f.errors[i]) ? f.errors[i] : 0.0;
+      double step = 1e-3 * std::max(std::abs(f.values[i]), spread);
+      if (!(step > 0) && !std::isfinite(f.errors[i])) step = 1e-9;
       if (!(step > 0)) continue;
       auto with = [&](double delta) {
         PileParameters p = cal.parameters;
@@ -376,9 +379,16 @@ double propagated_sigma(const PileCalibration& cal,
       };
       grad[i] = (with(step) - with(-step)) / (2 * step);
     }
+    for (std::size_t i = 0; i < np; ++i) {
+      if (std::isfinite(f.errors[i])) continue;
+      // A parameter the samples do not determine (theory/fit.hpp): the quantity is unknown if
+      // it depends on it, and untouched by it otherwise (its correlations are zero).
+      if (grad[i] != 0) return std::numeric_limits<double>::infinity();
+    }
     for (std::size_t i = 0; i < np; ++i)
       for (std::size_t j = 0; j < np; ++j)
-        var += grad[i] * grad[j] * f.correlation[i][j] * f.errors[i] * f.errors[j];
+        if (grad[i] != 0 && grad[j] != 0)
+          var += grad[i] * grad[j] * f.correlation[i][j] * f.errors[i] * f.errors[j];
   }
   return std::sqrt(std::max(var, 0.0));
 }

@@ -76,7 +76,8 @@ CalibratedMaximum calibrated_maximum(const PileCalibration& cal);
 
 // One standard error of any quantity computed from the calibrated parameters: sigma^2 = J C J^T,
 // J the central-difference gradient of the quantity in the fitted parameters, C block-diagonal
-// over the three independent fits.
+// over the three independent fits. Infinite when the quantity depends on a parameter the samples
+// do not determine (its error is infinite, theory/fit.hpp).
 double propagated_sigma(const PileCalibration& cal,
                         const std::function<double(const PileParameters&)>& quantity);
 

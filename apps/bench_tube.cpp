@@ -1,0 +1,54 @@
+#include "apps/bench_tube.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <variant>
+
+#include "dem/channel.hpp"
+#include "dem/scene_resolve.hpp"
+
+namespace granflow::app {
+
+TubeSim tube_packing(const Scene& scene, int settle_steps) {
+  const NormalLaw normal = make_normal(scene);
+  const TangentialLaw tangential = make_tangential(scene);
+  if (scene.dimension != 3 || scene.channel_shape != "tube" ||
+      !std::holds_alternative<KuwabaraKonoNormal>(normal) ||
+      !std::holds_alternative<ViscousCoulombTangential>(tangential))
+    throw std::invalid_argument(
+        "the tube case needs a 3D tube scene with contact.normal_law = kuwabara_kono and "
+        "contact.tangential_law = viscous_coulomb (data/scenes/experiment3d.ini)");
+  const Channel<3, RevolvedWall> tube = build_tube(scene.width_m, scene.height_m, 0.0);
+  SimulationConfig<3> config;
+  config.dt_s = check_time_step(scene).dt_s;
+  config.gravity_m_s2 = Vec<3>(0, -scene.g_m_s2, 0);
+  config.skin_m = scene.skin_m;
+  TubeSim sim(std::get<KuwabaraKonoNormal>(normal), std::get<ViscousCoulombTangential>(tangential),
+              config, tube.walls);
+  const GrainSpec grain = grain_spec(scene);
+  const double r = scene.radius_m;
+  // Face-centred cubic: nearest neighbours a / sqrt(2) = 2 r apart, touching, so that gravity
+  // loads the contacts from the first step (with gaps between them the lattice falls and rings
+  // for thousands of steps: 0.4 contacts per bead after 20000); a packing fraction of 0.74 away
+  // from the wall; centres within the tube less a radius, between bottom and lid.
+  const double a = 2 * std::sqrt(2.0) * r, reach = 0.5 * scene.width_m - r;
+  const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  const int cells_across = static_cast<int>(std::ceil(reach / a)) + 1;
+  const int cells_up = static_cast<int>(std::ceil(scene.height_m / a)) + 1;
+  std::int64_t id = 0;
+  for (int j = 0; j < cells_up; ++j)
+    for (const auto& b : basis)
+      for (int i = -cells_across; i <= cells_across; ++i)
+        for (int k = -cells_across; k <= cells_across; ++k) {
+          const double dx = (i + b[0]) * a, dz = (k + b[2]) * a;
+          const double y = r + (j + b[1]) * a;
+          if (dx * dx + dz * dz > reach * reach || y > scene.height_m - r) continue;
+          sim.add_particle(Vec<3>(tube.axis_x_m + dx, y, tube.axis_z_m + dz), Vec<3>::Zero(), r,
+                           grain.mass(r), grain.inertia(r), id++);
+        }
+  sim.prime();
+  for (int k = 0; k < settle_steps; ++k) sim.step();
+  return sim;
+}
+
+}  // namespace granflow::app
