@@ -67,7 +67,10 @@ void Bisection::record(double value, FlowState state, const std::string& reason)
   if (dense_checked_ && dilute_checked_) {
     const double mid = grid_ * std::round(0.5 * (dense_ + dilute_) / grid_);
     // Done when the bracket is within tolerance, or the grid has no value strictly inside it.
-    converged_ = std::abs(dilute_ - dense_) <= tolerance_ || mid == dense_ || mid == dilute_;
+    // The ends are rounded grid multiples: a bracket as wide as the tolerance can come out a few
+    // ulps wider (5.5000000000000005 - 5 mm), and is within it.
+    converged_ =
+        std::abs(dilute_ - dense_) <= tolerance_ * (1 + 1e-9) || mid == dense_ || mid == dilute_;
   }
 }
 

@@ -300,6 +300,22 @@ TEST(Bisection, ConvergesOnASharpTransitionWithinTheTolerance) {
   }
 }
 
+// A bracket exactly the tolerance wide is within it, whatever the rounding of its grid
+// multiples: the 3D study's search (5, 6) mm at 0.5 mm, its midpoint 1e-5 x 550 =
+// 0.0055000000000000005 m, ran a 5.25 mm point its tolerance did not ask for.
+TEST(Bisection, ABracketAsWideAsTheToleranceIsWithinIt) {
+  Bisection b(0.005, 0.006, 0.0005, 1e-5);
+  b.record(0.005, FlowState::dense);
+  b.record(0.006, FlowState::dilute);
+  const auto mid = b.wanted();
+  ASSERT_EQ(mid.size(), 1u);
+  ASSERT_GT(std::abs(mid[0] - 0.005), 0.0005);  // the rounding this test is about
+  b.record(mid[0], FlowState::dilute);
+  EXPECT_TRUE(b.converged());
+  EXPECT_TRUE(b.wanted().empty());
+  EXPECT_EQ(b.runs(), 3);
+}
+
 TEST(Bisection, AnInflowSearchHasItsDenseEndAbove) {
   // Critical inflow Q_c = 4321 /s: inflows above are dense.
   Bisection b(8000, 1000, 50, 1);
