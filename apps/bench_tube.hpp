@@ -18,5 +18,7 @@ using TubeSim = Simulation<3, KuwabaraKonoNormal, ViscousCoulombTangential, Revo
 // under gravity. Throws std::invalid_argument unless the scene is a tube with the paper's laws
 // (Kuwabara-Kono, viscous Coulomb).
 TubeSim tube_packing(const Scene& scene, int settle_steps);
+// The bench's settling: touching beads loaded through the column (about 4 contacts per bead).
+inline constexpr int kTubeSettleSteps = 5000;
 
 }  // namespace granflow::app

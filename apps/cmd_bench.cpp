@@ -515,10 +515,11 @@ int cmd_bench(int argc, char** argv) {
     }
     std::printf(
         "tube case: experiment3d.ini, W = %g mm, h = %g mm, beads of R = %g mm, k_n / f = %.3g N "
-        "m^-3/2 (f = %g), dt = %.4g s, 5000 settling steps\n",
+        "m^-3/2 (f = %g), dt = %.4g s, %d settling steps\n",
         tube_scene.width_m * 1e3, tube_scene.height_m * 1e3, tube_scene.radius_m * 1e3,
-        tube_scene.k_n, tube_scene.stiffness_scale, check_time_step(tube_scene).dt_s);
-    measure([&] { return tube_packing(tube_scene, 5000); }, "tube packing (3D)");
+        tube_scene.k_n, tube_scene.stiffness_scale, check_time_step(tube_scene).dt_s,
+        kTubeSettleSteps);
+    measure([&] { return tube_packing(tube_scene, kTubeSettleSteps); }, "tube packing (3D)");
   }
   if (which == "all" || which == "scaling") {
     for (std::size_t n = 1000; n <= max_n; n *= 10) {

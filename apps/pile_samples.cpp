@@ -126,7 +126,8 @@ void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitR
   cg::Frame f;
   while (trajectory->next(f)) {
     if (!band_known && f.size() > 0) {
-      r.band_height_m = 4 * *std::max_element(f.radius.begin(), f.radius.end());
+      r.band_height_m =
+          cg::exit_band_for_radius(*std::max_element(f.radius.begin(), f.radius.end()));
       band_known = true;
     }
     if (band_known) out.band_height_m = r.band_height_m;

@@ -47,6 +47,12 @@ struct ExitRegion {
 // tube its axis); the band and column keep their defaults.
 ExitRegion exit_region(const io::ChannelGeometry& channel);
 
+// The exit band for grains up to this radius: two diameters (4 mm for the paper's grains, 1.1 mm
+// over the experiment's beads), for a sweep's runs and for fit pile alike.
+inline double exit_band_for_radius(double max_radius_m) {
+  return 4 * max_radius_m;
+}
+
 struct ExitSample {
   double time_s = 0;
   std::size_t band_grains = 0, column_grains = 0;

@@ -8,7 +8,7 @@ namespace granflow::study {
 
 cg::ExitRegion scene_exit_region(const Scene& scene) {
   cg::ExitRegion region = cg::exit_region(channel_geometry(scene));
-  region.band_height_m = 4 * scene.max_radius();
+  region.band_height_m = cg::exit_band_for_radius(scene.max_radius());
   return region;
 }
 
