@@ -368,6 +368,7 @@ int cmd_bench(int argc, char** argv) {
   std::string which, export_path, packing_path, pour_path;
   std::int64_t steps = 0;
   std::size_t max_n = 0;
+  int settle_steps = kTubeSettleSteps;
   opts.add_options()("help,h", "this help")("case",
                                             po::value<std::string>(&which)->default_value("all"),
                                             "dense | dilute | scaling | tube | all "
@@ -376,9 +377,13 @@ int cmd_bench(int argc, char** argv) {
                                             "process spinning on CPU 1)")(
       "steps", po::value<std::int64_t>(&steps)->default_value(2000), "steps timed per case")(
       "max-n", po::value<std::size_t>(&max_n)->default_value(1000000),
-      "largest N of the scaling case")("export-lammps", po::value<std::string>(&export_path),
-                                       "write the settled dense packing as a LAMMPS data file (for "
-                                       "scripts/bench_lammps.sh) and exit")(
+      "largest N of the scaling case")(
+      "settle-steps", po::value<int>(&settle_steps)->default_value(kTubeSettleSteps),
+      "tube case: steps under gravity before it is timed (0 to 1000000; fewer leave the "
+      "lattice's contacts less loaded)")(
+      "export-lammps", po::value<std::string>(&export_path),
+      "write the settled dense packing as a LAMMPS data file (for "
+      "scripts/bench_lammps.sh) and exit")(
       "packing", po::value<std::string>(&packing_path)->default_value("poured", "poured"),
       "dense case and --export-lammps: 'poured' (data/bench/dense_poured_3000.csv, found beside "
       "the executable), 'lattice' (a hexagonal lattice of 3000 grains after 20000 steps; it keeps "
@@ -402,6 +407,15 @@ int cmd_bench(int argc, char** argv) {
       which != "tube" && which != "cg" && which != "busy-core") {
     std::cerr << "granflow bench: --case '" << which
               << "' unknown; allowed: dense|dilute|scaling|tube|all|cg|busy-core\n";
+    return 2;
+  }
+  if (steps < 1) {
+    std::cerr << "granflow bench: --steps " << steps << " out of range; allowed: 1 or more\n";
+    return 2;
+  }
+  if (settle_steps < 0 || settle_steps > 1000000) {
+    std::cerr << "granflow bench: --settle-steps " << settle_steps
+              << " out of range; allowed: 0 to 1000000\n";
     return 2;
   }
   if (which == "cg") return bench_cg();
@@ -517,9 +531,8 @@ int cmd_bench(int argc, char** argv) {
         "tube case: experiment3d.ini, W = %g mm, h = %g mm, beads of R = %g mm, k_n / f = %.3g N "
         "m^-3/2 (f = %g), dt = %.4g s, %d settling steps\n",
         tube_scene.width_m * 1e3, tube_scene.height_m * 1e3, tube_scene.radius_m * 1e3,
-        tube_scene.k_n, tube_scene.stiffness_scale, check_time_step(tube_scene).dt_s,
-        kTubeSettleSteps);
-    measure([&] { return tube_packing(tube_scene, kTubeSettleSteps); }, "tube packing (3D)");
+        tube_scene.k_n, tube_scene.stiffness_scale, check_time_step(tube_scene).dt_s, settle_steps);
+    measure([&] { return tube_packing(tube_scene, settle_steps); }, "tube packing (3D)");
   }
   if (which == "all" || which == "scaling") {
     for (std::size_t n = 1000; n <= max_n; n *= 10) {

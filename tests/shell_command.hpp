@@ -7,7 +7,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -43,10 +46,30 @@ inline pid_t spawn_command(const std::string& command, const std::string& log) {
   return pid;
 }
 
+namespace detail {
+// The scratch directory of this process, removed at exit when every test passed (ctest runs one
+// test per process, and a whole suite left 140 directories, 270 MB, in TMP); a failing test's
+// files stay for its reader.
+inline std::filesystem::path& scratch_directory() {
+  static std::filesystem::path d;
+  return d;
+}
+inline void remove_scratch_if_passed() {
+  if (::testing::UnitTest::GetInstance()->Passed()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(scratch_directory(), ignored);
+  }
+}
+}  // namespace detail
+
 // A path in a directory of this process's own: TMP/granflow_<suite>_<pid>/<name>.
 inline std::string scratch_path(const std::string& suite, const std::string& name) {
   const std::filesystem::path d = std::filesystem::temp_directory_path() /
                                   ("granflow_" + suite + "_" + std::to_string(getpid()));
+  if (detail::scratch_directory().empty()) {
+    detail::scratch_directory() = d;
+    std::atexit(detail::remove_scratch_if_passed);
+  }
   std::filesystem::create_directories(d);
   return (d / name).string();
 }

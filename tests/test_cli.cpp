@@ -192,14 +192,17 @@ TEST(Cli, BenchPrintsCpuClocksAndTheirSpeedUpBound) {
 
 // bench's tube case fills the experiment's closed tube (W = 7 mm, h = 30 mm, beads of
 // R = 0.275 mm) on a face-centred cubic lattice of touching beads: its packing fraction lies
-// between a random close packing's 0.64 less the wall's loss and the lattice's 0.74, and after
-// its settling steps gravity loads the contacts (a lattice with gaps rang at 0.07-0.4 contacts
-// per bead), at most the lattice's 12.
+// between a random close packing's 0.64 less the wall's loss and the lattice's 0.74, and its
+// touching beads are in contact from the start (a lattice with gaps rang at 0.07-0.4 contacts
+// per bead), at most the lattice's 12. 200 settling steps, not the bench's 5000: the contact
+// count is 4.9-5.4 from 0 to 2000 steps and 4.2 at 5000, and under the sanitizers 5000 steps of
+// 8398 beads took five minutes.
 TEST(Cli, BenchsTubeCaseIsAFullLoadedTube) {
   // One thread for both of its timings: the case's packing is what is checked, and two threads
   // beside the other tests of ctest -j2 spin at every barrier (5-40x slower).
-  const Result r = granflow::testing::shell_command(
-      "OMP_NUM_THREADS=1 " + std::string(GRANFLOW_BINARY) + " bench --case tube --steps 10");
+  const std::string bench = "OMP_NUM_THREADS=1 " + std::string(GRANFLOW_BINARY) + " bench";
+  const Result r =
+      granflow::testing::shell_command(bench + " --case tube --steps 10 --settle-steps 200");
   ASSERT_EQ(r.code, 0) << r.output;
   const auto at = r.output.find("tube packing (3D)");
   ASSERT_NE(at, std::string::npos) << r.output;
@@ -214,6 +217,14 @@ TEST(Cli, BenchsTubeCaseIsAFullLoadedTube) {
   const double contacts = std::stod(r.output.substr(r.output.rfind(':', c) + 1));
   EXPECT_GT(contacts, 3.0) << r.output;
   EXPECT_LE(contacts, 12.0) << r.output;
+  const Result bad = granflow::testing::shell_command(bench + " --case tube --settle-steps -1");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--settle-steps -1 out of range; allowed: 0 to 1000000"),
+            std::string::npos)
+      << bad.output;
+  const Result no_steps = granflow::testing::shell_command(bench + " --case tube --steps 0");
+  EXPECT_EQ(no_steps.code, 2) << no_steps.output;
+  EXPECT_NE(no_steps.output.find("--steps 0 out of range"), std::string::npos) << no_steps.output;
 }
 
 // A packing CSV (bench --pour's format) reaches the LAMMPS export grain for grain, with its
@@ -604,11 +615,13 @@ TEST(Cli, FitPileTakesTheExitFromTheTrajectorysChannel) {
 
 // Without --band, fit pile measures the exit over two grain diameters of the trajectory's own
 // grains (4 R, study::scene_exit_region's band), not the paper's 4 mm: with R = 0.7 mm the
-// frames it samples are those of --band 0.0028, not of --band 0.004.
+// frames it samples are those of --band 0.0028, not of --band 0.004. Twice the paper's inflow
+// builds the pile in 0.3 s (half the cost of 0.5 s at 3000 /s, which sampled the same way).
 TEST(Cli, FitPilesBandIsTwoDiametersOfTheTrajectorysGrains) {
   const std::string out = tmp("small_grains.h5");
   ASSERT_EQ(run("run -q -o " + out +
-                " --set contact.stiffness_scale=100 --set run.duration_s=0.5 "
+                " --set contact.stiffness_scale=100 --set run.duration_s=0.3 "
+                "--set inflow.rate_per_s=6000 "
                 "--set particles.radius_m=0.0007 --set channel.exit_width_m=0.008 "
                 "--set output.frame_interval_s=0.005")
                 .code,
