@@ -35,6 +35,10 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # Nothing here reads errno; without it sqrt compiles to one instruction, with no call for
 # negative arguments (which the force loops never pass).
 add_compile_options(-fno-math-errno)
+# Nothing here reads the floating-point exception flags either; without them the compiler may
+# evaluate both sides of a select that divides, so the 3D pair loop (ContactKernel::
+# spatial_viscous_forces, the Coulomb cap) vectorises. Results are the same IEEE operations.
+add_compile_options(-fno-trapping-math)
 if(GRANFLOW_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -156,6 +156,10 @@ class ContactKernel {
   // per-particle pass that read it last cleared it), counting its contacts for the next split.
   void block(const Inputs in, ForceBlocks& blocks, Accumulator* buffer, History& history,
              std::uint32_t b) const {
+    if constexpr (kSpatialViscous) {
+      spatial_viscous_block(in, blocks, buffer, history, b);
+      return;
+    }
     std::uint32_t touching = 0;
     Accumulator* const slice = buffer + blocks.offset(b);
     const std::uint32_t lo = blocks.first_particle(b);
@@ -185,15 +189,7 @@ class ContactKernel {
           }
         }
       }
-      for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
-        const WallContact c = wall(in, history, i, e);
-        own.force += c.force;
-        if constexpr (Tangential::has_force) own.torque += c.torque;
-        if constexpr (Tangential::has_history) history.wall(e) = c.spring;
-      }
-      Accumulator& mine = slice[i - lo];
-      mine.force += own.force;
-      if constexpr (Tangential::has_force) mine.torque += own.torque;
+      finish_row(in, history, i, own, slice[i - lo]);
     }
     blocks.set_touching(b, touching);
   }
@@ -260,6 +256,230 @@ class ContactKernel {
     own.force[0] = fx_own;
     own.force[1] = fy_own;
     own.torque = t_own;
+    return count;
+  }
+
+  // Row i's walls into `own`, then `own` into its slot of the block's slice.
+  void finish_row(const Inputs& in, History& history, std::uint32_t i, Accumulator& own,
+                  Accumulator& mine) const {
+    for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
+      const WallContact c = wall(in, history, i, e);
+      own.force += c.force;
+      if constexpr (Tangential::has_force) own.torque += c.torque;
+      if constexpr (Tangential::has_history) history.wall(e) = c.spring;
+    }
+    mine.force += own.force;
+    if constexpr (Tangential::has_force) mine.torque += own.torque;
+  }
+
+  // The paper's laws in 3D (the tube's, experiment3d.ini) in the same form as in 2D: scalars
+  // (Eigen's 3-vectors kept the rows' pointers reloading after each pair), the tangential
+  // velocity from 1/r^2, which is computed beside the root, and the friction's cap compared as
+  // squares (ViscousCoulombTangential::factor_from_squared). A 3D row is too short (5.4 listed
+  // pairs per bead in the tube) to overlap the chains of its two roots and a division, so a block
+  // goes in chunks of rows: their touching pairs are gathered, their forces computed in one loop
+  // without branches that the compiler vectorises (4 pairs per instruction with AVX2), and summed
+  // in the order of the list, as the other kernels sum them.
+  static constexpr bool kSpatialViscous =
+      D == 3 && std::is_same_v<Tangential, ViscousCoulombTangential>;
+  static constexpr std::uint32_t kChunkPairs = 256;  // the chunk's arrays in a core's L1 (35 kB)
+
+  // A chunk's touching pairs, structure of arrays: what the force loop reads (d = x_i - x_j,
+  // u = v_i - v_j, the rims' arm r_i w_i + r_j w_j, R_i + R_j) and what it leaves (the force on
+  // i, n x F_t).
+  struct alignas(64) SpatialChunk {
+    double d0[kChunkPairs], d1[kChunkPairs], d2[kChunkPairs], r2[kChunkPairs];
+    double u0[kChunkPairs], u1[kChunkPairs], u2[kChunkPairs];
+    double a0[kChunkPairs], a1[kChunkPairs], a2[kChunkPairs], sum[kChunkPairs];
+    double fx[kChunkPairs], fy[kChunkPairs], fz[kChunkPairs];
+    double n0[kChunkPairs], n1[kChunkPairs], n2[kChunkPairs];
+    std::uint32_t j[kChunkPairs];
+  };
+
+  void spatial_viscous_block(const Inputs& in, ForceBlocks& blocks, Accumulator* buffer,
+                             History& history, std::uint32_t b) const {
+    SpatialChunk chunk;
+    std::uint32_t touching = 0;
+    Accumulator* const slice = buffer + blocks.offset(b);
+    const std::uint32_t lo = blocks.first_particle(b), r1 = blocks.rows_end(b);
+    std::uint32_t i = blocks.rows_begin(b);
+    while (i < r1) {
+      if (blocks.row_begin(i + 1) - blocks.row_begin(i) > kChunkPairs) {
+        // A grain with more neighbours than a chunk holds (a wide size distribution): alone.
+        Accumulator own{};
+        touching += spatial_viscous_row(in, blocks, i, lo, slice, own);
+        finish_row(in, history, i, own, slice[i - lo]);
+        ++i;
+        continue;
+      }
+      // The rows whose listed pairs fit, their touching pairs gathered.
+      const std::uint32_t first_row = i;
+      std::uint32_t n = 0;
+      std::uint32_t row_end[kChunkPairs];
+      std::uint32_t rows = 0;
+      while (i < r1 && rows < kChunkPairs &&
+             n + (blocks.row_begin(i + 1) - blocks.row_begin(i)) <= kChunkPairs) {
+        n = gather_spatial_row(in, blocks, i, chunk, n);
+        row_end[rows++] = n;
+        ++i;
+      }
+      spatial_viscous_forces(chunk, n);
+      touching += n;
+      // Summed in the list's order: row by row, the pairs, then the walls.
+      std::uint32_t p = 0;
+      for (std::uint32_t k = 0; k < rows; ++k) {
+        const std::uint32_t row = first_row + k;
+        const double ri = in.radius[row];
+        double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
+        for (; p < row_end[k]; ++p) {
+          f0 += chunk.fx[p];
+          f1 += chunk.fy[p];
+          f2 += chunk.fz[p];
+          t0 -= ri * chunk.n0[p];
+          t1 -= ri * chunk.n1[p];
+          t2 -= ri * chunk.n2[p];
+          const std::uint32_t j = chunk.j[p];
+          const double rj = in.radius[j];
+          Accumulator& other = slice[j - lo];
+          other.force[0] -= chunk.fx[p];
+          other.force[1] -= chunk.fy[p];
+          other.force[2] -= chunk.fz[p];
+          other.torque[0] -= rj * chunk.n0[p];
+          other.torque[1] -= rj * chunk.n1[p];
+          other.torque[2] -= rj * chunk.n2[p];
+        }
+        Accumulator own{};
+        own.force = Vec<D>(f0, f1, f2);
+        own.torque = Spin<D>(t0, t1, t2);
+        finish_row(in, history, row, own, slice[row - lo]);
+      }
+    }
+    blocks.set_touching(b, touching);
+  }
+
+  // Row i's touching pairs appended to the chunk from entry n; returns the new count.
+  std::uint32_t gather_spatial_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
+                                   SpatialChunk& c, std::uint32_t n) const {
+    const double* __restrict const x = in.x->data();
+    const double* __restrict const v = in.vp->data();
+    const double* __restrict const w = in.wp->data();
+    const double* __restrict const radius = in.radius;
+    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
+    const double ri = radius[i];
+    for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
+      const std::uint32_t j = in.second[q];
+      const double d0 = xi0 - x[3 * j], d1 = xi1 - x[3 * j + 1], d2 = xi2 - x[3 * j + 2];
+      const double rj = radius[j];
+      const double sum = ri + rj;
+      const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+      if (r2 >= sum * sum) continue;
+      c.d0[n] = d0;
+      c.d1[n] = d1;
+      c.d2[n] = d2;
+      c.r2[n] = r2;
+      c.sum[n] = sum;
+      c.u0[n] = v[3 * i] - v[3 * j];
+      c.u1[n] = v[3 * i + 1] - v[3 * j + 1];
+      c.u2[n] = v[3 * i + 2] - v[3 * j + 2];
+      c.a0[n] = ri * w[3 * i] + rj * w[3 * j];
+      c.a1[n] = ri * w[3 * i + 1] + rj * w[3 * j + 1];
+      c.a2[n] = ri * w[3 * i + 2] + rj * w[3 * j + 2];
+      c.j[n] = j;
+      ++n;
+    }
+    return n;
+  }
+
+  // The chunk's n pair forces: the vector law of physics.md 1.1 in the form of
+  // spatial_pair_force, with no branch (the cap a select), so that the loop vectorises.
+  void spatial_viscous_forces(SpatialChunk& c, std::uint32_t n) const {
+    for (std::uint32_t p = 0; p < n; ++p) {
+      const SpatialForce f =
+          spatial_pair_force(c.d0[p], c.d1[p], c.d2[p], c.r2[p], c.u0[p], c.u1[p], c.u2[p], c.a0[p],
+                             c.a1[p], c.a2[p], c.sum[p]);
+      c.fx[p] = f.fx;
+      c.fy[p] = f.fy;
+      c.fz[p] = f.fz;
+      c.n0[p] = f.n0;
+      c.n1[p] = f.n1;
+      c.n2[p] = f.n2;
+    }
+  }
+
+  struct SpatialForce {
+    double fx, fy, fz;  // on i, N
+    double n0, n1, n2;  // n x F_t, the torque of both bodies over -R (physics.md 1.1), N
+  };
+  // Pair force on i at separation d = x_i - x_j with r2 = |d|^2 < sum^2 (sum = R_i + R_j),
+  // relative velocity u = v_i - v_j and the rims' arm a = R_i w_i + R_j w_j.
+  SpatialForce spatial_pair_force(double d0, double d1, double d2, double r2, double u0, double u1,
+                                  double u2, double a0, double a1, double a2, double sum) const {
+    const double du_n = d0 * u0 + d1 * u1 + d2 * u2;  // |d| times the normal speed
+    // 1/r as r / r^2: the root and the division run side by side.
+    const double r = std::sqrt(r2);
+    const double inv_r2 = 1.0 / r2;
+    const double inv_r = r * inv_r2;
+    // v_t = u - (u.n) n - a x n: the first two from 1/r^2, the last (normal to n) from 1/r.
+    const double g = du_n * inv_r2;
+    const double vt0 = u0 - g * d0 - (a1 * d2 - a2 * d1) * inv_r;
+    const double vt1 = u1 - g * d1 - (a2 * d0 - a0 * d2) * inv_r;
+    const double vt2 = u2 - g * d2 - (a0 * d1 - a1 * d0) * inv_r;
+    const double fn = normal_.force(sum - r, -du_n * inv_r);
+    const double c = tangential_.factor_from_squared(vt0 * vt0 + vt1 * vt1 + vt2 * vt2, fn);
+    const double ft0 = -c * vt0, ft1 = -c * vt1, ft2 = -c * vt2;
+    const double fn_r = fn * inv_r;
+    return {fn_r * d0 + ft0,
+            fn_r * d1 + ft1,
+            fn_r * d2 + ft2,
+            (d1 * ft2 - d2 * ft1) * inv_r,
+            (d2 * ft0 - d0 * ft2) * inv_r,
+            (d0 * ft1 - d1 * ft0) * inv_r};
+  }
+
+  // Row i's pairs into `own` and the slice (first particle lo), one at a time (a row longer
+  // than a chunk); returns its contacts.
+  std::uint32_t spatial_viscous_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
+                                    std::uint32_t lo, Accumulator* __restrict slice,
+                                    Accumulator& own) const {
+    const double* __restrict const x = in.x->data();
+    const double* __restrict const v = in.vp->data();
+    const double* __restrict const w = in.wp->data();
+    const double* __restrict const radius = in.radius;
+    const std::uint32_t* __restrict const second = in.second;
+    const std::uint32_t q0 = blocks.row_begin(i), q1 = blocks.row_begin(i + 1);
+    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
+    const double vi0 = v[3 * i], vi1 = v[3 * i + 1], vi2 = v[3 * i + 2];
+    const double ri = radius[i];
+    const double si0 = ri * w[3 * i], si1 = ri * w[3 * i + 1], si2 = ri * w[3 * i + 2];
+    double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
+    std::uint32_t count = 0;
+    for (std::uint32_t q = q0; q < q1; ++q) {
+      const std::uint32_t j = second[q];
+      const double d0 = xi0 - x[3 * j], d1 = xi1 - x[3 * j + 1], d2 = xi2 - x[3 * j + 2];
+      const double rj = radius[j];
+      const double sum = ri + rj;
+      const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+      if (r2 >= sum * sum) continue;
+      ++count;
+      const SpatialForce c = spatial_pair_force(
+          d0, d1, d2, r2, vi0 - v[3 * j], vi1 - v[3 * j + 1], vi2 - v[3 * j + 2],
+          si0 + rj * w[3 * j], si1 + rj * w[3 * j + 1], si2 + rj * w[3 * j + 2], sum);
+      f0 += c.fx;
+      f1 += c.fy;
+      f2 += c.fz;
+      t0 -= ri * c.n0;
+      t1 -= ri * c.n1;
+      t2 -= ri * c.n2;
+      Accumulator& other = slice[j - lo];
+      other.force[0] -= c.fx;
+      other.force[1] -= c.fy;
+      other.force[2] -= c.fz;
+      other.torque[0] -= rj * c.n0;
+      other.torque[1] -= rj * c.n1;
+      other.torque[2] -= rj * c.n2;
+    }
+    own.force = Vec<D>(f0, f1, f2);
+    own.torque = Spin<D>(t0, t1, t2);
     return count;
   }
 

@@ -132,6 +132,16 @@ struct ViscousCoulombTangential {
     if (__builtin_expect(std::abs(viscous) > cap, 0)) f_t = viscous > 0 ? -cap : cap;
     return f_t;
   }
+  // The factor c of F_t = -c v_t from |v_t|^2, for the 3D kernel
+  // (ContactKernel::spatial_pair_force): kappa_t |v_t| > mu F_n compared as squares, and both
+  // factors computed, the cap's chosen by a select, not a branch, so that a loop over pairs
+  // vectorises (where v_t = 0 the cap's factor may be 0/0; it is never the one chosen, since
+  // the contact then sticks).
+  double factor_from_squared(double v_t_squared, double f_n) const {
+    const double cap = mu * f_n;
+    const double sliding = cap / std::sqrt(v_t_squared);
+    return kappa_t * kappa_t * v_t_squared > cap * cap ? sliding : kappa_t;
+  }
 };
 
 // Cundall-Strack tangential spring with a dashpot and Coulomb cap; the spring elongation is the

@@ -22,6 +22,7 @@ granflow_test(test_contact_laws unit)
 granflow_test(test_collisions unit)
 granflow_test(test_integrator unit)
 granflow_test(test_planar_kernel unit)
+granflow_test(test_spatial_kernel unit)
 granflow_test(test_neighbour_list unit)
 granflow_test(test_scene unit)
 add_test(NAME layering_holds

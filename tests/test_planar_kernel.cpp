@@ -1,8 +1,9 @@
 // The paper's law in 2D has a scalar kernel of its own (ContactKernel::planar_viscous_force, for
-// pairs and walls); the 3D engine evaluates the same law through the generic vector path (normal,
-// tangential projection, Coulomb cap on |v_t|). Grains in the plane z = 0 spinning about z are the
-// same physical system, so every force and torque must agree to rounding: an independent check of
-// the 2D kernel's algebra (1/r as r/r^2, speeds from d, the clamp for the cap, torque signs).
+// pairs and walls); the 3D engine evaluates the same law through its own (spatial_viscous_row,
+// checked against the vector law in test_spatial_kernel.cpp, for pairs; the generic vector path
+// for walls). Grains in the plane z = 0 spinning about z are the same physical system, so every
+// force and torque must agree to rounding: an independent check of the 2D kernel's algebra (1/r
+// as r/r^2, speeds from d, the clamp for the cap, torque signs).
 #include <gtest/gtest.h>
 
 #include <cmath>

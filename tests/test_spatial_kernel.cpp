@@ -1,0 +1,128 @@
+// The paper's laws in 3D have a scalar kernel of their own (ContactKernel::spatial_viscous_row:
+// 1/r from r/r^2, the tangential velocity from 1/r^2 and 1/r, the Coulomb cap compared as
+// squares). Here every pair of a jittered cubic lattice moving and spinning in all directions is
+// evaluated independently, by brute force and Eigen's vector algebra written from physics.md 1.1
+// (n = d/|d|, xi = R_i + R_j - |d|, v_c = v_i - v_j - (R_i w_i + R_j w_j) x n, v_t = v_c -
+// (v_c.n) n, F_t = -min(kappa_t |v_t|, mu F_n) v_t/|v_t|, torques -R n x F_t): forces and
+// torques must agree to rounding.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <random>
+
+#include "dem/simulation.hpp"
+
+using namespace granflow;
+
+namespace {
+
+constexpr double kRadius = 1e-3;        // m, the paper's grain
+constexpr double kSpacing = 1.9975e-3;  // m: a lattice slightly tighter than the grains
+constexpr double kMass = 4.0 / 3.0 * std::numbers::pi * kRadius * kRadius * kRadius * 3840.0;
+constexpr double kInertia = 0.4 * kMass * kRadius * kRadius;
+// The paper's constants (Sec. 3): k_n = 5e9 N m^-3/2, kappa_n = 300, kappa_t = 0.3, mu = 0.2.
+const KuwabaraKonoNormal kNormal{5e9, 300.0};
+const ViscousCoulombTangential kTangential{0.3, 0.2};
+
+struct Grain {
+  Vec<3> x, v, w;
+  double r;
+};
+
+// Overlaps from zero to about 1e-5 m, pairs apart and a 0.2% spread of radii; half the grains
+// slow (sticking contacts), half as fast as a hard impact, 20 m/s: contacts that slide (kappa_t
+// |v_t| = 6 N against mu F_n = 4 N at the mean overlap) and separating ones whose normal force
+// is clamped at zero (where xi < kappa_n xi_dot / k_n = 1.2e-6 m).
+std::vector<Grain> jittered_cube(int side, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> jitter(-2.5e-6, 2.5e-6), unit(-1.0, 1.0),
+      radius(0.999 * kRadius, 1.001 * kRadius);
+  std::bernoulli_distribution fast(0.5);
+  auto random_vec = [&](double scale) {
+    return Vec<3>(scale * unit(rng), scale * unit(rng), scale * unit(rng));
+  };
+  std::vector<Grain> g;
+  for (int a = 0; a < side; ++a)
+    for (int b = 0; b < side; ++b)
+      for (int c = 0; c < side; ++c) {
+        const double speed = fast(rng) ? 20.0 : 1e-3;  // m/s
+        g.push_back({Vec<3>(a, b, c) * kSpacing + random_vec(2.5e-6), random_vec(speed),
+                     random_vec(1e3 * speed), radius(rng)});
+      }
+  return g;
+}
+
+struct Reference {
+  std::vector<Vec<3>> f, tau;
+  int sliding = 0, sticking = 0, clamped = 0;
+};
+
+Reference brute_force(const std::vector<Grain>& g) {
+  Reference ref;
+  ref.f.assign(g.size(), Vec<3>::Zero());
+  ref.tau.assign(g.size(), Vec<3>::Zero());
+  for (std::size_t i = 0; i < g.size(); ++i)
+    for (std::size_t j = i + 1; j < g.size(); ++j) {
+      const Vec<3> d = g[i].x - g[j].x;
+      const double dist = d.norm(), xi = g[i].r + g[j].r - dist;
+      if (xi <= 0) continue;
+      const Vec<3> n = d / dist, u = g[i].v - g[j].v;
+      const double fn_raw = std::sqrt(xi) * (kNormal.k_n * xi - kNormal.kappa_n * n.dot(u));
+      const double fn = std::max(0.0, fn_raw);
+      ref.clamped += fn_raw < 0;
+      const Vec<3> vc = u - (g[i].r * g[i].w + g[j].r * g[j].w).cross(n);
+      const Vec<3> vt = vc - vc.dot(n) * n;
+      const double viscous = kTangential.kappa_t * vt.norm(), cap = kTangential.mu * fn;
+      Vec<3> ft = -kTangential.kappa_t * vt;
+      if (viscous > cap) {
+        ft = vt.norm() > 0 ? Vec<3>(-cap * vt / vt.norm()) : Vec<3>::Zero();
+        ++ref.sliding;
+      } else {
+        ++ref.sticking;
+      }
+      const Vec<3> force = fn * n + ft, spin = n.cross(ft);
+      ref.f[i] += force;
+      ref.f[j] -= force;
+      ref.tau[i] -= g[i].r * spin;
+      ref.tau[j] -= g[j].r * spin;
+    }
+  return ref;
+}
+
+}  // namespace
+
+TEST(SpatialKernel, MatchesTheVectorLawToRounding) {
+  const std::vector<Grain> grains = jittered_cube(10, 11);
+  SimulationConfig<3> cfg;
+  cfg.dt_s = 1e-8;
+  cfg.gravity_m_s2 = Vec<3>::Zero();
+  Simulation<3, KuwabaraKonoNormal, ViscousCoulombTangential> sim(kNormal, kTangential, cfg, {});
+  for (std::size_t k = 0; k < grains.size(); ++k) {
+    sim.add_particle(grains[k].x, grains[k].v, grains[k].r, kMass, kInertia,
+                     static_cast<std::int64_t>(k));
+    sim.particles().w.back() = grains[k].w;
+  }
+  sim.prime();  // the forces of the state as set, from v and w (no prediction yet)
+  const Reference ref = brute_force(grains);
+  // Enough contacts of each kind for the comparison to mean something.
+  EXPECT_GT(ref.sliding, 300);
+  EXPECT_GT(ref.sticking, 300);
+  EXPECT_GT(ref.clamped, 40);
+  const auto& p = sim.particles();
+  ASSERT_EQ(p.size(), grains.size());
+  double f_scale = 0, t_scale = 0, f_err = 0, t_err = 0;
+  for (std::size_t m = 0; m < p.size(); ++m) {
+    const auto k = static_cast<std::size_t>(p.id[m]);
+    f_scale = std::max(f_scale, ref.f[k].norm());
+    t_scale = std::max(t_scale, ref.tau[k].norm());
+    f_err = std::max(f_err, (p.f[m] - ref.f[k]).norm());
+    t_err = std::max(t_err, (p.tau[m] - ref.tau[k]).norm());
+  }
+  EXPECT_GT(f_scale, 1e-1);  // N: overlaps of up to 1e-5 m
+  EXPECT_GT(t_scale, 1e-6);  // N m
+  // Rounding only: a few ulps of the largest force, summed over a grain's contacts.
+  EXPECT_LT(f_err, 1e-12 * f_scale) << f_err << " N of " << f_scale;
+  EXPECT_LT(t_err, 1e-12 * t_scale) << t_err << " N m of " << t_scale;
+}
