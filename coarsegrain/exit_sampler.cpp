@@ -45,9 +45,16 @@ double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m) {
   const double bin =
       tube ? std::numbers::pi * half * half * r.band_height_m : r.exit_width_m * r.band_height_m;
   const double dense = tube ? r.dense_volume_fraction : r.dense_area_fraction;
-  for (std::size_t k = 0; k < bins; ++k)
-    if (filled[k] / bin < 0.5 * dense) return static_cast<double>(k) * r.band_height_m;
-  return up_to_m;
+  auto is_dense = [&](std::size_t k) { return filled[k] / bin >= 0.5 * dense; };
+  // The pile stands on the grains accelerating through the exit: within about one exit width
+  // of it they are too sparse to count as dense under a full column (over the 5.25 mm orifice
+  // of the L = 25 cm tube, volume fractions 0.23-0.29 in the lowest 3 mm below 0.4-0.5 above),
+  // so the scan starts at the first dense bin that begins within one exit width of the plate.
+  std::size_t k = 0;
+  while (k < bins && !is_dense(k)) ++k;
+  if (k == bins || static_cast<double>(k) * r.band_height_m > r.exit_width_m) return 0.0;
+  while (k < bins && is_dense(k)) ++k;
+  return k == bins ? up_to_m : static_cast<double>(k) * r.band_height_m;
 }
 
 std::optional<ExitSample> sample_exit(const Frame& f, const ExitRegion& r) {

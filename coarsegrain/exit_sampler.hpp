@@ -63,12 +63,14 @@ struct ExitSample {
   double direct_flux_per_s = 0;
 };
 
-// The top of the dense pile over the exit: scanning up from the plate in bins band_height_m tall
-// and the exit's width wide, the lower edge of the first bin whose area fraction (sum of pi R^2
-// of the grains centred in it over its area) is below half of dense_area_fraction; `up_to_m`
-// above the plate at most. Unlike pile_height_m of ExitSample, grains falling through the
-// column do not add to it: it is 0 over an exit that no pile covers. 2D, or 3D over a tube's
-// orifice (bins are discs of the orifice's diameter; volume fractions against
+// The top of the dense pile over the exit: in bins band_height_m tall and the exit's width wide,
+// a bin is dense when its area fraction (sum of pi R^2 of the grains centred in it over its
+// area) is at least half of dense_area_fraction; scanning up from the first dense bin that
+// begins within one exit width of the plate (below it the grains leaving through the exit are
+// sparse even under a full column), the lower edge of the first bin that is not; 0 with no such
+// bin, `up_to_m` above the plate at most. Unlike pile_height_m of ExitSample, grains falling
+// through the column do not add to it: it is 0 over an exit that no pile covers. 2D, or 3D over a
+// tube's orifice (bins are discs of the orifice's diameter; volume fractions against
 // dense_volume_fraction).
 double dense_pile_top(const Frame& f, const ExitRegion& r, double up_to_m);
 

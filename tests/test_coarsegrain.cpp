@@ -940,3 +940,39 @@ TEST(CoarseGrain, TheDensePileTopOverATubesOrifice) {
   r.tube = false;
   EXPECT_THROW(dense_pile_top(f, r, 0.03), TrajectoryError);
 }
+
+// A full column over an orifice stands on the grains leaving through it: in its lowest two bins
+// (2.2 mm, within the exit width) only every fourth grain of the packing remains (volume fraction
+// 0.13, below half of random close packing), and the top is still the packing's; raised above the
+// exit width, the same sparse layer is a gap under grains that no longer stand on the exit.
+TEST(CoarseGrain, TheDensePileTopStandsOnTheGrainsLeavingTheOrifice) {
+  constexpr double R = 0.275e-3, W = 7e-3, D = 3e-3, top = 5.5e-3;
+  auto column = [&](double sparse_from, double sparse_to) {
+    Frame f;
+    f.dim = 3;
+    std::size_t kept = 0;
+    for (double y = R; y < top; y += 2 * R)
+      for (double x = R; x < W; x += 2 * R)
+        for (double z = R; z < W; z += 2 * R) {
+          if (std::hypot(x - W / 2, z - W / 2) >= W / 2 - R) continue;
+          if (y >= sparse_from && y < sparse_to && kept++ % 4 != 0) continue;
+          f.x.insert(f.x.end(), {x, y, z});
+          f.v.insert(f.v.end(), {0.0, 0.0, 0.0});
+          f.radius.push_back(R);
+          f.mass.push_back(1e-7);
+          f.id.push_back(static_cast<std::int64_t>(f.id.size()));
+        }
+    return f;
+  };
+  ExitRegion r = exit_region(tube_record(W, D));
+  r.band_height_m = 4 * R;
+  const double h = dense_pile_top(column(0.0, 2 * r.band_height_m), r, 0.03);
+  EXPECT_GE(h, top - r.band_height_m);
+  EXPECT_LE(h, top + r.band_height_m);
+  EXPECT_EQ(dense_pile_top(column(0.0, top), r, 0.03), 0.0);  // sparse throughout: no pile
+  // Sparse from 3.3 mm up: the packing beneath is a pile 3.3 mm tall. Sparse up to 3.3 mm, more
+  // than the 3 mm exit width: the packing above does not stand on the exit.
+  EXPECT_NEAR(dense_pile_top(column(3 * r.band_height_m, top), r, 0.03), 3 * r.band_height_m,
+              1e-12);
+  EXPECT_EQ(dense_pile_top(column(0.0, 3 * r.band_height_m), r, 0.03), 0.0);
+}
