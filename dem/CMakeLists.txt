@@ -13,6 +13,9 @@ add_library(granflow_dem
   h5md_writer.cpp
   checkpoint.cpp
   run_driver.cpp
+  run_planar.cpp
+  run_slab.cpp
+  run_tube.cpp
   progress.cpp
 )
 target_include_directories(granflow_dem PUBLIC ${PROJECT_SOURCE_DIR})

@@ -157,8 +157,16 @@ class ContactKernel {
   void block(const Inputs in, ForceBlocks& blocks, Accumulator* buffer, History& history,
              std::uint32_t b) const {
     if constexpr (kSpatialViscous) {
-      spatial_viscous_block(in, blocks, buffer, history, b);
+      chunked_block<SpatialChunk>(in, blocks, buffer, history, b);
       return;
+    }
+    if constexpr (kPlanarViscous) {
+      // Chunks pay for their gather where the rows hold touching pairs (a pile); a dilute
+      // block goes row by row (bench/README.md, "The 2D pair kernel in chunks").
+      if (blocks.touching(b) >= blocks.rows_end(b) - blocks.rows_begin(b)) {
+        chunked_block<PlanarChunk>(in, blocks, buffer, history, b);
+        return;
+      }
     }
     std::uint32_t touching = 0;
     Accumulator* const slice = buffer + blocks.offset(b);
@@ -169,24 +177,25 @@ class ContactKernel {
       const double ri = in.radius[i];
       if constexpr (kPlanarViscous) {
         touching += planar_viscous_row(in, blocks, i, lo, slice, own);
-      } else {
-        for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
-          const std::uint32_t j = in.second[q];
-          Vec<D>* hist = nullptr;
-          if constexpr (Tangential::has_history) hist = &history.pair(q);
-          const PairForce c = pair(in, i, j, hist);
-          if (!c.touching) {
-            if constexpr (Tangential::has_history) history.pair(q).setZero();
-            continue;
-          }
-          ++touching;
-          own.force += c.force;
-          Accumulator& other = slice[j - lo];
-          other.force -= c.force;
-          if constexpr (Tangential::has_force) {
-            own.torque -= ri * c.spin;
-            other.torque -= in.radius[j] * c.spin;
-          }
+        finish_row(in, history, i, own, slice[i - lo]);
+        continue;
+      }
+      for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
+        const std::uint32_t j = in.second[q];
+        Vec<D>* hist = nullptr;
+        if constexpr (Tangential::has_history) hist = &history.pair(q);
+        const PairForce c = pair(in, i, j, hist);
+        if (!c.touching) {
+          if constexpr (Tangential::has_history) history.pair(q).setZero();
+          continue;
+        }
+        ++touching;
+        own.force += c.force;
+        Accumulator& other = slice[j - lo];
+        other.force -= c.force;
+        if constexpr (Tangential::has_force) {
+          own.torque -= ri * c.spin;
+          other.torque -= in.radius[j] * c.spin;
         }
       }
       finish_row(in, history, i, own, slice[i - lo]);
@@ -209,15 +218,24 @@ class ContactKernel {
   // relative velocity (dvx, dvy) = v_i - v_j and rim speeds s_i = r_i w_i, s_j = r_j w_j.
   PlanarForce planar_viscous_force(double dx, double dy, double dvx, double dvy, double r2,
                                    double ri, double rj, double si, double sj) const {
+    return planar_pair_force<false>(dx, dy, dvx, dvy, r2, ri + rj, si + sj);
+  }
+  // The same with R_i + R_j = sum and s = s_i + s_j; kBranchless: the cap as a clamp, for a
+  // loop that vectorises (the same values).
+  template <bool kBranchless>
+  PlanarForce planar_pair_force(double dx, double dy, double dvx, double dvy, double r2, double sum,
+                                double s) const {
     // |d| times the normal and tangential relative speeds, while the root is computed.
     const double dv_n = dx * dvx + dy * dvy, dv_t = dx * dvy - dy * dvx;
     // 1/r as r / r^2: the root and the division run side by side, not one after the other.
     const double r = std::sqrt(r2);
     const double inv_r = r * (1.0 / r2);
     const double nx = dx * inv_r, ny = dy * inv_r;
-    const double fn = normal_.force(ri + rj - r, -dv_n * inv_r);
+    const double fn = normal_.force(sum - r, -dv_n * inv_r);
     // In 2D v_t is a scalar: the law's planar form.
-    const double ft = tangential_.planar_force(dv_t * inv_r - (si + sj), fn);
+    const double v_t = dv_t * inv_r - s;
+    const double ft = kBranchless ? tangential_.planar_force_branchless(v_t, fn)
+                                  : tangential_.planar_force(v_t, fn);
     return {fn * nx - ft * ny, fn * ny + ft * nx, ft};
   }
 
@@ -275,14 +293,16 @@ class ContactKernel {
   // The paper's laws in 3D (the tube's, experiment3d.ini) in the same form as in 2D: scalars
   // (Eigen's 3-vectors kept the rows' pointers reloading after each pair), the tangential
   // velocity from 1/r^2, which is computed beside the root, and the friction's cap compared as
-  // squares (ViscousCoulombTangential::factor_from_squared). A 3D row is too short (5.4 listed
-  // pairs per bead in the tube) to overlap the chains of its two roots and a division, so a block
-  // goes in chunks of rows: their touching pairs are gathered, their forces computed in one loop
-  // without branches that the compiler vectorises (4 pairs per instruction with AVX2), and summed
-  // in the order of the list, as the other kernels sum them.
+  // squares (ViscousCoulombTangential::factor_from_squared).
   static constexpr bool kSpatialViscous =
       D == 3 && std::is_same_v<Tangential, ViscousCoulombTangential>;
-  static constexpr std::uint32_t kChunkPairs = 256;  // the chunk's arrays in a core's L1 (35 kB)
+
+  // A row is too short (2.7 listed pairs per grain in the 2D pile, 5.4 in the tube) to overlap
+  // the chains of its pairs' roots and divisions, so the paper's laws take a block in chunks of
+  // rows: their touching pairs are gathered, their forces computed in one loop without branches
+  // that the compiler vectorises (4 pairs per instruction with AVX2), and summed in the order of
+  // the list, as the other kernels sum them.
+  static constexpr std::uint32_t kChunkPairs = 256;  // a chunk's arrays in a core's L1 (35 kB)
 
   // A chunk's touching pairs, structure of arrays: what the force loop reads (d = x_i - x_j,
   // u = v_i - v_j, the rims' arm r_i w_i + r_j w_j, R_i + R_j) and what it leaves (the force on
@@ -295,10 +315,20 @@ class ContactKernel {
     double n0[kChunkPairs], n1[kChunkPairs], n2[kChunkPairs];
     std::uint32_t j[kChunkPairs];
   };
+  // The same in 2D: d, u, the rims' speeds s = r_i w_i + r_j w_j and R_i + R_j in; the force on
+  // i and its component along the tangent out.
+  struct alignas(64) PlanarChunk {
+    double dx[kChunkPairs], dy[kChunkPairs], r2[kChunkPairs], ux[kChunkPairs], uy[kChunkPairs];
+    double s[kChunkPairs], sum[kChunkPairs], fx[kChunkPairs], fy[kChunkPairs], ft[kChunkPairs];
+    std::uint32_t j[kChunkPairs];
+  };
 
-  void spatial_viscous_block(const Inputs& in, ForceBlocks& blocks, Accumulator* buffer,
-                             History& history, std::uint32_t b) const {
-    SpatialChunk chunk;
+  // Not inlined into block(): its row loop, which dilute blocks take, stays as compact as it was
+  // without chunks (inlined, the dilute inflow bench ran 9% slower).
+  template <class Chunk>
+  [[gnu::noinline]] void chunked_block(const Inputs& in, ForceBlocks& blocks, Accumulator* buffer,
+                                       History& history, std::uint32_t b) const {
+    Chunk chunk;
     std::uint32_t touching = 0;
     Accumulator* const slice = buffer + blocks.offset(b);
     const std::uint32_t lo = blocks.first_particle(b), r1 = blocks.rows_end(b);
@@ -307,7 +337,11 @@ class ContactKernel {
       if (blocks.row_begin(i + 1) - blocks.row_begin(i) > kChunkPairs) {
         // A grain with more neighbours than a chunk holds (a wide size distribution): alone.
         Accumulator own{};
-        touching += spatial_viscous_row(in, blocks, i, lo, slice, own);
+        if constexpr (D == 3) {
+          touching += spatial_viscous_row(in, blocks, i, lo, slice, own);
+        } else {
+          touching += planar_viscous_row(in, blocks, i, lo, slice, own);
+        }
         finish_row(in, history, i, own, slice[i - lo]);
         ++i;
         continue;
@@ -319,47 +353,78 @@ class ContactKernel {
       std::uint32_t rows = 0;
       while (i < r1 && rows < kChunkPairs &&
              n + (blocks.row_begin(i + 1) - blocks.row_begin(i)) <= kChunkPairs) {
-        n = gather_spatial_row(in, blocks, i, chunk, n);
+        n = gather_row(in, blocks, i, chunk, n);
         row_end[rows++] = n;
         ++i;
       }
-      spatial_viscous_forces(chunk, n);
+      chunk_forces(chunk, n);
       touching += n;
       // Summed in the list's order: row by row, the pairs, then the walls.
       std::uint32_t p = 0;
       for (std::uint32_t k = 0; k < rows; ++k) {
         const std::uint32_t row = first_row + k;
-        const double ri = in.radius[row];
-        double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
-        for (; p < row_end[k]; ++p) {
-          f0 += chunk.fx[p];
-          f1 += chunk.fy[p];
-          f2 += chunk.fz[p];
-          t0 -= ri * chunk.n0[p];
-          t1 -= ri * chunk.n1[p];
-          t2 -= ri * chunk.n2[p];
-          const std::uint32_t j = chunk.j[p];
-          const double rj = in.radius[j];
-          Accumulator& other = slice[j - lo];
-          other.force[0] -= chunk.fx[p];
-          other.force[1] -= chunk.fy[p];
-          other.force[2] -= chunk.fz[p];
-          other.torque[0] -= rj * chunk.n0[p];
-          other.torque[1] -= rj * chunk.n1[p];
-          other.torque[2] -= rj * chunk.n2[p];
-        }
-        Accumulator own{};
-        own.force = Vec<D>(f0, f1, f2);
-        own.torque = Spin<D>(t0, t1, t2);
+        Accumulator own = sum_chunk_row(in, chunk, row, p, row_end[k], slice, lo);
+        p = row_end[k];
         finish_row(in, history, row, own, slice[row - lo]);
       }
     }
     blocks.set_touching(b, touching);
   }
 
+  // Pairs p0 to p1 of the chunk, row i's: their sum on i returned, their reactions on the others
+  // into the block's slice (first particle lo).
+  Accumulator sum_chunk_row(const Inputs& in, const SpatialChunk& chunk, std::uint32_t i,
+                            std::uint32_t p0, std::uint32_t p1, Accumulator* slice,
+                            std::uint32_t lo) const {
+    const double ri = in.radius[i];
+    double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
+    for (std::uint32_t p = p0; p < p1; ++p) {
+      f0 += chunk.fx[p];
+      f1 += chunk.fy[p];
+      f2 += chunk.fz[p];
+      t0 -= ri * chunk.n0[p];
+      t1 -= ri * chunk.n1[p];
+      t2 -= ri * chunk.n2[p];
+      const std::uint32_t j = chunk.j[p];
+      const double rj = in.radius[j];
+      Accumulator& other = slice[j - lo];
+      other.force[0] -= chunk.fx[p];
+      other.force[1] -= chunk.fy[p];
+      other.force[2] -= chunk.fz[p];
+      other.torque[0] -= rj * chunk.n0[p];
+      other.torque[1] -= rj * chunk.n1[p];
+      other.torque[2] -= rj * chunk.n2[p];
+    }
+    Accumulator own{};
+    own.force = Vec<D>(f0, f1, f2);
+    own.torque = Spin<D>(t0, t1, t2);
+    return own;
+  }
+  Accumulator sum_chunk_row(const Inputs& in, const PlanarChunk& chunk, std::uint32_t i,
+                            std::uint32_t p0, std::uint32_t p1, Accumulator* slice,
+                            std::uint32_t lo) const {
+    const double ri = in.radius[i];
+    double fx_own = 0, fy_own = 0, t_own = 0;
+    for (std::uint32_t p = p0; p < p1; ++p) {
+      fx_own += chunk.fx[p];
+      fy_own += chunk.fy[p];
+      t_own -= ri * chunk.ft[p];
+      const std::uint32_t j = chunk.j[p];
+      Accumulator& other = slice[j - lo];
+      other.force[0] -= chunk.fx[p];
+      other.force[1] -= chunk.fy[p];
+      other.torque -= in.radius[j] * chunk.ft[p];
+    }
+    Accumulator own{};
+    own.force[0] = fx_own;
+    own.force[1] = fy_own;
+    own.torque = t_own;
+    return own;
+  }
+
   // Row i's touching pairs appended to the chunk from entry n; returns the new count.
-  std::uint32_t gather_spatial_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
-                                   SpatialChunk& c, std::uint32_t n) const {
+  std::uint32_t gather_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
+                           SpatialChunk& c, std::uint32_t n) const {
     const double* __restrict const x = in.x->data();
     const double* __restrict const v = in.vp->data();
     const double* __restrict const w = in.wp->data();
@@ -392,7 +457,7 @@ class ContactKernel {
 
   // The chunk's n pair forces: the vector law of physics.md 1.1 in the form of
   // spatial_pair_force, with no branch (the cap a select), so that the loop vectorises.
-  void spatial_viscous_forces(SpatialChunk& c, std::uint32_t n) const {
+  void chunk_forces(SpatialChunk& c, std::uint32_t n) const {
     for (std::uint32_t p = 0; p < n; ++p) {
       const SpatialForce f =
           spatial_pair_force(c.d0[p], c.d1[p], c.d2[p], c.r2[p], c.u0[p], c.u1[p], c.u2[p], c.a0[p],
@@ -434,6 +499,45 @@ class ContactKernel {
             (d1 * ft2 - d2 * ft1) * inv_r,
             (d2 * ft0 - d0 * ft2) * inv_r,
             (d0 * ft1 - d1 * ft0) * inv_r};
+  }
+
+  // Row i's touching pairs appended to the chunk from entry n; returns the new count.
+  std::uint32_t gather_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
+                           PlanarChunk& c, std::uint32_t n) const {
+    const double* __restrict const x = in.x->data();
+    const double* __restrict const v = in.vp->data();
+    const double* __restrict const w = in.wp;
+    const double* __restrict const radius = in.radius;
+    const double xi = x[2 * i], yi = x[2 * i + 1], ri = radius[i], si = ri * w[i];
+    for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
+      const std::uint32_t j = in.second[q];
+      const double dx = xi - x[2 * j], dy = yi - x[2 * j + 1];
+      const double rj = radius[j];
+      const double sum = ri + rj;
+      const double r2 = dx * dx + dy * dy;
+      if (r2 >= sum * sum) continue;
+      c.dx[n] = dx;
+      c.dy[n] = dy;
+      c.r2[n] = r2;
+      c.sum[n] = sum;
+      c.ux[n] = v[2 * i] - v[2 * j];
+      c.uy[n] = v[2 * i + 1] - v[2 * j + 1];
+      c.s[n] = si + rj * w[j];
+      c.j[n] = j;
+      ++n;
+    }
+    return n;
+  }
+
+  // The chunk's n pair forces (the cap a clamp, so that the loop vectorises).
+  void chunk_forces(PlanarChunk& c, std::uint32_t n) const {
+    for (std::uint32_t p = 0; p < n; ++p) {
+      const PlanarForce f =
+          planar_pair_force<true>(c.dx[p], c.dy[p], c.ux[p], c.uy[p], c.r2[p], c.sum[p], c.s[p]);
+      c.fx[p] = f.fx;
+      c.fy[p] = f.fy;
+      c.ft[p] = f.ft;
+    }
   }
 
   // Row i's pairs into `own` and the slice (first particle lo), one at a time (a row longer

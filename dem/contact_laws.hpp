@@ -122,15 +122,21 @@ struct ViscousCoulombTangential {
     return -factor(v_t.norm(), f_n) * v_t;
   }
   // The same law in the plane, where v_t is a scalar along the tangent and the cap a clamp:
-  // the force along the tangent. The paper's 2D kernel (ContactKernel::planar_viscous_force) uses
-  // this form: a branch, not min/max, so that where the contact sticks (nearly all of a pile's)
-  // the friction does not wait for F_n, which ends the longest chain of the pair force.
+  // the force along the tangent. For scalar code (ContactKernel's row kernel) a branch, not
+  // min/max, so that where the contact sticks (nearly all of a pile's) the friction does not
+  // wait for F_n, which ends the longest chain of the pair force.
   double planar_force(double v_t, double f_n) const {
     const double cap = mu * f_n;
     const double viscous = kappa_t * v_t;
     double f_t = -viscous;
     if (__builtin_expect(std::abs(viscous) > cap, 0)) f_t = viscous > 0 ? -cap : cap;
     return f_t;
+  }
+  // The same values as a clamp (min and max, no branch), for a loop over pairs that vectorises
+  // (ContactKernel::chunked_block).
+  double planar_force_branchless(double v_t, double f_n) const {
+    const double cap = mu * f_n;
+    return -std::clamp(kappa_t * v_t, -cap, cap);
   }
   // The factor c of F_t = -c v_t from |v_t|^2, for the 3D kernel
   // (ContactKernel::spatial_pair_force): kappa_t |v_t| > mu F_n compared as squares, and both

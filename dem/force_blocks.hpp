@@ -78,6 +78,8 @@ class ForceBlocks {
 
   // The force pass records how many of a block's pairs touch (block b is written by one thread).
   void set_touching(std::uint32_t b, std::uint32_t count) { touching_[b] = count; }
+  // Block b's touching pairs at the last force pass (its listed pairs before the first).
+  std::uint32_t touching(std::uint32_t b) const { return touching_[b]; }
 
   // Splits the blocks into `threads` contiguous runs of about equal work for the coming steps:
   // each touching pair and each particle count 1 (the weights that balanced the dense packing

@@ -1,9 +1,10 @@
-// The paper's law in 2D has a scalar kernel of its own (ContactKernel::planar_viscous_force, for
-// pairs and walls); the 3D engine evaluates the same law through its own (spatial_viscous_row,
-// checked against the vector law in test_spatial_kernel.cpp, for pairs; the generic vector path
-// for walls). Grains in the plane z = 0 spinning about z are the same physical system, so every
-// force and torque must agree to rounding: an independent check of the 2D kernel's algebra (1/r
-// as r/r^2, speeds from d, the clamp for the cap, torque signs).
+// The paper's law in 2D has a kernel of its own (ContactKernel::chunked_block on
+// planar_pair_force for pairs, planar_viscous_force for walls); the 3D engine evaluates the same
+// law through its own (spatial_pair_force, checked against the vector law in
+// test_spatial_kernel.cpp, for pairs; the generic vector path for walls). Grains in the plane
+// z = 0 spinning about z are the same physical system, so every force and torque must agree to
+// rounding: an independent check of the 2D kernel's algebra (1/r as r/r^2, speeds from d, the
+// clamp for the cap, torque signs).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -40,6 +41,27 @@ std::vector<Grain> jittered_lattice(int side, std::uint64_t seed) {
       const double speed = fast(rng) ? 0.5 : 1e-3;  // m/s
       g.push_back({a * 1.9975e-3 + jitter(rng), b * 1.9975e-3 + jitter(rng), speed * unit(rng),
                    speed * unit(rng), 1e3 * speed * unit(rng), radius(rng)});
+    }
+  return g;
+}
+
+// Dimers: pairs of grains pressed together (overlap 0 to 1e-5 m, any orientation), each pair
+// 5 mm from the next, so that a grain has one listed neighbour and the 2D kernel takes every
+// block row by row (chunks are for blocks with a touching pair per row or more).
+std::vector<Grain> jittered_dimers(int side, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> angle(0.0, 2.0 * std::numbers::pi), overlap(0.0, 1e-5),
+      unit(-1.0, 1.0);
+  std::bernoulli_distribution fast(0.5);
+  std::vector<Grain> g;
+  for (int a = 0; a < side; ++a)
+    for (int b = 0; b < side; ++b) {
+      const double phi = angle(rng), half = kRadius - 0.5 * overlap(rng);
+      for (const double sign : {1.0, -1.0}) {
+        const double speed = fast(rng) ? 0.5 : 1e-3;  // m/s
+        g.push_back({a * 5e-3 + sign * half * std::cos(phi), b * 5e-3 + sign * half * std::sin(phi),
+                     speed * unit(rng), speed * unit(rng), 1e3 * speed * unit(rng), kRadius});
+      }
     }
   return g;
 }
@@ -97,37 +119,61 @@ PaperLawSim<D> primed(const std::vector<Grain>& grains, int side) {
   return sim;
 }
 
-}  // namespace
+struct Agreement {
+  double f_scale = 0, t_scale = 0, f_err = 0, t_err = 0;
+  ContactStats two, three;
+};
 
-TEST(PlanarKernel, MatchesTheThreeDimensionalPathToRounding) {
-  const int side = 30;
-  const std::vector<Grain> grains = jittered_lattice(side, 7);
+// Forces and torques of the same grains in the 2D and the 3D engine, after prime().
+Agreement compare_engines(const std::vector<Grain>& grains, int side) {
   PaperLawSim<2> two = primed<2>(grains, side);
   PaperLawSim<3> three = primed<3>(grains, side);
   const auto& p2 = two.particles();
   const auto& p3 = three.particles();
-  ASSERT_EQ(p2.size(), p3.size());
+  EXPECT_EQ(p2.size(), p3.size());
   std::map<std::int64_t, std::size_t> at3;
   for (std::size_t k = 0; k < p3.size(); ++k) at3[p3.id[k]] = k;
-
-  double f_scale = 0, t_scale = 0, f_err = 0, t_err = 0;
+  Agreement a;
   for (std::size_t k = 0; k < p2.size(); ++k) {
     const std::size_t m = at3.at(p2.id[k]);
-    f_scale = std::max(f_scale, p2.f[k].norm());
-    t_scale = std::max(t_scale, std::abs(p2.tau[k]));
-    f_err = std::max(f_err, std::hypot(p2.f[k].x() - p3.f[m].x(), p2.f[k].y() - p3.f[m].y()));
-    t_err = std::max(t_err, std::abs(p2.tau[k] - p3.tau[m].z()));
+    a.f_scale = std::max(a.f_scale, p2.f[k].norm());
+    a.t_scale = std::max(a.t_scale, std::abs(p2.tau[k]));
+    a.f_err = std::max(a.f_err, std::hypot(p2.f[k].x() - p3.f[m].x(), p2.f[k].y() - p3.f[m].y()));
+    a.t_err = std::max(a.t_err, std::abs(p2.tau[k] - p3.tau[m].z()));
     EXPECT_EQ(p3.f[m].z(), 0.0);
   }
+  a.two = two.contact_stats();
+  a.three = three.contact_stats();
+  EXPECT_EQ(a.two.particle_contacts, a.three.particle_contacts);
+  EXPECT_EQ(a.two.wall_contacts, a.three.wall_contacts);
+  return a;
+}
+
+}  // namespace
+
+// The packed lattice: every 2D block in chunks.
+TEST(PlanarKernel, MatchesTheThreeDimensionalPathToRounding) {
+  const int side = 30;
+  const Agreement a = compare_engines(jittered_lattice(side, 7), side);
   // Enough contacts of each kind for the comparison to mean something.
-  const ContactStats c2 = two.contact_stats(), c3 = three.contact_stats();
-  EXPECT_EQ(c2.particle_contacts, c3.particle_contacts);
-  EXPECT_EQ(c2.wall_contacts, c3.wall_contacts);
-  EXPECT_GT(c2.particle_contacts, 600u);
-  EXPECT_GT(c2.wall_contacts, 40u);
-  EXPECT_GT(f_scale, 1e-1);  // N: overlaps of up to 1e-5 m
-  EXPECT_GT(t_scale, 1e-6);  // N m
+  EXPECT_GT(a.two.particle_contacts, 600u);
+  EXPECT_GT(a.two.wall_contacts, 40u);
+  EXPECT_GT(a.f_scale, 1e-1);  // N: overlaps of up to 1e-5 m
+  EXPECT_GT(a.t_scale, 1e-6);  // N m
   // Rounding only: a few ulps of the largest force, summed over a grain's contacts.
-  EXPECT_LT(f_err, 1e-12 * f_scale) << f_err << " N of " << f_scale;
-  EXPECT_LT(t_err, 1e-12 * t_scale) << t_err << " N m of " << t_scale;
+  EXPECT_LT(a.f_err, 1e-12 * a.f_scale) << a.f_err << " N of " << a.f_scale;
+  EXPECT_LT(a.t_err, 1e-12 * a.t_scale) << a.t_err << " N m of " << a.t_scale;
+}
+
+// The dimers: every 2D block row by row, the branch form of the cap.
+TEST(PlanarKernel, LooseBlocksRowByRowMatchTheThreeDimensionalPath) {
+  const int side = 30;
+  const Agreement a = compare_engines(jittered_dimers(side, 11), side);
+  // Half a contact per grain (below the chunks' one per row), nearly every dimer touching.
+  EXPECT_GT(a.two.particle_contacts, 850u);
+  EXPECT_LE(a.two.particle_contacts, 900u);
+  EXPECT_GT(a.f_scale, 1e-1);
+  EXPECT_GT(a.t_scale, 1e-6);
+  EXPECT_LT(a.f_err, 1e-12 * a.f_scale) << a.f_err << " N of " << a.f_scale;
+  EXPECT_LT(a.t_err, 1e-12 * a.t_scale) << a.t_err << " N m of " << a.t_scale;
 }

@@ -1,0 +1,13 @@
+// The slot channel extruded in z: its Runners (runner.hpp), in a file of their own to compile
+// beside the others.
+#include "dem/run_geometries.hpp"
+#include "dem/runner.hpp"
+
+namespace granflow::run_detail {
+
+RunSummary run_slab(const Scene& s, const RunOptions& opt, const NormalLaw& normal,
+                    const TangentialLaw& tangential) {
+  return run_with_laws<3, Wall<3>>(s, opt, normal, tangential);
+}
+
+}  // namespace granflow::run_detail
