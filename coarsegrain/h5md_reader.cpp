@@ -49,6 +49,7 @@ class Dataset {
       throw TrajectoryError(ok.path() + ": reading the shape of '" + name + "'" +
                             (why.empty() ? "" : ": " + why));
     }
+    read_chunking();
   }
   ~Dataset() { H5Dclose(id_); }
   Dataset(const Dataset&) = delete;
@@ -68,6 +69,7 @@ class Dataset {
   void read_rows(hsize_t first, hsize_t rows, hid_t type, void* out) const {
     if (first + rows > dims_[0]) bad_shape("has fewer rows than its index says");
     if (rows == 0) return;
+    check_filter_masks(first, rows);
     std::vector<hsize_t> start(dims_.size(), 0), count = dims_;
     start[0] = first;
     count[0] = rows;
@@ -88,8 +90,71 @@ class Dataset {
   }
 
  private:
+  // The chunk shape and the bytes of an unfiltered chunk, when the dataset is chunked and
+  // filtered; empty otherwise.
+  void read_chunking() {
+    const hid_t dcpl = H5Dget_create_plist(id_);
+    if (dcpl < 0) return;  // the read itself will then fail and say why
+    const int rank = static_cast<int>(dims_.size());
+    if (H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_nfilters(dcpl) > 0) {
+      std::vector<hsize_t> chunk(dims_.size());
+      const hid_t type = H5Dget_type(id_);
+      const std::size_t type_bytes = type < 0 ? 0 : H5Tget_size(type);
+      if (type >= 0) H5Tclose(type);
+      if (H5Pget_chunk(dcpl, rank, chunk.data()) == rank && type_bytes > 0 &&
+          std::all_of(chunk.begin(), chunk.end(), [](hsize_t c) { return c > 0; })) {
+        chunk_ = chunk;
+        unfiltered_chunk_bytes_ = type_bytes;
+        for (hsize_t c : chunk_) unfiltered_chunk_bytes_ *= c;
+      }
+    }
+    H5Pclose(dcpl);
+  }
+
+  // libhdf5 1.10.8 trusts a chunk's filter mask: a chunk marked as stored with its filters
+  // skipped is copied as if it held a whole unfiltered chunk, whatever its stored size, and a
+  // single flipped byte in the chunk index so reads past the end of a heap buffer (found by
+  // BadTrajectories.FlippedBytesNeverCrashTheReader under AddressSanitizer). A writer skips an
+  // optional filter only by storing the chunk unfiltered, i.e. whole, so a skipped filter on a
+  // chunk smaller than that is damage, refused here before HDF5 reads the chunk.
+  void check_filter_masks(hsize_t first, hsize_t rows) const {
+    if (chunk_.empty()) return;
+    std::vector<hsize_t> at(dims_.size(), 0);
+    at[0] = first / chunk_[0] * chunk_[0];
+    while (true) {
+      unsigned mask = 0;
+      haddr_t address = 0;
+      hsize_t stored = 0;
+      if (H5Dget_chunk_info_by_coord(id_, at.data(), &mask, &address, &stored) < 0)
+        ok_.fail("reading the chunk index of '" + name_ + "'");
+      if (address != HADDR_UNDEF && mask != 0 && stored < unfiltered_chunk_bytes_) {
+        std::string where;
+        for (hsize_t x : at) {
+          if (!where.empty()) where += ',';
+          where += std::to_string(x);
+        }
+        throw TrajectoryError(ok_.path() + ": '" + name_ + "' chunk at (" + where +
+                              ") is marked as stored with filters skipped (mask " +
+                              std::to_string(mask) + ") but holds " + std::to_string(stored) +
+                              " bytes, fewer than the " + std::to_string(unfiltered_chunk_bytes_) +
+                              " of an unfiltered chunk: the file is damaged");
+      }
+      // The next chunk: the last dimension fastest, dimension 0 up to the last row asked.
+      std::size_t a = dims_.size();
+      while (a-- > 0) {
+        at[a] += chunk_[a];
+        const hsize_t end = a == 0 ? first + rows : dims_[a];
+        if (at[a] < end) break;
+        if (a == 0) return;
+        at[a] = 0;
+      }
+    }
+  }
+
   hid_t id_ = -1;
   std::vector<hsize_t> dims_;
+  std::vector<hsize_t> chunk_;
+  std::size_t unfiltered_chunk_bytes_ = 0;
   std::string name_;
   const Checked& ok_;
 };

@@ -1,10 +1,12 @@
 // Trajectories and requests that once crashed `granflow cg` or were accepted silently: each is
 // now an error (exit 2) naming the file, the line or dataset and the value, and none ends in a
 // signal. The LAMMPS cases are the column dump of tests/data with one thing changed.
+#include <hdf5.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -142,6 +144,61 @@ TEST(BadTrajectories, FlippedBytesNeverCrashTheReader) {
     }
   }
   EXPECT_GT(refused, 0);  // the damage was seen at least once
+}
+
+// A chunk whose filter mask says its filters were skipped, though it holds the compressed
+// bytes, is refused by name. libhdf5 1.10.8 would copy a whole unfiltered chunk out of the
+// shorter buffer (a heap read past its end; the flipped-byte test above met it in the chunk
+// index). A frame before the last (a damaged last frame is a killed writer's and is left out
+// with a warning) is rewritten with HDF5's direct chunk write, a byte longer each time so that
+// HDF5 moves it and records the new mask: once with its true mask (read as before: the rewrite
+// harms nothing; zlib ignores bytes after the end of its stream), once with filters marked
+// skipped.
+TEST(BadTrajectories, AChunkWhoseFiltersAreMarkedSkippedIsRefused) {
+  const std::string traj = scratch("masked.h5");
+  const auto run = shell_command(std::string(GRANFLOW_BINARY) + " run " + GRANFLOW_SOURCE_DIR +
+                                 "/data/scenes/huang2006.ini --set contact.stiffness_scale=100"
+                                 " --set run.duration_s=0.03 --set run.threads=1 -q -o " +
+                                 traj);
+  ASSERT_EQ(run.code, 0) << run.output;
+  const auto rewrite_position_chunk = [&](std::uint32_t mask, std::size_t extra_bytes) {
+    const hid_t f = H5Fopen(traj.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const hid_t d = H5Dopen2(f, "particles/all/position/value", H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    const hid_t space = H5Dget_space(d);
+    hsize_t dims[3] = {0, 0, 0};
+    ASSERT_EQ(H5Sget_simple_extent_ndims(space), 3);
+    H5Sget_simple_extent_dims(space, dims, nullptr);
+    H5Sclose(space);
+    ASSERT_GE(dims[0], 3u);
+    const hsize_t at[3] = {dims[0] - 2, 0, 0};
+    hsize_t stored = 0;
+    ASSERT_GE(H5Dget_chunk_storage_size(d, at, &stored), 0);
+    std::vector<char> chunk(stored);
+    std::uint32_t was = 0;
+    ASSERT_GE(H5Dread_chunk(d, H5P_DEFAULT, at, &was, chunk.data()), 0);
+    ASSERT_EQ(was, 0u);
+    // Smaller than a whole chunk of 1024 slots x 2 doubles: the filters did compress it.
+    ASSERT_LT(stored, 1024u * 2u * sizeof(double));
+    chunk.resize(stored + extra_bytes, 0);
+    ASSERT_GE(H5Dwrite_chunk(d, H5P_DEFAULT, mask, at, chunk.size(), chunk.data()), 0);
+    H5Dclose(d);
+    H5Fclose(f);
+  };
+  rewrite_position_chunk(0, 1);
+  const std::string cg_command = "ASAN_OPTIONS=detect_leaks=0 " + std::string(GRANFLOW_BINARY) +
+                                 " cg " + traj + " -o " + scratch("masked_fields.h5");
+  const auto intact = shell_command(cg_command);
+  EXPECT_EQ(intact.code, 0) << intact.output;
+  EXPECT_EQ(intact.output.find("damaged"), std::string::npos) << intact.output;
+  rewrite_position_chunk(0x5a, 1);
+  const auto r = shell_command(cg_command);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find(traj), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'particles/all/position/value' chunk at ("), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("filters skipped (mask 90)"), std::string::npos) << r.output;
 }
 
 // cg to a disk that fills (a file-size limit stands in for it): exit 5, no fields file and no
