@@ -105,15 +105,25 @@ TEST(BadTrajectories, GridsBeyondTheMachinesMemoryAreRefused) {
   EXPECT_NE(r.output.find("GiB available"), std::string::npos) << r.output;
 }
 
+namespace {
+
+// A short run of the paper's scene (softened 100x, one thread) written to `traj`.
+granflow::testing::CommandResult paper_scene_run(const std::string& duration_s,
+                                                 const std::string& traj) {
+  return shell_command(std::string(GRANFLOW_BINARY) + " run " + GRANFLOW_SOURCE_DIR +
+                       "/data/scenes/huang2006.ini --set contact.stiffness_scale=100"
+                       " --set run.duration_s=" +
+                       duration_s + " --set run.threads=1 -q -o " + traj);
+}
+
+}  // namespace
+
 // Bytes flipped across a trajectory: every damaged copy is read (exit 0: the damage fell on
 // bytes the fields do not use) or refused with a message naming the file (exit 2); none
 // crashes or ends in a signal.
 TEST(BadTrajectories, FlippedBytesNeverCrashTheReader) {
   const std::string traj = scratch("good.h5");
-  const auto run = shell_command(std::string(GRANFLOW_BINARY) + " run " + GRANFLOW_SOURCE_DIR +
-                                 "/data/scenes/huang2006.ini --set contact.stiffness_scale=100"
-                                 " --set run.duration_s=0.1 --set run.threads=1 -q -o " +
-                                 traj);
+  const auto run = paper_scene_run("0.1", traj);
   ASSERT_EQ(run.code, 0) << run.output;
   std::string bytes;
   {
@@ -156,10 +166,7 @@ TEST(BadTrajectories, FlippedBytesNeverCrashTheReader) {
 // skipped.
 TEST(BadTrajectories, AChunkWhoseFiltersAreMarkedSkippedIsRefused) {
   const std::string traj = scratch("masked.h5");
-  const auto run = shell_command(std::string(GRANFLOW_BINARY) + " run " + GRANFLOW_SOURCE_DIR +
-                                 "/data/scenes/huang2006.ini --set contact.stiffness_scale=100"
-                                 " --set run.duration_s=0.03 --set run.threads=1 -q -o " +
-                                 traj);
+  const auto run = paper_scene_run("0.03", traj);
   ASSERT_EQ(run.code, 0) << run.output;
   const auto rewrite_position_chunk = [&](std::uint32_t mask, std::size_t extra_bytes) {
     const hid_t f = H5Fopen(traj.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
