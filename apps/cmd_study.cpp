@@ -1,4 +1,4 @@
-// granflow study STUDY.ini -o DIR [--jobs N]
+// granflow study STUDY.ini -o DIR [--jobs N] [--reanalyse]
 //   The paper's study from one file: the critical exit size by bisection for each speed beside
 //   the pile-height model (Fig. 3), optionally a discharge sweep over more exits, the outflow
 //   against exit size from all these runs (Fig. 4), and a summary page. Each step is the command it
@@ -95,7 +95,10 @@ int cmd_study(int argc, char** argv) {
       "output,o", po::value<std::string>(), "the study's directory (made if missing)")(
       "jobs,j", po::value<std::string>(&jobs)->default_value("0"),
       "runs side by side, one thread each (0: the cores available)")(
-      "no-figures", "leave out the figures and the summary (no matplotlib needed)");
+      "no-figures", "leave out the figures and the summary (no matplotlib needed)")(
+      "reanalyse",
+      "classify the finished runs of every step again by the study's rule (granflow sweep "
+      "--reanalyse): after a change of the classifier, nothing runs again for it");
   po::positional_options_description pos;
   pos.add("study", 1);
   po::variables_map vm;
@@ -136,6 +139,7 @@ int cmd_study(int argc, char** argv) {
     common.insert(common.end(), {"--dense-pile-height", f.dense_pile_height});
   if (!f.extend_undecided.empty())
     common.insert(common.end(), {"--extend-undecided", f.extend_undecided});
+  if (vm.count("reanalyse")) common.push_back("--reanalyse");
   const auto start = std::chrono::steady_clock::now();
   Scene base;
   try {

@@ -96,6 +96,9 @@ int cmd_sweep(int argc, char** argv) {
       "sweep: %zu of %zu points finished (%zu run now, %zu reused): %zu dense, %zu "
       "dilute, %zu undecided\n",
       out.rows.size(), out.planned, out.ran, out.reused, dense, dilute, undecided);
+  if (s.reanalyse)
+    std::printf("analysed again: %zu of the reused points, %zu changed state\n", out.reanalysed,
+                out.changed_state);
   std::printf("table: %s, %s\n", (fs::path(s.dir) / "sweep.csv").c_str(),
               (fs::path(s.dir) / "sweep.h5").c_str());
   if (out.output_failed) return exit_after_output_failure();

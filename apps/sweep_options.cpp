@@ -36,6 +36,10 @@ po::options_description sweep_options(SweepArguments& a, const char* keep_defaul
       "the window starts at this fraction of the run")(
       "dense-pile-height", with_default(&a.rule.dense_pile_height_m, a.rule.dense_pile_height_m),
       "with inflow.fixed_n reached: dense when the pile above the exit is this high, m")(
+      "reanalyse",
+      "classify every finished point again from its file, by the rule given now (nothing runs "
+      "again): a point whose state or reason changes says so and its row is rewritten; a file "
+      "without its frames (--keep observables) keeps the pile height its row holds")(
       "output,o", po::value<std::string>(),
       "the directory of the runs and tables (made if missing)")(
       "quiet,q", "no progress line and no line per finished run")(
@@ -67,6 +71,7 @@ std::string sweep_settings(const po::variables_map& vm, const SweepArguments& a,
   s.rule = a.rule;
   s.extend_undecided_to_s = a.extend_to_s;
   s.quiet = vm.count("quiet") > 0;
+  s.reanalyse = vm.count("reanalyse") > 0;
   s.table.scene = s.scene_path;
   s.table.rule = a.rule;
   const std::set<std::string> varied(varied_keys.begin(), varied_keys.end());

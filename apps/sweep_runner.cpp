@@ -116,9 +116,11 @@ std::vector<std::string> SweepRunner::run_arguments(const Prepared& p) const {
   return a;
 }
 
-study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
+study::PointRecord SweepRunner::analysed(const Prepared& p, double wall_s,
+                                         double stored_pile_height_m) const {
   const Scene scene = load_scene(s_.scene_path, point_overrides(s_, p.point));
-  const study::RunAnalysis a = study::analyse_run(p.trajectory, scene, s_.rule);
+  const study::RunAnalysis a =
+      study::analyse_run(p.trajectory, scene, s_.rule, stored_pile_height_m);
   study::PointRecord r;
   r.name = p.name;
   r.scene_key = p.key;
@@ -141,6 +143,11 @@ study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
   r.wall_time_s = wall_s;
   r.steps = a.steps;
   r.trajectory = fs::path(p.trajectory).filename().string();
+  return r;
+}
+
+study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
+  study::PointRecord r = analysed(p, wall_s, -1);
   if (s_.keep == Keep::observables) {
     study::drop_frames(p.trajectory);
   } else if (s_.keep == Keep::none) {
@@ -148,6 +155,32 @@ study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
     r.trajectory.clear();
   }
   return r;
+}
+
+study::PointRecord SweepRunner::reanalysed(const Prepared& p, const study::PointRecord& was,
+                                           SweepOutcome& out) const {
+  if (was.run_status != "complete") return was;  // a guard's stop has no state to derive again
+  if (was.trajectory.empty() || !fs::exists(p.trajectory)) {
+    std::fprintf(stderr, "granflow sweep: %s: its file was not kept; its row stands as stored\n",
+                 p.name.c_str());
+    return was;
+  }
+  study::PointRecord now;
+  try {
+    now = analysed(p, was.wall_time_s, was.pile_height_m);
+  } catch (const cg::TrajectoryError& e) {
+    std::fprintf(stderr, "granflow sweep: %s cannot be analysed again (%s); its row stands\n",
+                 p.name.c_str(), e.what());
+    return was;
+  }
+  ++out.reanalysed;
+  if (now.state == was.state && now.reason == was.reason && now.pile_height_m == was.pile_height_m)
+    return was;
+  if (now.state != was.state) ++out.changed_state;
+  std::fprintf(stderr, "granflow sweep: %s analysed again: %s, was %s (%s)\n", p.name.c_str(),
+               now.state.c_str(), was.state.c_str(), now.reason.c_str());
+  study::write_record(p.record, now);
+  return now;
 }
 
 void SweepRunner::tell_old_keys() {
@@ -226,6 +259,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
       try {
         study::PointRecord r = study::read_record(p.record);
         if (r.scene_key == p.key) {
+          if (s_.reanalyse) r = reanalysed(p, r, out);
           done[i] = r;
           records_[r.name] = r;
           ++out.reused;

@@ -36,6 +36,7 @@ struct SweepSettings {
   study::ClassifierRule rule;
   double extend_undecided_to_s = 0;  // > 0: rerun an undecided point with twice the duration,
                                      // up to this long
+  bool reanalyse = false;  // classify finished points again from their files (nothing reruns)
   bool quiet = false;
   study::TableContext table;  // varied keys, command, scene
 };
@@ -44,8 +45,9 @@ struct SweepSettings {
 struct SweepOutcome {
   std::vector<study::PointRecord> rows;  // finished points, in plan order
   std::size_t planned = 0, reused = 0, ran = 0, failed = 0, interrupted = 0;
-  int stop_signal = 0;         // the signal that stopped it, or 0
-  bool output_failed = false;  // a run or a table could not be written: exit 5
+  std::size_t reanalysed = 0, changed_state = 0;  // of the reused points, with --reanalyse
+  int stop_signal = 0;                            // the signal that stopped it, or 0
+  bool output_failed = false;                     // a run or a table could not be written: exit 5
 };
 
 // The scene key of one point of a sweep over `scene_path` with the user's `sets` (each run with
@@ -74,7 +76,13 @@ class SweepRunner {
   };
   Prepared prepare(const study::SweepPoint& p) const;
   std::vector<std::string> run_arguments(const Prepared& p) const;
-  study::PointRecord finish(const Prepared& p, double wall_s);
+  // The point's row from its file, as the classifier now reads it.
+  study::PointRecord analysed(const Prepared& p, double wall_s, double stored_pile_height_m) const;
+  study::PointRecord finish(const Prepared& p, double wall_s);  // analysed, then --keep applied
+  // A reused row classified again (--reanalyse): rewritten and told when it changed; the row as
+  // stored when its file is not kept or cannot be read (said), or the run did not complete.
+  study::PointRecord reanalysed(const Prepared& p, const study::PointRecord& was,
+                                SweepOutcome& out) const;
   void keep_row(const study::PointRecord& r);  // into the table, and the table written
   void write_tables() const;
   // Says once how many finished runs an older scene-key version made (they are not reused).

@@ -17,7 +17,7 @@ bool exit_is_sampled(const Scene& scene) {
 }
 
 RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
-                        const ClassifierRule& rule) {
+                        const ClassifierRule& rule, double stored_pile_height_m) {
   const cg::ObservablesReader observables(trajectory);
   RunSeries run;
   run.duration_s = scene.duration_s;
@@ -56,6 +56,9 @@ RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
       a.pile_frames = k;
       run.pile_height_m = a.pile_height_m;
     }
+  } else if (stored_pile_height_m >= 0) {
+    a.pile_height_m = stored_pile_height_m;
+    run.pile_height_m = stored_pile_height_m;
   }
   a.state = classify(run, rule);
   return a;

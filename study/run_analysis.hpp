@@ -27,8 +27,10 @@ bool exit_is_sampled(const Scene& scene);
 
 // Reads `trajectory` (a granflow H5MD file the scene wrote) and classifies it. The exit region
 // comes from the scene (centred exit of channel.exit_width_m in a channel.width_m channel, the
-// plate at y = 0: dem/channel.hpp). Throws cg::TrajectoryError for a file it cannot read.
+// plate at y = 0: dem/channel.hpp). A file whose frames were dropped since it was first analysed
+// (`sweep --keep observables`) is classified with `stored_pile_height_m`, the pile measured then
+// (-1: none). Throws cg::TrajectoryError for a file it cannot read.
 RunAnalysis analyse_run(const std::string& trajectory, const Scene& scene,
-                        const ClassifierRule& rule);
+                        const ClassifierRule& rule, double stored_pile_height_m = -1);
 
 }  // namespace granflow::study

@@ -345,9 +345,9 @@ TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
   // each the one the last asked for next, is found finished as it is asked for.
   const auto again = shell_command(cmd);
   ASSERT_EQ(again.code, 0) << again.output;
-  EXPECT_NE(again.output.find(std::to_string(runs.rows.size()) +
-                              " finished before (reused), 0 to run"),
-            std::string::npos)
+  EXPECT_NE(
+      again.output.find(std::to_string(runs.rows.size()) + " finished before (reused), 0 to run"),
+      std::string::npos)
       << again.output;
   EXPECT_EQ(read_table(dir + "/critical.csv").rows[0].at("critical_exit_width_m"),
             result.rows[0].at("critical_exit_width_m"));
@@ -460,6 +460,43 @@ TEST(Sweep, AnUndecidedPointFinishedBeforeIsExtendedWhenAllowed) {
   const auto third = shell_command(cmd + " --extend-undecided 0.8");
   EXPECT_NE(third.output.find("2 finished before (reused), 0 to run"), std::string::npos)
       << third.output;
+}
+
+// --reanalyse classifies finished points again from their files, nothing rerun: the wide exit's
+// 0.4 s run, undecided with the default growth tolerance (2% of the inflow: its growth 3 +- 23
+// /s cannot clear 60 /s by 3 errors), is dilute at 5% (150 /s), and back under the default rule
+// its row is the first one's again, to the word, though its frames were dropped since
+// (--keep observables: the pile height comes from the row).
+TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
+  const std::string dir = scratch("reanalyse");
+  fs::remove_all(dir);
+  const std::string cmd = on_test_scene("sweep", "0.4") +
+                          "--vary channel.exit_width_m=0.04 --keep observables -o " + dir;
+  const auto first = shell_command(cmd);
+  ASSERT_EQ(first.code, 0) << first.output;
+  const auto was = read_table(dir + "/sweep.csv").rows.at(0);
+  ASSERT_EQ(was.at("state"), "undecided") << was.at("reason");
+
+  const auto looser = shell_command(cmd + " --reanalyse --growth-tolerance 0.05");
+  ASSERT_EQ(looser.code, 0) << looser.output;
+  EXPECT_NE(looser.output.find("1 finished before (reused), 0 to run"), std::string::npos)
+      << looser.output;
+  EXPECT_NE(looser.output.find("analysed again: dilute, was undecided"), std::string::npos)
+      << looser.output;
+  EXPECT_NE(looser.output.find("analysed again: 1 of the reused points, 1 changed state"),
+            std::string::npos)
+      << looser.output;
+  const auto now = read_table(dir + "/sweep.csv").rows.at(0);
+  EXPECT_EQ(now.at("state"), "dilute") << now.at("reason");
+  EXPECT_NE(now.at("reason").find("within 150 /s"), std::string::npos) << now.at("reason");
+  EXPECT_EQ(now.at("outflow_per_s"), was.at("outflow_per_s"));
+  EXPECT_EQ(now.at("wall_time_s"), was.at("wall_time_s"));
+
+  const auto back = shell_command(cmd + " --reanalyse");
+  ASSERT_EQ(back.code, 0) << back.output;
+  const auto again = read_table(dir + "/sweep.csv").rows.at(0);
+  for (const char* k : {"state", "reason", "pile_height_m", "growth_per_s", "steps"})
+    EXPECT_EQ(again.at(k), was.at(k)) << k;
 }
 
 // Runs keyed by an older scene-key version (before the automatic dt was part of the key) have
