@@ -150,9 +150,11 @@ int cmd_critical(int argc, char** argv) {
     const auto ends = two_numbers(bracket_text, "--bracket");
     dense_end = by_exit ? std::min(ends[0], ends[1]) : std::max(ends[0], ends[1]);
     dilute_end = by_exit ? std::max(ends[0], ends[1]) : std::min(ends[0], ends[1]);
-    if (!(tolerance > 0) || !(tolerance < std::abs(dilute_end - dense_end)))
+    // A tolerance as wide as the bracket runs its two ends only: the check of a bracket that
+    // earlier points narrowed (their middle is then d_c).
+    if (!(tolerance > 0) || !(tolerance <= std::abs(dilute_end - dense_end) * (1 + 1e-9)))
       throw SceneError("--tolerance " + shown(tolerance) + ": allowed (0, " +
-                       shown(std::abs(dilute_end - dense_end)) + ") (the bracket's width)");
+                       shown(std::abs(dilute_end - dense_end)) + "] (the bracket's width)");
     std::vector<study::Variation> vary;
     if (vm.count("vary"))
       for (const auto& v : vm["vary"].as<std::vector<std::string>>())

@@ -316,6 +316,20 @@ TEST(Bisection, ABracketAsWideAsTheToleranceIsWithinIt) {
   EXPECT_EQ(b.runs(), 3);
 }
 
+// A search whose tolerance is its bracket's width runs the two ends and no midpoint, and its
+// estimate is their middle (`critical` on a bracket that earlier points narrowed).
+TEST(Bisection, ABracketGivenAsWideAsTheToleranceRunsItsEndsOnly) {
+  Bisection b(0.0045, 0.00475, 0.00025, 1e-5);
+  const auto ends = b.wanted();
+  ASSERT_EQ(ends.size(), 2u);
+  b.record(0.0045, FlowState::dense);
+  b.record(0.00475, FlowState::dilute);
+  EXPECT_TRUE(b.wanted().empty());
+  EXPECT_TRUE(b.converged());
+  EXPECT_EQ(b.runs(), 2);
+  EXPECT_NEAR(b.estimate(), 0.004625, 1e-12);
+}
+
 TEST(Bisection, AnInflowSearchHasItsDenseEndAbove) {
   // Critical inflow Q_c = 4321 /s: inflows above are dense.
   Bisection b(8000, 1000, 50, 1);
