@@ -73,10 +73,10 @@ class Dataset {
     std::vector<hsize_t> start(dims_.size(), 0), count = dims_;
     start[0] = first;
     count[0] = rows;
-    hsize_t n = 1;
-    for (hsize_t c : count) n *= c;
+    // The memory space has the selection's shape: against a flat one HDF5 maps every element
+    // to its chunk one by one (a quarter of the reader's instructions).
     const hid_t fs = H5Dget_space(id_);
-    const hid_t ms = H5Screate_simple(1, &n, nullptr);
+    const hid_t ms = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
     herr_t r = fs < 0 || ms < 0 ? -1 : 0;
     if (r >= 0)
       r = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
@@ -156,7 +156,7 @@ class Dataset {
   std::vector<hsize_t> chunk_;
   std::size_t unfiltered_chunk_bytes_ = 0;
   std::string name_;
-  const Checked& ok_;
+  Checked ok_;
 };
 
 // A whole dataset, checked to hold `expect` values when given.
@@ -174,6 +174,13 @@ std::vector<T> read_all(hid_t file, const char* name, hid_t type, const Checked&
 
 }  // namespace
 
+struct H5mdReader::FrameElements {
+  std::unique_ptr<Dataset> dataset[kElements];
+  std::vector<double> row[kElements];  // all but the ids
+  std::vector<long long> ids;  // read as the integers they are: HDF5 converting them to doubles
+                               // calloc'ed a 1 MiB buffer per frame
+};
+
 H5mdReader::H5mdReader(const std::string& path) : path_(path) {
   const Checked ok(path);
   // Objects left open by a failed read close with the file.
@@ -185,6 +192,7 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
   try {
     read_layout();
   } catch (...) {
+    elements_.reset();
     H5Fclose(file_);
     file_ = -1;
     throw;
@@ -227,11 +235,7 @@ void H5mdReader::read_layout() {
   if (!times_.empty()) {
     const std::size_t last = times_.size() - 1;
     try {
-      for (const auto& [element, per_slot] :
-           {std::pair{"id", std::size_t{1}}, std::pair{"position", std::size_t(dim_)},
-            std::pair{"velocity", std::size_t(dim_)}, std::pair{"radius", std::size_t{1}},
-            std::pair{"mass", std::size_t{1}}})
-        (void)read_row(element, last, per_slot);
+      for (const Element e : {kId, kPosition, kVelocity, kRadius, kMass}) read_row(e, last);
     } catch (const TrajectoryError& e) {
       warning_ = "the last frame (" + std::to_string(last) +
                  ", t = " + std::to_string(times_[last]) +
@@ -365,30 +369,45 @@ std::vector<double> ObservablesReader::outflow_times() const {
 }
 
 H5mdReader::~H5mdReader() {
+  elements_.reset();  // its datasets close before the file
   if (file_ >= 0) H5Fclose(file_);
 }
 
-std::vector<double> H5mdReader::read_row(const char* element, std::size_t frame,
-                                         std::size_t per_slot) {
-  const Checked ok(path_);
-  const std::string name = std::string("particles/all/") + element + "/value";
-  const Dataset d(file_, name, ok);
-  const auto& dims = d.dims();
-  std::size_t slot_values = 1;
-  for (std::size_t a = 2; a < dims.size(); ++a) slot_values *= dims[a];
-  if (dims.size() < 2 || dims[0] < times_.size() || dims[1] != capacity_ || slot_values != per_slot)
-    d.bad_shape("has a shape that does not match position's");
-  std::vector<double> out(capacity_ * per_slot);
-  d.read_rows(frame, 1, H5T_NATIVE_DOUBLE, out.data());
-  return out;
+void H5mdReader::read_row(Element e, std::size_t frame) {
+  if (!elements_) elements_ = std::make_unique<FrameElements>();
+  std::unique_ptr<Dataset>& d = elements_->dataset[e];
+  const std::size_t per_slot = e == kPosition || e == kVelocity ? std::size_t(dim_) : 1;
+  if (!d) {
+    static const char* const names[kElements] = {"id", "position", "velocity", "radius", "mass"};
+    d = std::make_unique<Dataset>(file_, std::string("particles/all/") + names[e] + "/value",
+                                  Checked(path_));
+    const auto& dims = d->dims();
+    std::size_t slot_values = 1;
+    for (std::size_t a = 2; a < dims.size(); ++a) slot_values *= dims[a];
+    if (dims.size() < 2 || dims[0] < times_.size() || dims[1] != capacity_ ||
+        slot_values != per_slot) {
+      const std::unique_ptr<Dataset> bad = std::move(d);  // opened again if asked again
+      bad->bad_shape("has a shape that does not match position's");
+    }
+  }
+  if (e == kId) {
+    elements_->ids.resize(capacity_);
+    d->read_rows(frame, 1, H5T_NATIVE_LLONG, elements_->ids.data());
+  } else {
+    elements_->row[e].resize(capacity_ * per_slot);
+    d->read_rows(frame, 1, H5T_NATIVE_DOUBLE, elements_->row[e].data());
+  }
 }
 
 bool H5mdReader::next(Frame& f) {
   if (frame_ >= times_.size()) return false;
   const std::size_t k = frame_++;
-  const auto ids = read_row("id", k, 1);  // ids as doubles are exact below 2^53
-  const auto x = read_row("position", k, dim_), v = read_row("velocity", k, dim_);
-  const auto r = read_row("radius", k, 1), m = read_row("mass", k, 1);
+  for (const Element e : {kId, kPosition, kVelocity, kRadius, kMass}) read_row(e, k);
+  const auto& ids = elements_->ids;
+  const auto& x = elements_->row[kPosition];
+  const auto& v = elements_->row[kVelocity];
+  const auto& r = elements_->row[kRadius];
+  const auto& m = elements_->row[kMass];
   f.step = steps_[k];
   f.time_s = times_[k];
   f.dim = dim_;
@@ -407,7 +426,7 @@ bool H5mdReader::next(Frame& f) {
     }
     f.radius.push_back(r[i]);
     f.mass.push_back(m[i]);
-    f.id.push_back(static_cast<std::int64_t>(ids[i]));
+    f.id.push_back(ids[i]);
   }
   f.has_contacts = contacts_;
   f.contact_force.clear();

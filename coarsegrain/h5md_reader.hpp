@@ -4,6 +4,8 @@
 
 #include <hdf5.h>
 
+#include <memory>
+
 #include "coarsegrain/frame.hpp"
 
 namespace granflow::cg {
@@ -48,7 +50,12 @@ class H5mdReader : public TrajectoryReader {
 
  private:
   void read_layout();  // the frames' times, steps, shape, box and contact index
-  std::vector<double> read_row(const char* element, std::size_t frame, std::size_t per_slot);
+  // The frames' elements (id, position, velocity, radius, mass), each opened and its shape
+  // checked once, and a buffer per element for one frame's row.
+  struct FrameElements;
+  enum Element { kId, kPosition, kVelocity, kRadius, kMass, kElements };
+  void read_row(Element e, std::size_t frame);  // into its buffer in elements_
+  std::unique_ptr<FrameElements> elements_;
   std::string path_;
   std::string warning_;
   hid_t file_ = -1;
