@@ -143,6 +143,7 @@ study::PointRecord SweepRunner::analysed(const Prepared& p, double wall_s,
   r.wall_time_s = wall_s;
   r.steps = a.steps;
   r.trajectory = fs::path(p.trajectory).filename().string();
+  r.rule = study::describe_rule(s_.rule);
   return r;
 }
 
@@ -174,8 +175,11 @@ study::PointRecord SweepRunner::reanalysed(const Prepared& p, const study::Point
     return was;
   }
   ++out.reanalysed;
-  if (now.state == was.state && now.reason == was.reason && now.pile_height_m == was.pile_height_m)
-    return was;
+  if (now.state == was.state && now.reason == was.reason &&
+      now.pile_height_m == was.pile_height_m) {
+    if (now.rule != was.rule) study::write_record(p.record, now);  // the rule kept from now on
+    return now;
+  }
   if (now.state != was.state) ++out.changed_state;
   std::fprintf(stderr, "granflow sweep: %s analysed again: %s, was %s (%s)\n", p.name.c_str(),
                now.state.c_str(), was.state.c_str(), now.reason.c_str());
@@ -259,7 +263,12 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
       try {
         study::PointRecord r = study::read_record(p.record);
         if (r.scene_key == p.key) {
-          if (s_.reanalyse) r = reanalysed(p, r, out);
+          if (s_.reanalyse)
+            r = reanalysed(p, r, out);
+          else if (r.run_status == "complete" && r.rule.empty())
+            ++out.unrecorded_rule;
+          else if (r.run_status == "complete" && r.rule != study::describe_rule(s_.rule))
+            ++out.other_rule;
           done[i] = r;
           records_[r.name] = r;
           ++out.reused;
@@ -455,6 +464,12 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
   }
   clear_progress();
   table_rows();
+  if (out.other_rule + out.unrecorded_rule > 0)
+    std::fprintf(stderr,
+                 "granflow sweep: %zu reused row(s) were classified by another rule than this "
+                 "command's, %zu by one their record did not keep (made before 2026-12-21); "
+                 "their states stand as stored: --reanalyse classifies them by this rule\n",
+                 out.other_rule, out.unrecorded_rule);
   return out;
 }
 

@@ -46,8 +46,11 @@ struct SweepOutcome {
   std::vector<study::PointRecord> rows;  // finished points, in plan order
   std::size_t planned = 0, reused = 0, ran = 0, failed = 0, interrupted = 0;
   std::size_t reanalysed = 0, changed_state = 0;  // of the reused points, with --reanalyse
-  int stop_signal = 0;                            // the signal that stopped it, or 0
-  bool output_failed = false;                     // a run or a table could not be written: exit 5
+  // Reused rows (without --reanalyse) whose state was given by another rule than this
+  // command's, or by one their record did not keep.
+  std::size_t other_rule = 0, unrecorded_rule = 0;
+  int stop_signal = 0;         // the signal that stopped it, or 0
+  bool output_failed = false;  // a run or a table could not be written: exit 5
 };
 
 // The scene key of one point of a sweep over `scene_path` with the user's `sets` (each run with

@@ -51,6 +51,7 @@ void write_record(const std::string& path, const PointRecord& r) {
       {"wall_time_s", r.wall_time_s}};
   for (const auto& [k, v] : numbers) o << k << " = " << exact_text(v) << "\n";
   o << "steps = " << r.steps << "\ntrajectory = " << r.trajectory << "\n";
+  if (!r.rule.empty()) o << "rule = " << one_line(r.rule) << "\n";
   io::write_text_file(path, o.str());
 }
 
@@ -106,6 +107,7 @@ PointRecord read_record(const std::string& path) {
   r.wall_time_s = number("wall_time_s");
   r.steps = static_cast<long long>(number("steps"));
   r.trajectory = kv.count("trajectory") ? kv["trajectory"] : "";
+  r.rule = kv.count("rule") ? kv["rule"] : "";
   return r;
 }
 

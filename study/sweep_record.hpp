@@ -28,6 +28,9 @@ struct PointRecord {
   double wall_time_s = 0;
   long long steps = 0;
   std::string trajectory;  // file name under DIR/runs/, empty when not kept
+  // The classifier's rule the state was given by (describe_rule): empty for a guard's stop and
+  // in records made before 2026-12-21, which did not keep it.
+  std::string rule;
 };
 
 // A double as text that reads back to the same double (17 significant digits).

@@ -253,6 +253,7 @@ TEST(SweepRecord, ARecordReadsBackExactly) {
   r.steps = 123456789012;
   r.trajectory = "";
   r.scene_key_version = kSceneKeyVersion;
+  r.rule = describe_rule(ClassifierRule{});
   const std::string path = granflow::testing::scratch_path("classifier", "a.row");
   write_record(path, r);
   const PointRecord b = read_record(path);
@@ -267,6 +268,7 @@ TEST(SweepRecord, ARecordReadsBackExactly) {
   EXPECT_EQ(b.pile_height_m, -1);
   EXPECT_EQ(b.steps, r.steps);
   EXPECT_EQ(b.trajectory, "");
+  EXPECT_EQ(b.rule, r.rule);
 }
 
 namespace {

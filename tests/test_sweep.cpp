@@ -462,6 +462,7 @@ TEST(Sweep, AnUndecidedPointFinishedBeforeIsExtendedWhenAllowed) {
       << third.output;
 }
 
+// A reused row keeps the state its rule gave it, and a sweep under another rule says so;
 // --reanalyse classifies finished points again from their files, nothing rerun: the wide exit's
 // 0.4 s run, undecided with the default growth tolerance (2% of the inflow: its growth 3 +- 23
 // /s cannot clear 60 /s by 3 errors), is dilute at 5% (150 /s), and back under the default rule
@@ -476,6 +477,14 @@ TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
   ASSERT_EQ(first.code, 0) << first.output;
   const auto was = read_table(dir + "/sweep.csv").rows.at(0);
   ASSERT_EQ(was.at("state"), "undecided") << was.at("reason");
+  // Reused under another rule without --reanalyse, the row stands and the sweep says so.
+  const auto told = shell_command(cmd + " --growth-tolerance 0.05");
+  ASSERT_EQ(told.code, 0) << told.output;
+  EXPECT_NE(told.output.find("1 reused row(s) were classified by another rule than this "
+                             "command's, 0 by one their record did not keep"),
+            std::string::npos)
+      << told.output;
+  EXPECT_EQ(read_table(dir + "/sweep.csv").rows.at(0).at("state"), "undecided");
 
   const auto looser = shell_command(cmd + " --reanalyse --growth-tolerance 0.05");
   ASSERT_EQ(looser.code, 0) << looser.output;
@@ -497,6 +506,8 @@ TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
   const auto again = read_table(dir + "/sweep.csv").rows.at(0);
   for (const char* k : {"state", "reason", "pile_height_m", "growth_per_s", "steps"})
     EXPECT_EQ(again.at(k), was.at(k)) << k;
+  const auto same_rule = shell_command(cmd);
+  EXPECT_EQ(same_rule.output.find("another rule"), std::string::npos) << same_rule.output;
 }
 
 // Runs keyed by an older scene-key version (before the automatic dt was part of the key) have
