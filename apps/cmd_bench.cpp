@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -116,6 +117,12 @@ Timing time_steps(Sim& sim, std::int64_t steps) {
 }
 
 void report(const char* name, std::size_t n, const Timing& one, const Timing& all, int threads) {
+  if (threads == 1) {
+    std::printf("%-22s N = %8zu   1 thread: %6.3g particle-steps/s (%5.1f ns each)\n", name, n,
+                one.particle_steps_per_s, 1e9 / one.particle_steps_per_s);
+    std::fflush(stdout);
+    return;
+  }
   std::printf(
       "%-22s N = %8zu   1 thread: %6.3g particle-steps/s (%5.1f ns each)   %d threads: "
       "%6.3g /s (%5.1f ns), speed-up %.2f\n",
@@ -460,15 +467,20 @@ int cmd_bench(int argc, char** argv) {
   auto measure = [&](auto make, const char* name) {
     omp_set_num_threads(1);
     auto a = make();
-    omp_set_num_threads(threads);
-    auto b = make();
+    // A second system for the team only when there is one: with one thread the second would
+    // time the same thing again (and a dense one takes its settling again).
+    std::optional<decltype(a)> b;
+    if (threads > 1) {
+      omp_set_num_threads(threads);
+      b.emplace(make());
+    }
     Timing one{0, 0}, all{0, 0}, whole_one{0, 0}, whole_all{0, 0};
     const std::int64_t per_round = std::max<std::int64_t>(1, steps / kRepeats);
     for (int r = 0; r < kRepeats; ++r) {
       omp_set_num_threads(1);
       const Timing t1 = time_steps(a, per_round);
       omp_set_num_threads(threads);
-      const Timing tn = time_steps(b, per_round);
+      const Timing tn = b ? time_steps(*b, per_round) : t1;
       if (t1.particle_steps_per_s > one.particle_steps_per_s) one = t1;
       if (tn.particle_steps_per_s > all.particle_steps_per_s) all = tn;
       whole_one.particle_steps += t1.particle_steps;
@@ -476,19 +488,25 @@ int cmd_bench(int argc, char** argv) {
       whole_all.particle_steps += tn.particle_steps;
       whole_all.seconds += tn.seconds;
     }
-    report(name, b.particles().size(), one, all, threads);
+    report(name, a.particles().size(), one, all, threads);
     // The best round is the figure least disturbed by a shared machine, but a state that
     // changes while it is timed (the dense lattice gains contacts for 6e4 steps, and its cost
     // per step rises from 15 to 22 ns) makes the rounds unequal. The whole run covers the same
     // steps from the same state as LAMMPS's run in scripts/bench_lammps.sh.
     whole_one.particle_steps_per_s = whole_one.particle_steps / whole_one.seconds;
     whole_all.particle_steps_per_s = whole_all.particle_steps / whole_all.seconds;
-    std::printf(
-        "%-22s whole run (%lld steps): 1 thread: %6.3g particle-steps/s (%5.1f ns each)   "
-        "%d threads: %6.3g /s (%5.1f ns)\n",
-        "", static_cast<long long>(per_round * kRepeats), whole_one.particle_steps_per_s,
-        1e9 / whole_one.particle_steps_per_s, threads, whole_all.particle_steps_per_s,
-        1e9 / whole_all.particle_steps_per_s);
+    if (threads == 1)
+      std::printf(
+          "%-22s whole run (%lld steps): 1 thread: %6.3g particle-steps/s (%5.1f ns each)\n", "",
+          static_cast<long long>(per_round * kRepeats), whole_one.particle_steps_per_s,
+          1e9 / whole_one.particle_steps_per_s);
+    else
+      std::printf(
+          "%-22s whole run (%lld steps): 1 thread: %6.3g particle-steps/s (%5.1f ns each)   "
+          "%d threads: %6.3g /s (%5.1f ns)\n",
+          "", static_cast<long long>(per_round * kRepeats), whole_one.particle_steps_per_s,
+          1e9 / whole_one.particle_steps_per_s, threads, whole_all.particle_steps_per_s,
+          1e9 / whole_all.particle_steps_per_s);
     // What the timed state is: the cost per grain follows its contacts and listed pairs.
     const ContactStats c = a.contact_stats();
     // Per contact: the 2D and 3D kernels compared at their own contact counts.

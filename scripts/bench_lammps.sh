@@ -33,6 +33,7 @@ echo "$out"
 # round: the lattice gains contacts while it is timed, so its first rounds are the cheapest.
 whole=$(grep -A2 "dense packing" <<<"$out" | grep "whole run")
 gf_one=$(sed -E 's/.*1 thread: +([0-9.e+-]+) particle-steps.*/\1/' <<<"$whole")
-gf_all=$(sed -E 's/.*threads: +([0-9.e+-]+) \/s.*/\1/' <<<"$whole")
+gf_all=$(sed -nE 's/.*threads: +([0-9.e+-]+) \/s.*/\1/p' <<<"$whole")
+gf_all=${gf_all:-$gf_one}  # one thread available: bench times no team
 awk -v g="$gf_one" -v a="$gf_all" -v l="$lmp_rate" 'BEGIN{
   printf "ratio granflow/LAMMPS, 1 core: %.2f   (granflow all cores vs LAMMPS 1 core: %.2f)\n", g/l, a/l}'
