@@ -68,7 +68,9 @@ int cmd_fit_pile_exits(int argc, char** argv) {
       "bin-width", with_default(&fit_options.bin_width_m, fit_options.bin_width_m),
       "fit the laws to bin means of this width in h, m (0: to the frames)")(
       "dt", po::value<double>(&ro.dump_dt_s), "LAMMPS dumps: time step, s")(
-      "json", "machine-readable output");
+      "tube",
+      "samples CSV: taken over a tube's circular orifice of diameter D (3D; a trajectory says "
+      "so itself)")("json", "machine-readable output");
   opts.add(exit_region_options(region));
   po::variables_map vm;
   if (!parse_command_line(argc, argv, opts, {}, vm, "granflow fit pile-exits")) return 2;
@@ -82,9 +84,12 @@ int cmd_fit_pile_exits(int argc, char** argv) {
     std::cerr << "granflow fit pile-exits: need --speed >= 0 m/s and --inflow > 0 grains/s\n";
     return 2;
   }
-  ro.dimension = 2;
+  // 2D, or 3D over a tube's orifice, from the data as `fit pile` takes it; one for all exits.
+  ro.dimension = 0;
+  region.tube = vm.count("tube") > 0;
   try {
     std::vector<PileCalibration> calibrations;
+    int dimension = 0;
     for (const std::string& text : vm["exit"].as<std::vector<std::string>>()) {
       const ExitFiles e = parse_exit(text);
       cg::ExitRegion r = region;
@@ -95,8 +100,14 @@ int cmd_fit_pile_exits(int argc, char** argv) {
       PileSampleSet set;
       for (const std::string& path : e.files)
         add_pile_samples(path, is_csv(path), r, given, ro, from, set);
-      calibrations.push_back(
-          calibrate_pile(set.samples, e.exit_m, speed, PileParameters{}, fit_options));
+      if (dimension != 0 && set.dimension() != dimension)
+        throw std::invalid_argument("--exit '" + text + "' is " +
+                                    (set.tube ? "over a tube's orifice" : "a slot of the plane") +
+                                    " where the exits before it are not: one geometry for all");
+      dimension = set.dimension();
+      PileParameters start;
+      start.dimension = dimension;
+      calibrations.push_back(calibrate_pile(set.samples, e.exit_m, speed, start, fit_options));
     }
     const CriticalFromExits c = critical_exit_size_from_exits(calibrations, inflow);
     const ExitMaximum &a = c.exits[c.lower], &b = c.exits[c.lower + 1];
@@ -115,8 +126,8 @@ int cmd_fit_pile_exits(int argc, char** argv) {
           c.d_c_m, c.sigma_m, c.alpha, a.exit_m, b.exit_m, c.extrapolated ? "true" : "false");
       return 0;
     }
-    std::printf("pile-height model calibrated at %zu exits, arrival %g m/s:\n", c.exits.size(),
-                speed);
+    std::printf("pile-height model calibrated at %zu exits (%s), arrival %g m/s:\n", c.exits.size(),
+                dimension == 3 ? "a tube's circular orifices" : "slots of the plane", speed);
     for (const ExitMaximum& e : c.exits)
       std::printf("  D = %g mm: model Q_max = %.0f +- %.0f grains/s at h = %.1f mm\n",
                   e.exit_m * 1e3, e.q_max_per_s, e.sigma_per_s, e.h_at_max_m * 1e3);

@@ -24,6 +24,13 @@ namespace {
 
 using Result = granflow::testing::CommandResult;
 
+// The number after "KEY": in a command's JSON output (NaN, and a failure, when it is missing).
+double json_number(const std::string& output, const std::string& key) {
+  const auto k = output.find("\"" + key + "\": ");
+  EXPECT_NE(k, std::string::npos) << key << " in " << output;
+  return k == std::string::npos ? NAN : std::stod(output.substr(k + key.size() + 4));
+}
+
 Result run(const std::string& args) {
   return granflow::testing::shell_command(std::string(GRANFLOW_BINARY) + " " + args);
 }
@@ -404,11 +411,7 @@ TEST(Cli, FitPileRecoversLawsFromADump) {
   EXPECT_NEAR(value("sigma_floor_m_s") / floor_s, 1, 0.03);
   EXPECT_NE(r.output.find("\"critical_exit_sigma_m\""), std::string::npos) << r.output;
   // The model-light estimate: the measured peak carried to other exits as D^(3/2).
-  auto scalar = [&](const std::string& key) {
-    const auto k = r.output.find("\"" + key + "\": ");
-    EXPECT_NE(k, std::string::npos) << key << " in " << r.output;
-    return k == std::string::npos ? NAN : std::stod(r.output.substr(k + key.size() + 4));
-  };
+  auto scalar = [&](const std::string& key) { return json_number(r.output, key); };
   EXPECT_NEAR(scalar("critical_exit_from_peak_m"),
               D * std::pow(3000 / scalar("measured_peak_flux_per_s"), 2.0 / 3.0), 1e-9);
   EXPECT_GT(scalar("measured_peak_se_per_s"), 0.0);
@@ -481,11 +484,7 @@ TEST(Cli, FitPileExitsInterpolatesBetweenCalibratedExits) {
   const Result r =
       run("fit pile-exits --inflow 2000 --exit 0.018:" + b + " --exit 0.014:" + a + common);
   ASSERT_EQ(r.code, 0) << r.output;
-  auto scalar = [&](const std::string& key) {
-    const auto k = r.output.find("\"" + key + "\": ");
-    EXPECT_NE(k, std::string::npos) << key << " in " << r.output;
-    return k == std::string::npos ? NAN : std::stod(r.output.substr(k + key.size() + 4));
-  };
+  auto scalar = [&](const std::string& key) { return json_number(r.output, key); };
   EXPECT_NEAR(scalar("alpha"), 1.5, 1e-6);
   const double q14 = scalar("q_max_per_s");  // the first exit listed is the smallest
   EXPECT_NEAR(scalar("critical_exit_m"), 0.014 * std::pow(2000 / q14, 2.0 / 3.0), 1e-9);
@@ -497,6 +496,43 @@ TEST(Cli, FitPileExitsInterpolatesBetweenCalibratedExits) {
   const Result one = run("fit pile-exits --inflow 2000 --exit 0.014:" + a + common);
   EXPECT_EQ(one.code, 4);
   EXPECT_NE(one.output.find("two exits or more"), std::string::npos) << one.output;
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+// The same over a tube's circular orifices (3D, --tube): the flux through the orifice's area
+// pi D^2 / 4 with the speeds as sqrt(g D) makes the model's Q_max grow exactly as D^{5/2}, the
+// 3D Beverloo exponent; read without --tube, the same samples are slots of the plane and grow
+// as D^{3/2}.
+TEST(Cli, FitPileExitsInterpolatesBetweenATubesOrifices) {
+  auto write = [](const std::string& path, double D) {
+    std::ofstream out(path);
+    out.precision(12);
+    out << "time_s,pile_height_m,n_per_m2,u_m_s,sigma_m_s,direct_flux_per_s\n";
+    for (int k = 1; k <= 60; ++k) {
+      const double h = 1e-3 * k, n = 4e9 * (1 - std::exp(-h / 14e-3));  // beads per m^3
+      const double u = 1.7 * std::sqrt(9.8 * D) * (h / 22e-3) * std::exp(1 - h / 22e-3);
+      const double sigma = 0.2 * std::sqrt(D / 0.005);
+      out << 0.4 + 0.002 * k << "," << h << "," << n << "," << u << "," << sigma << ","
+          << n * M_PI * D * D / 4 * u << "\n";
+    }
+  };
+  const std::string a = tmp("orifice45.csv"), b = tmp("orifice55.csv");
+  write(a, 0.0045);
+  write(b, 0.0055);
+  const std::string common = " --speed 4.43 --bin-width 0 --json";
+  const Result r = run("fit pile-exits --tube --inflow 30000 --exit 0.0055:" + b +
+                       " --exit 0.0045:" + a + common);
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto scalar = [&](const std::string& key) { return json_number(r.output, key); };
+  EXPECT_NEAR(scalar("alpha"), 2.5, 1e-6);
+  const double q45 = scalar("q_max_per_s");
+  EXPECT_NEAR(scalar("critical_exit_m"), 0.0045 * std::pow(30000 / q45, 1 / 2.5), 1e-9);
+  const Result mixed =
+      run("fit pile-exits --inflow 30000 --exit 0.0055:" + b + " --exit 0.0045:" + a +
+          common);  // without --tube both are slots: 2D, accepted
+  EXPECT_EQ(mixed.code, 0) << mixed.output;
+  EXPECT_NEAR(json_number(mixed.output, "alpha"), 1.5, 1e-6) << mixed.output;
   std::filesystem::remove(a);
   std::filesystem::remove(b);
 }
