@@ -171,8 +171,9 @@ class ContactKernel {
     std::uint32_t touching = 0;
     Accumulator* const slice = buffer + blocks.offset(b);
     const std::uint32_t lo = blocks.first_particle(b);
-    const std::uint32_t r1 = blocks.rows_end(b);
-    for (std::uint32_t i = blocks.rows_begin(b); i < r1; ++i) {
+    const std::uint32_t k1 = blocks.working_begin(b + 1);
+    for (std::uint32_t k = blocks.working_begin(b); k < k1; ++k) {
+      const std::uint32_t i = blocks.working_row(k);
       Accumulator own{};
       const double ri = in.radius[i];
       if constexpr (kPlanarViscous) {
@@ -331,10 +332,14 @@ class ContactKernel {
     Chunk chunk;
     std::uint32_t touching = 0;
     Accumulator* const slice = buffer + blocks.offset(b);
-    const std::uint32_t lo = blocks.first_particle(b), r1 = blocks.rows_end(b);
-    std::uint32_t i = blocks.rows_begin(b);
-    while (i < r1) {
-      if (blocks.row_begin(i + 1) - blocks.row_begin(i) > kChunkPairs) {
+    const std::uint32_t lo = blocks.first_particle(b), k1 = blocks.working_begin(b + 1);
+    const auto listed = [&](std::uint32_t row) {
+      return blocks.row_begin(row + 1) - blocks.row_begin(row);
+    };
+    std::uint32_t k = blocks.working_begin(b);
+    while (k < k1) {
+      const std::uint32_t i = blocks.working_row(k);
+      if (listed(i) > kChunkPairs) {
         // A grain with more neighbours than a chunk holds (a wide size distribution): alone.
         Accumulator own{};
         if constexpr (D == 3) {
@@ -343,28 +348,27 @@ class ContactKernel {
           touching += planar_viscous_row(in, blocks, i, lo, slice, own);
         }
         finish_row(in, history, i, own, slice[i - lo]);
-        ++i;
+        ++k;
         continue;
       }
       // The rows whose listed pairs fit, their touching pairs gathered.
-      const std::uint32_t first_row = i;
+      const std::uint32_t first = k;
       std::uint32_t n = 0;
       std::uint32_t row_end[kChunkPairs];
       std::uint32_t rows = 0;
-      while (i < r1 && rows < kChunkPairs &&
-             n + (blocks.row_begin(i + 1) - blocks.row_begin(i)) <= kChunkPairs) {
-        n = gather_row(in, blocks, i, chunk, n);
+      while (k < k1 && rows < kChunkPairs && n + listed(blocks.working_row(k)) <= kChunkPairs) {
+        n = gather_row(in, blocks, blocks.working_row(k), chunk, n);
         row_end[rows++] = n;
-        ++i;
+        ++k;
       }
       chunk_forces(chunk, n);
       touching += n;
       // Summed in the list's order: row by row, the pairs, then the walls.
       std::uint32_t p = 0;
-      for (std::uint32_t k = 0; k < rows; ++k) {
-        const std::uint32_t row = first_row + k;
-        Accumulator own = sum_chunk_row(in, chunk, row, p, row_end[k], slice, lo);
-        p = row_end[k];
+      for (std::uint32_t r = 0; r < rows; ++r) {
+        const std::uint32_t row = blocks.working_row(first + r);
+        Accumulator own = sum_chunk_row(in, chunk, row, p, row_end[r], slice, lo);
+        p = row_end[r];
         finish_row(in, history, row, own, slice[row - lo]);
       }
     }

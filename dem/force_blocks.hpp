@@ -25,9 +25,11 @@ class ForceBlocks {
   // that a few thousand particles still give each of two threads several blocks to balance.
   static constexpr std::uint32_t kMinRowsPerBlock = 128;
 
-  // Rebuilds the partition for n particles and the pair list (first sorted ascending).
+  // Rebuilds the partition for n particles, the pair list (first sorted ascending) and the
+  // walls near each particle (wall_begin, n + 1 entries as NeighbourList keeps them).
   void build(std::size_t n, const std::vector<std::uint32_t>& first,
-             const std::vector<std::uint32_t>& second) {
+             const std::vector<std::uint32_t>& second,
+             const std::vector<std::uint32_t>& wall_begin) {
     const auto nn = static_cast<std::uint32_t>(n);
     row_begin_.assign(n + 1, 0);
     for (const std::uint32_t i : first) ++row_begin_[i + 1];
@@ -70,6 +72,17 @@ class ForceBlocks {
     reach_before_.assign(nb + 1, 0);
     for (std::uint32_t b = 0; b < nb; ++b)
       reach_before_[b + 1] = std::max(reach_before_[b], lo_[b] + slice_size(b));
+    // The rows that list a pair or a wall, block by block: in dilute flow most grains fall
+    // alone, and a row loop that visits them paid about 40 instructions each for nothing
+    // (bench/README.md, "Rows with nothing listed").
+    working_begin_.assign(nb + 1, 0);
+    working_.clear();
+    for (std::uint32_t b = 0; b < nb; ++b) {
+      for (std::uint32_t i = lo_[b]; i < rows_end(b); ++i)
+        if (row_begin_[i + 1] > row_begin_[i] || wall_begin[i + 1] > wall_begin[i])
+          working_.push_back(i);
+      working_begin_[b + 1] = static_cast<std::uint32_t>(working_.size());
+    }
     // Until a force pass has counted the contacts, every listed pair counts as one.
     touching_.assign(nb, 0);
     for (std::uint32_t b = 0; b < nb; ++b)
@@ -156,6 +169,10 @@ class ForceBlocks {
     return {true, own, std::size_t{offset_[b - 1]} - lo_[b - 1], lo_[b - 1] + slice_size(b - 1)};
   }
   std::uint32_t rows_begin(std::uint32_t b) const { return lo_[b]; }
+  // Block b's rows that list a pair or a wall: working_row(k) for k in
+  // [working_begin(b), working_begin(b + 1)), ascending. A row not among them adds nothing.
+  std::uint32_t working_begin(std::uint32_t b) const { return working_begin_[b]; }
+  std::uint32_t working_row(std::uint32_t k) const { return working_[k]; }
   std::uint32_t rows_end(std::uint32_t b) const { return std::min(particles(), lo_[b] + rows_); }
   // Particles the partition was built for.
   std::uint32_t particles() const {
@@ -176,7 +193,7 @@ class ForceBlocks {
 
  private:
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
-  std::vector<std::uint32_t> touching_, split_, reach_before_;
+  std::vector<std::uint32_t> touching_, split_, reach_before_, working_begin_, working_;
   std::vector<double> prefix_;  // work before each block, as the last plan counted it
   std::uint32_t rows_ = kMinRowsPerBlock;
 };

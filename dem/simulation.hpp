@@ -174,7 +174,7 @@ class Simulation {
     gear_.visit_state(a);
     history_.visit_state(a);
     if (a.restoring()) {
-      blocks_.build(p_.size(), nl_.first, nl_.second);
+      blocks_.build(p_.size(), nl_.first, nl_.second, nl_.wall_begin);
       threads_.forget_speeds();
       threads_.plan(blocks_);
       accumulator_.assign(blocks_.buffer_size(), Accumulator{});
@@ -309,7 +309,7 @@ class Simulation {
   void rebuild() {
     const typename Kernel::History::Saved springs = history_.save(nl_);
     gear_.permute(nl_.build(p_, walls_, true));
-    blocks_.build(p_.size(), nl_.first, nl_.second);
+    blocks_.build(p_.size(), nl_.first, nl_.second, nl_.wall_begin);
     threads_.plan(blocks_);
     // Zero between steps: the per-particle pass zeroes each entry as it reads it.
     accumulator_.assign(blocks_.buffer_size(), Accumulator{});

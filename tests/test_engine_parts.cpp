@@ -176,7 +176,7 @@ TEST(EngineParts, ThreadPlanOutsideAParallelRegionIsOneThreadWithEveryBlock) {
   NeighbourList<2> nl(5e-4);
   nl.build(p, {}, true);
   ForceBlocks blocks;
-  blocks.build(p.size(), nl.first, nl.second);
+  blocks.build(p.size(), nl.first, nl.second, nl.wall_begin);
   plan.plan(blocks);
   const auto [b0, b1] = ThreadPlan::my_blocks(blocks);
   EXPECT_EQ(b0, 0u);

@@ -119,6 +119,39 @@ TEST(NeighbourList, WallCandidates) {
   }
 }
 
+// The force pass visits only a block's working rows: they must be exactly the rows that list a
+// pair or a wall, ascending, and together the blocks' rows. A loose gas (most grains alone) and
+// a wall across the box, so that rows with walls only, pairs only, both and neither all occur.
+TEST(ForceBlocks, WorkingRowsAreTheRowsThatListAPairOrAWall) {
+  Particles<2> p = random_particles<2>(2000, 0.2, 5e-4, 1e-3, 7);
+  std::vector<Wall<2>> walls{Wall<2>(Vec<2>(0, 0.1), {Vec<2>(0.2, 0)}, "mid")};
+  NeighbourList<2> nl(2e-4);
+  nl.build(p, walls);
+  ForceBlocks blocks;
+  blocks.build(p.size(), nl.first, nl.second, nl.wall_begin);
+  std::size_t walls_only = 0, pairs_only = 0, idle = 0, working = 0;
+  for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
+    std::vector<std::uint32_t> expected;
+    for (std::uint32_t i = blocks.rows_begin(b); i < blocks.rows_end(b); ++i) {
+      const bool pairs = blocks.row_begin(i + 1) > blocks.row_begin(i);
+      const bool near_wall = nl.wall_begin[i + 1] > nl.wall_begin[i];
+      walls_only += near_wall && !pairs;
+      pairs_only += pairs && !near_wall;
+      idle += !pairs && !near_wall;
+      if (pairs || near_wall) expected.push_back(i);
+    }
+    std::vector<std::uint32_t> got;
+    for (auto k = blocks.working_begin(b); k < blocks.working_begin(b + 1); ++k)
+      got.push_back(blocks.working_row(k));
+    EXPECT_EQ(got, expected) << "block " << b;
+    working += got.size();
+  }
+  EXPECT_EQ(blocks.working_begin(blocks.blocks()), working);
+  EXPECT_GT(walls_only, 0u);
+  EXPECT_GT(pairs_only, 0u);
+  EXPECT_GT(idle, p.size() / 2) << "the gas should leave most rows with nothing listed";
+}
+
 // The block accumulation of force_blocks.hpp against a direct sum: pair q adds (q + 1) to its
 // first particle and subtracts it from its second. Integers below 2^53 add exactly in doubles,
 // so the two sums must agree exactly whatever the order.
@@ -132,7 +165,7 @@ TEST(ForceBlocks, SlicesReproduceTheDirectSum) {
     NeighbourList<2> nl(2e-4);
     nl.build(p, {});
     ForceBlocks blocks;
-    blocks.build(p.size(), nl.first, nl.second);
+    blocks.build(p.size(), nl.first, nl.second, nl.wall_begin);
     ASSERT_GT(blocks.blocks(), seed == 4 ? 2u : 10u);
     EXPECT_LT(blocks.buffer_size(), 3 * p.size()) << "seed " << seed;
     if (seed == 4) {
@@ -191,7 +224,7 @@ TEST(ForceBlocks, SimpleCoverIsTheCoverList) {
     NeighbourList<2> nl(2e-4);
     nl.build(p, {});
     ForceBlocks blocks;
-    blocks.build(p.size(), nl.first, nl.second);
+    blocks.build(p.size(), nl.first, nl.second, nl.wall_begin);
     for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
       const ForceBlocks::Cover c = blocks.simple_cover(b);
       if (!c.simple) {
@@ -224,7 +257,7 @@ TEST(ForceBlocks, ThreadRunsTileTheBlocksAndBalanceTheContacts) {
   NeighbourList<2> nl(2e-4);
   nl.build(p, {});
   ForceBlocks blocks;
-  blocks.build(p.size(), nl.first, nl.second);
+  blocks.build(p.size(), nl.first, nl.second, nl.wall_begin);
   std::vector<double> work(blocks.blocks());
   double total = 0, largest = 0;
   for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
@@ -265,7 +298,7 @@ TEST(ForceBlocks, PlanSharesWorkBySpeed) {
   NeighbourList<2> nl(2e-4);
   nl.build(p, {});
   ForceBlocks blocks;
-  blocks.build(p.size(), nl.first, nl.second);
+  blocks.build(p.size(), nl.first, nl.second, nl.wall_begin);
   ASSERT_GT(blocks.blocks(), 10u);
   double largest_block = 0;
   for (std::uint32_t b = 0; b < blocks.blocks(); ++b) {
