@@ -126,8 +126,8 @@ int cmd_fit_pile(int argc, char** argv) {
     auto write_samples = [&](const std::string& path) {
       std::ofstream out(path);
       out.precision(10);  // enough for --samples to give the fits back
-      out << "time_s,pile_height_m,column_grains,band_grains,n_per_m2,u_m_s,sigma_m_s,"
-             "direct_flux_per_s,effusion_flux_per_s\n";
+      out << "time_s,pile_height_m,column_grains,band_grains," << density_column(set.dimension())
+          << ",u_m_s,sigma_m_s,direct_flux_per_s,effusion_flux_per_s\n";
       for (const auto& s : kept)
         out << s.time_s << "," << s.pile_height_m << "," << s.column_grains << "," << s.band_grains
             << "," << s.n_per_m2 << "," << s.u_m_s << "," << s.sigma_m_s << ","
@@ -157,7 +157,7 @@ int cmd_fit_pile(int argc, char** argv) {
         // The laws' legends first, as comment lines the script reads.
         c << "# n: " << fit_legend(cal.density) << "\n# u: " << fit_legend(cal.speed)
           << "\n# sigma: " << fit_legend(cal.spread) << "\n";
-        c << "pile_height_m,n_per_m2,u_m_s,sigma_m_s,flux_per_s\n";
+        c << "pile_height_m," << density_column(set.dimension()) << ",u_m_s,sigma_m_s,flux_per_s\n";
         for (int k = 0; k <= 200; ++k) {
           const double h = h_max * k / 200.0;
           const PileState st = pile_state(cal.parameters, h, region.exit_width_m, speed);

@@ -102,8 +102,14 @@ void add_pile_samples(const std::string& path, bool samples_csv, const cg::ExitR
   if (samples_csv) {
     join_exit(path, region_for(path, nullptr, region, given).exit_width_m, region.tube, out);
     const theory::Table t = theory::read_csv(path);
-    const auto &time = t.column("time_s"), &h = t.column("pile_height_m"),
-               &n = t.column("n_per_m2"), &u = t.column("u_m_s"), &sig = t.column("sigma_m_s"),
+    const char* density = density_column(out.dimension());
+    if (!out.tube && t.has(density_column(3)))
+      throw std::invalid_argument("'" + path + "' holds " + density_column(3) +
+                                  ", the samples of a tube's orifice: give --tube");
+    if (out.tube && !t.has(density) && t.has(density_column(2)))
+      density = density_column(2);  // written before the column was named by dimension
+    const auto &time = t.column("time_s"), &h = t.column("pile_height_m"), &n = t.column(density),
+               &u = t.column("u_m_s"), &sig = t.column("sigma_m_s"),
                &flux = t.column("direct_flux_per_s");
     for (std::size_t r = 0; r < t.rows(); ++r) {
       if (time[r] < from_s) continue;

@@ -24,6 +24,13 @@ struct PileSampleSet {
   double band_height_m = 0;  // the exit band the trajectories were sampled over (0: none read)
 };
 
+// The density column of a samples CSV (and of fit pile's curves CSV): n per m^2 over a slot's
+// strip, per m^3 over a tube's orifice. Samples CSV written before 2026-12-21 named a tube's
+// density per m^3 n_per_m2; add_pile_samples still reads them.
+inline const char* density_column(int dimension) {
+  return dimension == 3 ? "n_per_m3" : "n_per_m2";
+}
+
 // Which region options the user gave; the others come from each trajectory's channel record.
 struct RegionGiven {
   bool exit_width = false, x_centre = false, plate_y = false;

@@ -30,7 +30,11 @@ h = [float(r["pile_height_m"]) * 1e3 for r in rows]
 hc = [float(r["pile_height_m"]) * 1e3 for r in curves]
 
 fig, axes = plt.subplots(1, 4, figsize=(18, 4.4), dpi=120)
-panels = [("n_per_m2", "number density n at the exit (m$^{-%d}$)" % (3 if tube else 2), "n"),
+# The density column is named by dimension (n_per_m3 over a tube's orifice); samples files
+# before 2026-12-21 called it n_per_m2 in both.
+for r in rows + curves:
+    r["n"] = r["n_per_m3"] if "n_per_m3" in r else r["n_per_m2"]
+panels = [("n", "number density n at the exit (m$^{-%d}$)" % (3 if tube else 2), "n"),
           ("u_m_s", "mean downward speed u (m/s)", "u"),
           ("sigma_m_s", "velocity spread $\\sigma$ (m/s)", "sigma")]
 for ax, (col, label, law) in zip(axes, panels):

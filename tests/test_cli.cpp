@@ -505,10 +505,12 @@ TEST(Cli, FitPileExitsInterpolatesBetweenCalibratedExits) {
 // 3D Beverloo exponent; read without --tube, the same samples are slots of the plane and grow
 // as D^{3/2}.
 TEST(Cli, FitPileExitsInterpolatesBetweenATubesOrifices) {
-  auto write = [](const std::string& path, double D) {
+  // density: the column's name; n_per_m3 as fit pile writes a tube's samples, n_per_m2 as it did
+  // before 2026-12-21.
+  auto write = [](const std::string& path, double D, const std::string& density = "n_per_m3") {
     std::ofstream out(path);
     out.precision(12);
-    out << "time_s,pile_height_m,n_per_m2,u_m_s,sigma_m_s,direct_flux_per_s\n";
+    out << "time_s,pile_height_m," << density << ",u_m_s,sigma_m_s,direct_flux_per_s\n";
     for (int k = 1; k <= 60; ++k) {
       const double h = 1e-3 * k, n = 4e9 * (1 - std::exp(-h / 14e-3));  // beads per m^3
       const double u = 1.7 * std::sqrt(9.8 * D) * (h / 22e-3) * std::exp(1 - h / 22e-3);
@@ -528,11 +530,25 @@ TEST(Cli, FitPileExitsInterpolatesBetweenATubesOrifices) {
   EXPECT_NEAR(scalar("alpha"), 2.5, 1e-6);
   const double q45 = scalar("q_max_per_s");
   EXPECT_NEAR(scalar("critical_exit_m"), 0.0045 * std::pow(30000 / q45, 1 / 2.5), 1e-9);
-  const Result mixed =
-      run("fit pile-exits --inflow 30000 --exit 0.0055:" + b + " --exit 0.0045:" + a +
-          common);  // without --tube both are slots: 2D, accepted
-  EXPECT_EQ(mixed.code, 0) << mixed.output;
-  EXPECT_NEAR(json_number(mixed.output, "alpha"), 1.5, 1e-6) << mixed.output;
+  // A tube's samples read as slots: refused, naming the file and the option.
+  const Result slots =
+      run("fit pile-exits --inflow 30000 --exit 0.0055:" + b + " --exit 0.0045:" + a + common);
+  EXPECT_EQ(slots.code, 2) << slots.output;
+  EXPECT_NE(slots.output.find("holds n_per_m3, the samples of a tube's orifice: give --tube"),
+            std::string::npos)
+      << slots.output;
+  // Files of the old name still read: with --tube as a tube's, without as slots (D^{3/2}).
+  write(a, 0.0045, "n_per_m2");
+  write(b, 0.0055, "n_per_m2");
+  const Result old_tube = run("fit pile-exits --tube --inflow 30000 --exit 0.0055:" + b +
+                              " --exit 0.0045:" + a + common);
+  ASSERT_EQ(old_tube.code, 0) << old_tube.output;
+  EXPECT_NEAR(json_number(old_tube.output, "alpha"), 2.5, 1e-6);
+  EXPECT_NEAR(json_number(old_tube.output, "q_max_per_s"), q45, 1e-9 * q45);
+  const Result old_slots =
+      run("fit pile-exits --inflow 30000 --exit 0.0055:" + b + " --exit 0.0045:" + a + common);
+  EXPECT_EQ(old_slots.code, 0) << old_slots.output;
+  EXPECT_NEAR(json_number(old_slots.output, "alpha"), 1.5, 1e-6) << old_slots.output;
   std::filesystem::remove(a);
   std::filesystem::remove(b);
 }
