@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 #include <vector>
@@ -60,6 +61,10 @@ class ContactKernel {
     Vec<D> force = Vec<D>::Zero();
   };
   using Accumulator = std::conditional_t<Tangential::has_force, ForceAndTorque, ForceOnly>;
+  // Where an entry's torque starts, in doubles, for loops over the buffer as plain doubles
+  // (Eigen's 2-vector is 16-byte aligned: a 2D entry is force, torque and a padding double).
+  static_assert(std::is_standard_layout_v<ForceAndTorque>);
+  static constexpr std::size_t kTorqueAt = offsetof(ForceAndTorque, torque) / sizeof(double);
 
   ContactKernel(Normal normal, Tangential tangential, double dt_s)
       : normal_(normal), tangential_(tangential), dt_s_(dt_s) {}

@@ -496,7 +496,6 @@ class Simulation {
   [[gnu::flatten]] void kick_drift_rows_impl(std::uint32_t b, std::uint32_t r0, std::uint32_t r1,
                                              double h, double dt, double& m) {
     const Vec<D> g = cfg_.gravity_m_s2;
-    const double extra = 2 * cfg_.velocity_prediction - 1;  // see SimulationConfig
     const Vec<D>* const ref = nl_.reference_positions().data();
     Vec<D>* const x = p_.x.data();
     Vec<D>* const v = p_.v.data();
@@ -508,31 +507,14 @@ class Simulation {
     const double* const inv_mass = p_.inv_mass.data();
     const double* const inv_inertia = p_.inv_inertia.data();
     Accumulator* const acc = accumulator_.data();
-    double mm = m;
-    // One particle: gravity plus the entries `take(i, fi, ti)` adds (in block order, clearing
-    // them: see take_totals), then the kicks and the drift.
+    // One particle's force and torque: gravity plus the entries `take(i, fi, ti)` adds (in block
+    // order, clearing them: see take_totals).
     auto one = [&](std::size_t i, auto&& take) {
       Vec<D> fi = g / inv_mass[i];
       Spin<D> ti = zero_spin<D>();
       take(i, fi, ti);
       f[i] = fi;
       tau[i] = ti;
-      const Vec<D> dv = (h * inv_mass[i]) * fi;
-      const Spin<D> dw = (h * inv_inertia[i]) * ti;
-      if constexpr (kDrift) {
-        const Vec<D> vi = (v[i] + dv) + dv;
-        const Spin<D> wi = (w[i] + dw) + dw;
-        const Vec<D> xi = x[i] + dt * vi;
-        v[i] = vi;
-        x[i] = xi;
-        vp[i] = vi + extra * dv;
-        w[i] = wi;
-        if constexpr (Tangential::has_force) wp[i] = wi + extra * dw;
-        mm = std::max(mm, (xi - ref[i]).squaredNorm());
-      } else {
-        v[i] += dv;
-        w[i] += dw;
-      }
     };
     auto add = [&](std::size_t entry, Vec<D>& fi, Spin<D>& ti) {
       Accumulator& a = acc[entry];
@@ -550,8 +532,9 @@ class Simulation {
           add(prev + k, fi, ti);
           add(own + k, fi, ti);
         });
-      for (std::size_t i = split; i < r1; ++i)
-        one(i, [&](std::size_t k, Vec<D>& fi, Spin<D>& ti) { add(own + k, fi, ti); });
+      // Nearly every particle: one entry, summed over plain doubles so that the loop vectorises.
+      sum_one_entry(split, r1, own, g, reinterpret_cast<double*>(acc), doubles<D>(f), doubles(tau),
+                    inv_mass);
     } else {
       for (std::size_t i = r0; i < r1; ++i)
         one(i, [&](std::size_t k, Vec<D>& fi, Spin<D>& ti) {
@@ -559,7 +542,82 @@ class Simulation {
             add(blocks_.cover(c), fi, ti);
         });
     }
-    m = mm;
+    // Then the kicks and the drift, a loop of its own over plain doubles that the compiler
+    // vectorises (12% fewer instructions than inside `one`; bench/README.md, "Rows with nothing
+    // listed").
+    m = kick_and_drift<kDrift>(r0, r1, h, dt, 2 * cfg_.velocity_prediction - 1, m, doubles<D>(x),
+                               doubles<D>(v), doubles<D>(vp), doubles<D>(f), doubles<D>(ref),
+                               doubles(w), doubles(wp), doubles(tau), inv_mass, inv_inertia);
+  }
+
+  // Particles [r0, r1) whose forces lie in one accumulator each, particle i's at own + i (own
+  // wraps as ForceBlocks::simple_cover says): f = m g + its force, tau = 0 + its torque (the
+  // operations of take_totals), the entry cleared. Restrict-qualified for the reason
+  // kick_and_drift gives.
+  static void sum_one_entry(std::size_t r0, std::size_t r1, std::size_t own, const Vec<D>& g,
+                            double* __restrict entries, double* __restrict fs,
+                            double* __restrict taus, const double* __restrict inv_mass) {
+    constexpr std::size_t A = sizeof(Accumulator) / sizeof(double);
+    static_assert(sizeof(Accumulator) % sizeof(double) == 0 && A >= D);
+    constexpr int S = spin_components<D>();
+    double gs[D];
+    for (int c = 0; c < D; ++c) gs[c] = g[c];
+    for (std::size_t i = r0; i < r1; ++i) {
+      double* const e = entries + A * (own + i);
+      for (int c = 0; c < D; ++c) fs[D * i + c] = gs[c] / inv_mass[i] + e[c];
+      for (int c = 0; c < S; ++c)
+        taus[S * i + c] = Tangential::has_force ? 0.0 + e[Kernel::kTorqueAt + c] : 0.0;
+      for (std::size_t c = 0; c < A; ++c) e[c] = 0.0;
+    }
+  }
+
+  // Particles [r0, r1): v += h F / m (twice with kDrift, the step's second half kick and the next
+  // one's first), and with kDrift x += dt v, the predicted velocities (extra: see
+  // SimulationConfig) and the largest squared displacement from ref, at least m, returned.
+  // Restrict-qualified parameters: otherwise the compiler guards the vector loop with run-time
+  // checks of every pair of arrays.
+  template <bool kDrift>
+  static double kick_and_drift(std::size_t r0, std::size_t r1, double h, double dt, double extra,
+                               double m, double* __restrict xs, double* __restrict vs,
+                               double* __restrict vps, const double* __restrict fs,
+                               const double* __restrict refs, double* __restrict ws,
+                               double* __restrict wps, const double* __restrict taus,
+                               const double* __restrict inv_mass,
+                               const double* __restrict inv_inertia) {
+    constexpr int S = spin_components<D>();
+    double mm = m;
+    // The max is exact in any order; OpenMP's reduction lets the loop be vectorised without
+    // relaxing IEEE arithmetic anywhere else.
+#pragma omp simd reduction(max : mm)
+    for (std::size_t i = r0; i < r1; ++i) {
+      const double kv = h * inv_mass[i], kw = h * inv_inertia[i];
+      if constexpr (kDrift) {
+        double d2 = 0;
+        for (int c = 0; c < D; ++c) {
+          const std::size_t k = D * i + c;
+          const double dv = kv * fs[k];
+          const double vi = (vs[k] + dv) + dv;
+          const double xi = xs[k] + dt * vi;
+          vs[k] = vi;
+          xs[k] = xi;
+          vps[k] = vi + extra * dv;
+          const double e = xi - refs[k];
+          d2 = c == 0 ? e * e : d2 + e * e;
+        }
+        for (int c = 0; c < S; ++c) {
+          const std::size_t k = S * i + c;
+          const double dw = kw * taus[k];
+          const double wi = (ws[k] + dw) + dw;
+          ws[k] = wi;
+          if constexpr (Tangential::has_force) wps[k] = wi + extra * dw;
+        }
+        mm = mm < d2 ? d2 : mm;
+      } else {
+        for (int c = 0; c < D; ++c) vs[D * i + c] += kv * fs[D * i + c];
+        for (int c = 0; c < S; ++c) ws[S * i + c] += kw * taus[S * i + c];
+      }
+    }
+    return mm;
   }
 
   Kernel kernel_;

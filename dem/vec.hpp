@@ -47,6 +47,29 @@ inline Vec<2> cross(double omega, const Vec<2>& r) {
   return {-omega * r.y(), omega * r.x()};
 }
 
+template <int D>
+constexpr int spin_components() {
+  return SpinTraits<D>::components;
+}
+
+// An array of vectors or spins as its doubles, component after component (Eigen's fixed-size
+// vectors hold no padding), for loops the compiler vectorises over elements; null stays null.
+template <int D>
+double* doubles(Vec<D>* p) {
+  static_assert(sizeof(Vec<D>) == D * sizeof(double));
+  return p ? p->data() : nullptr;
+}
+template <int D>
+const double* doubles(const Vec<D>* p) {
+  return p ? p->data() : nullptr;
+}
+inline double* doubles(double* p) {
+  return p;
+}
+inline const double* doubles(const double* p) {
+  return p;
+}
+
 inline double squared_norm(double s) {
   return s * s;
 }
