@@ -35,7 +35,7 @@ struct NumberColumn {
 };
 struct TextColumn {
   const char* name;
-  std::function<std::string(const PointRecord&)> get;
+  std::function<std::string(const PointRecord&, const TableContext&)> get;
 };
 
 // The columns after the varied keys and the seed, in order; one list for both files.
@@ -57,13 +57,23 @@ const std::vector<NumberColumn>& number_columns() {
   };
   return c;
 }
+// The rule a row's state came from: "this table's" (the classifier_rule attribute) for the
+// usual row, else the other rule in full (a row reused without --reanalyse), or "unrecorded"
+// (records before 2026-12-21 kept none).
+std::string rule_of(const PointRecord& r, const TableContext& context) {
+  if (r.rule.empty()) return "unrecorded";
+  return r.rule == describe_rule(context.rule) ? "this table's" : r.rule;
+}
+
 const std::vector<TextColumn>& text_columns() {
+  using C = const TableContext&;
   static const std::vector<TextColumn> c = {
-      {"state", [](const PointRecord& r) { return r.state; }},
-      {"reason", [](const PointRecord& r) { return r.reason; }},
-      {"run_status", [](const PointRecord& r) { return r.run_status; }},
-      {"trajectory", [](const PointRecord& r) { return r.trajectory; }},
-      {"scene_key", [](const PointRecord& r) { return r.scene_key; }},
+      {"state", [](const PointRecord& r, C) { return r.state; }},
+      {"reason", [](const PointRecord& r, C) { return r.reason; }},
+      {"rule", rule_of},
+      {"run_status", [](const PointRecord& r, C) { return r.run_status; }},
+      {"trajectory", [](const PointRecord& r, C) { return r.trajectory; }},
+      {"scene_key", [](const PointRecord& r, C) { return r.scene_key; }},
   };
   return c;
 }
@@ -181,7 +191,7 @@ void write_sweep_csv(const std::string& path, const std::vector<PointRecord>& ro
     for (const auto& k : context.varied_keys) o << csv_field(varied_value(r, k)) << ",";
     o << r.seed;
     for (const auto& c : number_columns()) o << "," << exact_text(c.get(r));
-    for (const auto& c : text_columns()) o << "," << csv_field(c.get(r));
+    for (const auto& c : text_columns()) o << "," << csv_field(c.get(r, context));
     o << "\n";
   }
   io::write_text_file(path, o.str());
@@ -207,7 +217,7 @@ void write_sweep_h5(const std::string& path, const std::vector<PointRecord>& row
     }
     for (const auto& c : text_columns()) {
       std::vector<std::string> v;
-      for (const auto& r : rows) v.push_back(c.get(r));
+      for (const auto& r : rows) v.push_back(c.get(r, context));
       t.texts(c.name, v);
     }
     std::string order;

@@ -484,7 +484,12 @@ TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
                              "command's, 0 by one their record did not keep"),
             std::string::npos)
       << told.output;
-  EXPECT_EQ(read_table(dir + "/sweep.csv").rows.at(0).at("state"), "undecided");
+  const auto kept = read_table(dir + "/sweep.csv").rows.at(0);
+  EXPECT_EQ(kept.at("state"), "undecided");
+  // Its row names the rule that gave its state, which is not this table's.
+  EXPECT_EQ(was.at("rule"), "this table's");
+  EXPECT_NE(kept.at("rule").find("T = 0.02 x the scene's inflow rate"), std::string::npos)
+      << kept.at("rule");
 
   const auto looser = shell_command(cmd + " --reanalyse --growth-tolerance 0.05");
   ASSERT_EQ(looser.code, 0) << looser.output;
@@ -497,6 +502,7 @@ TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
       << looser.output;
   const auto now = read_table(dir + "/sweep.csv").rows.at(0);
   EXPECT_EQ(now.at("state"), "dilute") << now.at("reason");
+  EXPECT_EQ(now.at("rule"), "this table's");
   EXPECT_NE(now.at("reason").find("within 150 /s"), std::string::npos) << now.at("reason");
   EXPECT_EQ(now.at("outflow_per_s"), was.at("outflow_per_s"));
   EXPECT_EQ(now.at("wall_time_s"), was.at("wall_time_s"));
