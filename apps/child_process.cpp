@@ -50,8 +50,9 @@ int available_cores() {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
-std::string last_line(const std::string& path, const std::string& prefix) {
+std::string last_line(const std::string& path, const std::string& prefix, std::uintmax_t from) {
   std::ifstream f(path);
+  if (from > 0) f.seekg(static_cast<std::streamoff>(from));
   std::string line, found;
   while (std::getline(f, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();

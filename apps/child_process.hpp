@@ -6,6 +6,7 @@
 
 #include <sys/types.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -19,7 +20,9 @@ pid_t spawn_self(const std::vector<std::string>& args, const std::string& log_pa
 int available_cores();
 
 // The last line of `path` that starts with `prefix` (without it), or its last non-empty line
-// when prefix is empty; "" when there is none.
-std::string last_line(const std::string& path, const std::string& prefix = "");
+// when prefix is empty; "" when there is none. Lines before byte `from` are not read (a log
+// appended to: what an earlier process wrote).
+std::string last_line(const std::string& path, const std::string& prefix = "",
+                      std::uintmax_t from = 0);
 
 }  // namespace granflow::app

@@ -62,8 +62,16 @@ int cmd_run(int argc, char** argv) {
       if (!std::filesystem::exists(ck.trajectory))
         throw CheckpointError("the trajectory '" + ck.trajectory + "' that '" + ro.restart_from +
                               "' continues is gone");
+      char before[32];
+      std::snprintf(before, sizeof before, "%.3f", ck.wall_time_s);
       std::cerr << "granflow run: continuing '" << ck.trajectory << "' from t = " << ck.sim_time_s
-                << " s\n";
+                << " s"
+                << (ck.wall_time_s >= 0
+                        ? " after " + std::string(before) +
+                              " s of wall time (the wall time reported counts both)"
+                        : std::string(" (the checkpoint does not record the wall time before it: "
+                                      "the wall time reported counts this leg only)"))
+                << "\n";
     } else {
       scene = load_scene(scene_path, overrides);
       io::check_output_path(scene.output_file, {scene_path}, "output.file");

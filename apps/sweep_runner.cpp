@@ -301,9 +301,31 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
                pool->describe().c_str());
   if (out.reused > 0) write_tables();
 
+  // A point continued from its checkpoint: its log is appended to, and its rate is that of
+  // this leg, from where the checkpoint left it; its wall time counts the earlier legs.
   struct Running {
     std::size_t index;
     Clock::time_point started;
+    std::uintmax_t log_from = 0;  // the log's size at the start: this leg's lines follow it
+    double start_fraction = 0;    // of the point's duration, done in earlier legs
+    double wall_before_s = 0;     // wall seconds of the earlier legs (0 where unrecorded)
+  };
+  auto starting = [&](std::size_t i) {
+    Running r{i, Clock::now()};
+    std::error_code ec;
+    const std::uintmax_t size = fs::file_size(prepared[i].log, ec);
+    r.log_from = ec ? 0 : size;
+    const std::string checkpoint = checkpoint_path(prepared[i].trajectory);
+    if (fs::exists(checkpoint)) {
+      try {
+        const Checkpoint ck = read_checkpoint(checkpoint);
+        r.start_fraction = std::clamp(ck.sim_time_s / prepared[i].duration_s, 0.0, 1.0);
+        r.wall_before_s = std::max(0.0, ck.wall_time_s);
+      } catch (const CheckpointError&) {
+        // The run refuses it and says why in its log; the point's progress counts from zero.
+      }
+    }
+    return r;
   };
   std::map<long, Running> running;  // by ticket: the point's index in `prepared`
   std::size_t next = 0;
@@ -324,11 +346,17 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     double remaining_sim = 0;
     for (std::size_t k = next; k < pending.size(); ++k)
       remaining_sim += prepared[pending[k]].duration_s;
-    // A running point's share done, from the last progress line in its log ("t = ... (P%)").
-    auto done_fraction = [&](const Prepared& p) {
-      const std::string line = last_line(p.log, "t = ");
+    // A running point's share done, from the last progress line of this leg in its log
+    // ("t = ... (P%)"); until there is one, what its checkpoint held.
+    auto done_fraction = [&](const Running& r) {
+      const std::string line = last_line(prepared[r.index].log, "t = ", r.log_from);
       const auto open = line.find('(');
-      return open == std::string::npos ? 0.0 : std::atof(line.c_str() + open + 1) / 100;
+      return open == std::string::npos ? r.start_fraction
+                                       : std::atof(line.c_str() + open + 1) / 100;
+    };
+    // Of what this leg has to do, the share done: a rate is trusted past 5% of it.
+    auto leg_fraction = [&](const Running& r, double f) {
+      return r.start_fraction < 1 ? (f - r.start_fraction) / (1 - r.start_fraction) : 1.0;
     };
     // Wall seconds per simulated second: of the points finished here, else of the running
     // ones so far (a first estimate that dense points, which slow as their piles grow, beat).
@@ -336,8 +364,9 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     if (per_sim == 0) {
       double w = 0, t = 0;
       for (const auto& [ticket, r] : running) {
-        const double f = done_fraction(prepared[r.index]);
-        if (f > 0.05) w += seconds_since(r.started), t += f * prepared[r.index].duration_s;
+        const double f = done_fraction(r);
+        if (leg_fraction(r, f) > 0.05)
+          w += seconds_since(r.started), t += (f - r.start_fraction) * prepared[r.index].duration_s;
       }
       if (t > 0) per_sim = w / t;
     }
@@ -345,14 +374,15 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     double running_left = 0;
     std::string now;
     for (const auto& [ticket, r] : running) {
-      const double f = done_fraction(prepared[r.index]);
+      const double f = done_fraction(r);
       const double elapsed = seconds_since(r.started);
       now += (now.empty() ? "" : ", ") + prepared[r.index].point.label() + " (" +
              std::to_string(static_cast<int>(100 * f)) + "%)";
-      if (f > 0.05)
-        running_left += elapsed * (1 - f) / f;  // at its own rate so far
+      if (leg_fraction(r, f) > 0.05)
+        running_left += elapsed * (1 - f) / (f - r.start_fraction);  // at this leg's rate
       else if (per_sim > 0)
-        running_left += std::max(0.0, prepared[r.index].duration_s * per_sim - elapsed);
+        running_left += std::max(
+            0.0, prepared[r.index].duration_s * (1 - r.start_fraction) * per_sim - elapsed);
       else
         known = false;
     }
@@ -378,7 +408,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
            running.size() < static_cast<std::size_t>(pool->slots()) && next < pending.size()) {
       const std::size_t i = pending[next++];
       pool->start(static_cast<long>(i), run_arguments(prepared[i]), prepared[i].log);
-      running[static_cast<long>(i)] = {i, Clock::now()};
+      running[static_cast<long>(i)] = starting(i);
     }
     if (running.empty()) break;
     const std::optional<FinishedRun> finished = pool->poll();
@@ -395,7 +425,8 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     const Running r = it->second;
     running.erase(it);
     const Prepared p = prepared[r.index];  // a copy: an extended point grows `prepared`
-    const double wall = seconds_since(r.started);
+    const double leg_wall = seconds_since(r.started);
+    const double wall = r.wall_before_s + leg_wall;  // the point's, over all its legs
     const int code = finished->code;
     clear_progress();
     std::string line;
@@ -405,8 +436,8 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
         study::write_record(p.record, rec);
         done[r.index] = rec;
         ++out.ran;
-        cost_wall_s += wall;
-        cost_sim_s += p.duration_s;
+        cost_wall_s += leg_wall;
+        cost_sim_s += p.duration_s * (1 - r.start_fraction);
         char b[160];
         std::snprintf(b, sizeof b, ": %s, outflow %.4g +- %.2g /s, growth %.4g +- %.2g /s, %s",
                       rec.state.c_str(), rec.outflow_per_s, rec.outflow_stderr_per_s,

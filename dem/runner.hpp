@@ -66,7 +66,7 @@ class Runner {
   RunSummary run() {
     RunSummary out;
     out.dt_s = s_.dt_s;
-    const auto wall_start = std::chrono::steady_clock::now();
+    wall_start_ = std::chrono::steady_clock::now();
     std::unique_ptr<H5mdWriter> writer;
     if (opt_.write_output) {
       std::vector<double> lo(D), hi(D);
@@ -95,7 +95,7 @@ class Runner {
     }
     writer_ = writer.get();
     try {
-      return run_with(writer, out, wall_start);
+      return run_with(writer, out);
     } catch (const io::OutputError& e) {
       if (writer) writer->abandon();
       throw io::OutputError("writing '" + partial_ + "': " + e.what() +
@@ -106,9 +106,11 @@ class Runner {
   }
 
  private:
-  RunSummary run_with(std::unique_ptr<H5mdWriter>& writer, RunSummary& out,
-                      std::chrono::steady_clock::time_point wall_start) {
-    Progress progress(s_.duration_s, opt_.progress ? s_.progress_interval_s : 0.0);
+  RunSummary run_with(std::unique_ptr<H5mdWriter>& writer, RunSummary& out) {
+    // A continued run's ETA is at this leg's own rate, from where the checkpoint left it.
+    Progress progress(s_.duration_s, opt_.progress ? s_.progress_interval_s : 0.0, stderr,
+                      sim_.time(), wall_before_s_);
+    const double particle_steps_before = particle_steps_;
     const double dt = s_.dt_s;
     const auto per = [&](double interval_s) {
       return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(interval_s / dt)));
@@ -250,8 +252,8 @@ class Runner {
 
     out.steps = sim_.step_count();
     out.sim_time_s = sim_.time();
-    out.wall_time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    const double leg_wall_s = leg_wall_time_s();
+    out.wall_time_s = wall_before_s_ + leg_wall_s;
     out.particles = sim_.particles().size();
     out.inserted = inflow_.inserted();
     out.removed = removed_;
@@ -263,7 +265,8 @@ class Runner {
     out.queued = inflow_.queued();
     out.max_overlap_over_radius = max_overlap_seen_;
     out.kinetic_energy_J = sim_.kinetic_energy();
-    out.particle_steps_per_s = particle_steps_ / std::max(out.wall_time_s, 1e-9);
+    out.particle_steps_per_s =
+        (particle_steps_ - particle_steps_before) / std::max(leg_wall_s, 1e-9);
     out.frames = writer_ ? writer_->frames() : 0;
     if (!out.stopped_by_guard && s_.inflow_rate_per_s > 0) {
       const double want = s_.inflow_rate_per_s;
@@ -336,7 +339,8 @@ class Runner {
     StateArchive a(StateArchive::Mode::save);
     H5mdWriter::Counts c = writer_->counts();
     visit_state(a, c);
-    write_checkpoint(checkpoint_path(s_.output_file), s_, partial_, sim_.time(), a);
+    write_checkpoint(checkpoint_path(s_.output_file), s_, partial_, sim_.time(),
+                     wall_before_s_ + leg_wall_time_s(), a);
   }
 
   void restore(const std::string& path, std::unique_ptr<H5mdWriter>& writer) {
@@ -348,6 +352,11 @@ class Runner {
     visit_state(ck.state, c);
     writer = std::make_unique<H5mdWriter>(partial_, D, c);
     restored_ = true;
+    wall_before_s_ = std::max(0.0, ck.wall_time_s);  // unrecorded (< 0): this leg's only
+  }
+
+  double leg_wall_time_s() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
   }
 
   static SimulationConfig<D> sim_config(const Scene& s) {
@@ -642,6 +651,9 @@ class Runner {
   H5mdWriter* writer_ = nullptr;
   std::string partial_;
   bool restored_ = false;  // continued from a checkpoint
+  // Wall time: this leg's from its start; the earlier legs' from the checkpoint continued.
+  std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
+  double wall_before_s_ = 0;
   // The run loop's own state between event steps (a checkpoint saves it).
   std::int64_t removed_since_outflow_ = 0, removed_at_half_ = 0;
   std::int64_t removed_since_frame_ = 0, last_frame_step_ = 0, last_outflow_step_ = 0;

@@ -53,6 +53,8 @@ class StateArchive {
     }
   }
 
+  bool has(const std::string& name) const { return bytes_.count(name) != 0; }
+
   // What is stored: name -> (bytes, size of one element).
   const std::map<std::string, std::vector<char>>& bytes() const { return bytes_; }
   const std::map<std::string, std::size_t>& element_sizes() const { return sizes_; }

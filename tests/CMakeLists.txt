@@ -29,6 +29,7 @@ add_test(NAME layering_holds
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(layering_holds PROPERTIES LABELS unit)
 granflow_test(test_time_grid unit)
+granflow_test(test_progress unit)
 granflow_test(test_adaptive_team unit)
 granflow_test(test_channel_run scene)
 target_link_libraries(test_channel_run PRIVATE ${HDF5_C_LIBRARIES})

@@ -1,7 +1,8 @@
 // Checkpoint and restart: a run stopped part-way (SIGTERM, or SIGKILL after a periodic
 // checkpoint) and continued with `granflow run --restart` writes the same trajectory, bit for
 // bit (h5diff of every dataset but the scene record, which names the output file), as the run
-// that was never stopped; on 1 and 2 threads and with both integrators.
+// that was never stopped; on 1 and 2 threads and with both integrators. The wall time it reports
+// counts both legs.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -10,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -58,6 +61,12 @@ bool wait_for_file(const std::string& path, double seconds) {
   return false;
 }
 
+// The number that follows the first `marker` in `text`; NaN when there is none.
+double number_after(const std::string& text, const std::string& marker) {
+  const auto at = text.find(marker);
+  return at == std::string::npos ? std::nan("") : std::atof(text.c_str() + at + marker.size());
+}
+
 // The uninterrupted run, then the stopped and continued one; their trajectories compared.
 void check_restart(int threads, const std::string& integrator, int signal,
                    const std::string& extra = "") {
@@ -88,9 +97,20 @@ void check_restart(int threads, const std::string& integrator, int signal,
         << read_text(b + ".log");
   }
   ASSERT_FALSE(fs::exists(b)) << "the stopped run wrote its final name";
+  const auto resume_start = std::chrono::steady_clock::now();
   const auto resumed = shell_command(std::string(GRANFLOW_BINARY) + " run --restart " + checkpoint);
+  const double resume_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - resume_start).count();
   ASSERT_EQ(resumed.code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("continuing"), std::string::npos) << resumed.output;
+  // The wall time reported counts both legs: the first's, from the checkpoint (at least its
+  // 0.3 s checkpoint interval), and this one's (at most the command's whole time; the summary
+  // prints one decimal, so 0.05 s of rounding).
+  const double before_s = number_after(resumed.output, " s after ");
+  const double total_s = number_after(resumed.output, "), wall ");
+  EXPECT_GE(before_s, 0.3) << resumed.output;
+  EXPECT_GE(total_s, before_s - 0.05) << resumed.output;
+  EXPECT_LE(total_s, before_s + resume_wall_s + 0.05) << resumed.output;
   EXPECT_FALSE(fs::exists(checkpoint)) << "a finished run leaves no checkpoint";
   const auto diff = shell_command("h5diff --exclude-path /parameters " + a + " " + b);
   EXPECT_EQ(diff.code, 0) << threads << " threads, " << integrator << ", signal " << signal << ":\n"

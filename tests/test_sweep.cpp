@@ -210,13 +210,36 @@ void stop_and_continue(int signal) {
       << "the stopped run did not write its checkpoint and stop";
   EXPECT_EQ(files_ending(dir + "/runs", ".h5.partial"), 1u);
   EXPECT_EQ(read_table(dir + "/sweep.csv").rows.size(), 1u);
+  const auto again_start = std::chrono::steady_clock::now();
   const auto again = shell_command(sweep_args(dir, extra));
+  const double again_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - again_start).count();
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_NE(
       again.output.find("1 finished before (reused), 1 to run (1 continue from their checkpoints)"),
       std::string::npos)
       << again.output;
-  expect_same_rows(reference(), read_table(dir + "/sweep.csv"));
+  const Table t = read_table(dir + "/sweep.csv");
+  expect_same_rows(reference(), t);
+  // The continued point's wall time counts its first leg, as its checkpoint recorded it (at
+  // least the 0.2 s checkpoint interval; its log says how much), and the second (at most the
+  // second command's time).
+  int continued = 0;
+  for (const auto& row : t.rows) {
+    std::ifstream point_log(dir + "/runs/" + fs::path(row.at("trajectory")).stem().string() +
+                            ".log");
+    std::stringstream pl;
+    pl << point_log.rdbuf();
+    const std::string marker = " s after ";
+    const auto at = pl.str().find(marker);
+    if (at == std::string::npos) continue;  // the point that finished in the first command
+    ++continued;
+    const double before_s = std::atof(pl.str().c_str() + at + marker.size());
+    EXPECT_GE(before_s, 0.2) << pl.str();
+    EXPECT_GE(num(row, "wall_time_s"), before_s) << pl.str();
+    EXPECT_LE(num(row, "wall_time_s"), before_s + again_wall_s) << pl.str();
+  }
+  EXPECT_EQ(continued, 1);
 }
 
 }  // namespace
