@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-#include "dem/adaptive_team.hpp"
+#include "io/adaptive_team.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 

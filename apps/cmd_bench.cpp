@@ -348,18 +348,27 @@ int bench_cg() {
     while (reader->next(f)) ++read;
     const double read_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
-    reader->rewind();
-    const auto c0 = std::chrono::steady_clock::now();
-    CgOptions o;
-    o.path = cg::CgPath::direct;
-    coarse_grain(*reader, grid(1e-3), Kernel::make("gaussian", 1e-3, 2), o);
-    const double cg_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+    // Coarse-grained with the reader on one thread, then with the frames read on a second
+    // (the same fields: frame_pipeline.hpp), alternating, best of three each.
+    double cg_s[2] = {1e300, 1e300};
+    for (int round = 0; round < 3; ++round)
+      for (int t = 0; t < 2; ++t) {
+        reader->rewind();
+        const auto c0 = std::chrono::steady_clock::now();
+        CgOptions o;
+        o.path = cg::CgPath::direct;
+        o.threads = t + 1;
+        coarse_grain(*reader, grid(1e-3), Kernel::make("gaussian", 1e-3, 2), o);
+        cg_s[t] = std::min(
+            cg_s[t], std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count());
+      }
     std::printf(
         "file: %zu frames of %zu grains (a 15 s paper run at 100 frames/s), granflow H5MD: "
         "reader alone %.3f s (%.3g p-fr/s), coarse-grained with the reader %.3f s (%.3g p-fr/s; "
-        "1 mm Gaussian, 1 mm grid, direct)\n",
-        read, file_grains, read_s, pf / read_s, cg_s, pf / cg_s);
+        "1 mm Gaussian, 1 mm grid, direct), frames read on a second thread %.3f s (%.3g p-fr/s, "
+        "%.2fx; best of 3)\n",
+        read, file_grains, read_s, pf / read_s, cg_s[0], pf / cg_s[0], cg_s[1], pf / cg_s[1],
+        cg_s[0] / cg_s[1]);
   } catch (...) {
     fs::remove(file);
     throw;

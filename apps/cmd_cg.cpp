@@ -1,15 +1,18 @@
 // granflow cg TRAJECTORY [options]: coarse-grained fields from a granflow H5MD trajectory or a
 // LAMMPS/LIGGGHTS dump, time-averaged over a window, written to fields.h5 + fields.xdmf.
 #include <unistd.h>
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <limits>
 #include <sstream>
 
 #include "apps/app_util.hpp"
+#include "apps/child_process.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/field_writer.hpp"
 #include "coarsegrain/fields.hpp"
@@ -26,6 +29,15 @@ namespace {
 // Grid points per axis at most (--points and --spacing alike); the memory the grid needs is
 // checked against the machine's separately.
 constexpr double kMaxPointsPerAxis = 1e5;
+
+// Two where the process may run on two cores and OMP_NUM_THREADS, where set, allows two (a
+// sweep's or ctest's children get 1: side by side, one thread each).
+int cg_threads_available() {
+  int n = std::min(2, available_cores());
+  if (const char* omp = std::getenv("OMP_NUM_THREADS"); omp && std::atoi(omp) >= 1)
+    n = std::min(n, std::atoi(omp));
+  return std::max(1, n);
+}
 
 std::vector<double> parse_list(const std::string& s, const char* what) {
   std::vector<double> out;
@@ -48,7 +60,7 @@ int cmd_cg(int argc, char** argv) {
   double width = 0, t_from = -std::numeric_limits<double>::infinity(),
          t_to = std::numeric_limits<double>::infinity();
   ReaderOptions ro;
-  int blocks = 10;
+  int blocks = 10, threads = 0;
   std::string path = "auto";
   opts.add_options()("help,h", "this help")("input", po::value<std::string>(), "trajectory file")(
       "kernel", po::value<std::string>(&kernel)->default_value("gaussian"),
@@ -89,6 +101,10 @@ int cmd_cg(int argc, char** argv) {
       "zero in every frame: 2D, as a LAMMPS 'dimension 2' run writes them)")(
       "density", po::value<double>(&ro.density_kg_m3),
       "LAMMPS dumps without mass or radius: grain density, kg/m^3")(
+      "threads", po::value<int>(&threads)->default_value(0),
+      "1: read and deposit in turn; 2: read the frames on a second thread, ahead of the deposit "
+      "(the same fields to the bit); 0: 2 where this process may use two cores and "
+      "OMP_NUM_THREADS (where set) allows it")(
       "output,o", po::value<std::string>(&out)->default_value("fields.h5"),
       "output file (.xdmf written beside it)")(
       "verbose", "also print HDF5's own error stack when a read or write fails");
@@ -104,6 +120,9 @@ int cmd_cg(int argc, char** argv) {
   try {
     if (blocks < 2)
       throw std::invalid_argument("--blocks " + std::to_string(blocks) + " must be >= 2");
+    if (threads < 0 || threads > 2)
+      throw std::invalid_argument("--threads " + std::to_string(threads) +
+                                  ": allowed 0 (from the cores), 1 or 2");
     const CgPath accumulation = parse_cg_path(path);  // before any file is read
     const std::string input = vm["input"].as<std::string>();
     // Running windows write STEM_0000.h5 ... and STEM_series.xdmf.
@@ -178,6 +197,7 @@ int cmd_cg(int argc, char** argv) {
     o.t_to = t_to;
     o.blocks = blocks;
     o.path = accumulation;
+    o.threads = threads > 0 ? threads : cg_threads_available();
     for (int a = 0; a < 3; ++a) o.resolve[a] = resolve.find("xyz"[a]) != std::string::npos;
     if (vm.count("window")) {
       // Running window: one fields file per window, and a temporal XDMF collection over them.
@@ -228,10 +248,10 @@ int cmd_cg(int argc, char** argv) {
         "coarse-grained %zu frames (t = %.4g ... %.4g s, %zu blocks, %s path) with a %s kernel of "
         "width "
         "%.3g m "
-        "onto %d x %d%s points in %.2f s\nwrote %s and its .xdmf\n",
+        "onto %d x %d%s points in %.2f s (%s)\nwrote %s and its .xdmf\n",
         r.frames, r.t_first, r.t_last, r.blocks, cg_path_name(r.path), k.name(), k.width_m,
         r.grid.n[0], r.grid.n[1], dim == 3 ? (" x " + std::to_string(r.grid.n[2])).c_str() : "",
-        secs, out.c_str());
+        secs, o.threads > 1 ? "the frames read on a second thread" : "one thread", out.c_str());
     return 0;
   } catch (const TrajectoryError& e) {
     std::cerr << "granflow cg: " << e.what() << "\n";

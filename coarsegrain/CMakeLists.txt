@@ -4,6 +4,7 @@ add_library(granflow_coarsegrain
   dump_sidecar.cpp
   h5md_reader.cpp
   open_trajectory.cpp
+  frame_pipeline.cpp
   fields.cpp
   fft_accumulator.cpp
   field_writer.cpp
@@ -12,5 +13,7 @@ add_library(granflow_coarsegrain
 )
 target_include_directories(granflow_coarsegrain PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(granflow_coarsegrain SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(granflow_coarsegrain PUBLIC granflow_io ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 ZLIB::ZLIB)
+find_package(Threads REQUIRED)  # the frame pipeline's reading thread
+target_link_libraries(granflow_coarsegrain PUBLIC granflow_io ${HDF5_C_LIBRARIES} PkgConfig::FFTW3 ZLIB::ZLIB
+                      Threads::Threads)
 target_compile_definitions(granflow_coarsegrain PUBLIC GRANFLOW_VERSION="${PROJECT_VERSION}")

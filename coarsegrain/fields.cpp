@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "coarsegrain/fft_accumulator.hpp"
+#include "coarsegrain/frame_pipeline.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -396,7 +397,8 @@ CgResult coarse_grain(TrajectoryReader& reader, const Grid& g, const Kernel& k,
   reader.rewind();
   CgResult res;
   res.kernel = k;
-  while (reader.next(f)) {
+  FramePipeline frames(reader, o.threads);
+  while (frames.next(f)) {
     if (!in_time_window(f.time_s)) continue;
     if (f.dim != g.dim)
       throw TrajectoryError("frame dimension " + std::to_string(f.dim) +

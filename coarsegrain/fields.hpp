@@ -87,6 +87,9 @@ struct CgOptions {
   std::array<bool, 3> resolve{true, true, true};  // false: averaged over that axis
   CgPath path = CgPath::automatic;
   int refine = 3;  // FFT deposition grid: this many fine cells per output cell (odd)
+  // 2: the frames are read on a thread of their own, ahead of the deposit (frame_pipeline.hpp);
+  // the fields are the same bits as with 1.
+  int threads = 1;
 };
 
 struct CgResult {

@@ -21,7 +21,7 @@
 #include <type_traits>
 #include <variant>
 
-#include "dem/adaptive_team.hpp"
+#include "io/adaptive_team.hpp"
 #include "dem/channel.hpp"
 #include "dem/checkpoint.hpp"
 #include "dem/contact_laws.hpp"

@@ -191,7 +191,7 @@ std::vector<KeySpec> make_table() {
           .to(&Scene::seed),
       integer("run.threads", "1", "0",
               "0 = the cores this process may use (affinity; OMP_NUM_THREADS bounds it), or "
-              "one while the others are busy (dem/adaptive_team.hpp)",
+              "one while the others are busy (io/adaptive_team.hpp)",
               0, 4096, "threads; results do not depend on it; a number > 0 fixes the team")
           .to(&Scene::threads),
       real("run.velocity_prediction", "1", "1",

@@ -2,6 +2,8 @@
 
 #include <hdf5.h>
 
+#include <atomic>
+
 #include "io/output_file.hpp"
 
 namespace granflow::io {
@@ -28,9 +30,16 @@ herr_t collect(unsigned n, const H5E_error2_t* e, void* data) {
   return 0;
 }
 
+std::atomic<bool> diagnostics_on{true};  // HDF5's own default
+
 }  // namespace
 
+bool hdf5_diagnostics() {
+  return diagnostics_on.load();
+}
+
 void set_hdf5_diagnostics(bool on) {
+  diagnostics_on.store(on);
   if (on)
     H5Eset_auto2(H5E_DEFAULT, reinterpret_cast<H5E_auto2_t>(H5Eprint2), stderr);
   else

@@ -10,8 +10,11 @@
 
 namespace granflow::io {
 
-// On: HDF5 prints its stack as it does by default; off: silent.
+// On: HDF5 prints its stack as it does by default; off: silent. A setting of the calling thread
+// in a thread-safe HDF5 (Debian's): a thread that calls HDF5 sets it to hdf5_diagnostics().
 void set_hdf5_diagnostics(bool on);
+// The setting last made by set_hdf5_diagnostics, on any thread (HDF5's default, on, before).
+bool hdf5_diagnostics();
 
 // The reason of the most recent HDF5 failure on this thread: the system's own words when the
 // failure came from the operating system ("No space left on device"), else the innermost

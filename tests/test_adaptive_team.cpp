@@ -1,4 +1,4 @@
-// The adaptive thread team (dem/adaptive_team.hpp): its choice on synthetic throughputs (no
+// The adaptive thread team (io/adaptive_team.hpp): its choice on synthetic throughputs (no
 // timing of this machine), and the engine's results when the team changes size between calls
 // of advance() (bit for bit the one-thread run).
 #include <gtest/gtest.h>
@@ -8,7 +8,7 @@
 #include <cstring>
 #include <numbers>
 
-#include "dem/adaptive_team.hpp"
+#include "io/adaptive_team.hpp"
 #include "dem/channel.hpp"
 #include "dem/rng.hpp"
 #include "dem/simulation.hpp"

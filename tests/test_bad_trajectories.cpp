@@ -119,8 +119,9 @@ granflow::testing::CommandResult paper_scene_run(const std::string& duration_s,
 }  // namespace
 
 // Bytes flipped across a trajectory: every damaged copy is read (exit 0: the damage fell on
-// bytes the fields do not use) or refused with a message naming the file (exit 2); none
-// crashes or ends in a signal.
+// bytes the fields do not use) or refused with a message naming the file (exit 2) and no HDF5
+// stack, also when the frames are read on a second thread (every other copy); none crashes or
+// ends in a signal.
 TEST(BadTrajectories, FlippedBytesNeverCrashTheReader) {
   const std::string traj = scratch("good.h5");
   const auto run = paper_scene_run("0.1", traj);
@@ -144,7 +145,8 @@ TEST(BadTrajectories, FlippedBytesNeverCrashTheReader) {
     // No leak report from a sanitizer build: libhdf5 1.10.8 itself leaks about 100 bytes on
     // some damaged files (scripts/fuzz.sh found it), which would change the exit code.
     const auto r = shell_command("ASAN_OPTIONS=detect_leaks=0 " + std::string(GRANFLOW_BINARY) +
-                                 " cg " + path + " -o " + scratch("flip_fields.h5"));
+                                 " cg " + path + (k % 2 ? " --threads 2" : " --threads 1") +
+                                 " -o " + scratch("flip_fields.h5"));
     EXPECT_TRUE(r.code == 0 || r.code == 2) << "byte " << at << ": exit " << r.code << "\n"
                                             << r.output;
     if (r.code == 2) {
