@@ -494,6 +494,16 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     while (admitted < prepared.size()) admit(admitted++);  // extensions and follow-ups
   }
   clear_progress();
+  // Points reused after the last run finished (a search's next points, found finished) are in
+  // no table written so far.
+  if (!out.output_failed) {
+    try {
+      write_tables();
+    } catch (const io::OutputError& e) {
+      out.output_failed = true;
+      std::fprintf(stderr, "granflow sweep: output failed: %s\n", e.what());
+    }
+  }
   table_rows();
   if (out.other_rule + out.unrecorded_rule > 0)
     std::fprintf(stderr,

@@ -374,6 +374,16 @@ TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
       << again.output;
   EXPECT_EQ(read_table(dir + "/critical.csv").rows[0].at("critical_exit_width_m"),
             result.rows[0].at("critical_exit_width_m"));
+  // The dilute end run again (its record and file removed): the midpoints after it are found
+  // finished once it is, and the table still lists every run (it once kept only those up to
+  // the last run that ran).
+  const std::string stem = dir + "/runs/" + fs::path(runs.rows[1].at("trajectory")).stem().string();
+  fs::remove(stem + ".row");
+  fs::remove(stem + ".h5");
+  const auto third = shell_command(cmd);
+  ASSERT_EQ(third.code, 0) << third.output;
+  EXPECT_NE(third.output.find("1 to run"), std::string::npos) << third.output;
+  expect_same_rows(runs, read_table(dir + "/sweep.csv"));
 }
 
 // A run the stability guard stops has no flow state: the search says which run was stopped and
