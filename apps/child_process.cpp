@@ -1,7 +1,6 @@
 #include "apps/child_process.hpp"
 
 #include <fcntl.h>
-#include <sched.h>
 #include <sys/prctl.h>
 #include <unistd.h>
 
@@ -12,7 +11,6 @@
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
-#include <thread>
 
 namespace granflow::app {
 
@@ -41,13 +39,6 @@ pid_t spawn_self(const std::vector<std::string>& args, const std::string& log_pa
   const char msg[] = "granflow sweep: cannot start /proc/self/exe\n";
   (void)!write(STDERR_FILENO, msg, sizeof msg - 1);
   _exit(127);
-}
-
-int available_cores() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
-  return std::max(1u, std::thread::hardware_concurrency());
 }
 
 std::string last_line(const std::string& path, const std::string& prefix, std::uintmax_t from) {

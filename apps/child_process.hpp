@@ -16,9 +16,6 @@ namespace granflow::app {
 // `log_path` and OMP_NUM_THREADS=1. Throws std::runtime_error when it cannot fork.
 pid_t spawn_self(const std::vector<std::string>& args, const std::string& log_path);
 
-// The number of cores this process may run on (its CPU affinity mask).
-int available_cores();
-
 // The last line of `path` that starts with `prefix` (without it), or its last non-empty line
 // when prefix is empty; "" when there is none. Lines before byte `from` are not read (a log
 // appended to: what an earlier process wrote).

@@ -12,10 +12,10 @@
 #include <sstream>
 
 #include "apps/app_util.hpp"
-#include "apps/child_process.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/field_writer.hpp"
 #include "coarsegrain/fields.hpp"
+#include "io/adaptive_team.hpp"
 #include "io/hdf5_errors.hpp"
 #include "io/output_file.hpp"
 #include "io/system_memory.hpp"
@@ -33,7 +33,7 @@ constexpr double kMaxPointsPerAxis = 1e5;
 // Two where the process may run on two cores and OMP_NUM_THREADS, where set, allows two (a
 // sweep's or ctest's children get 1: side by side, one thread each).
 int cg_threads_available() {
-  int n = std::min(2, available_cores());
+  int n = std::min(2, affinity_cores());
   if (const char* omp = std::getenv("OMP_NUM_THREADS"); omp && std::atoi(omp) >= 1)
     n = std::min(n, std::atoi(omp));
   return std::max(1, n);

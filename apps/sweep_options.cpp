@@ -3,8 +3,8 @@
 #include <set>
 
 #include "apps/app_util.hpp"
-#include "apps/child_process.hpp"
 #include "apps/mpi_runs.hpp"
+#include "io/adaptive_team.hpp"
 
 namespace po = boost::program_options;
 
@@ -57,7 +57,7 @@ std::string sweep_settings(const po::variables_map& vm, const SweepArguments& a,
   if (!vm.count("output")) return "-o DIR is required (the directory of the runs and tables)";
   if (a.keep != "all" && a.keep != "observables" && a.keep != "none")
     return "--keep '" + a.keep + "': allowed all, observables, none";
-  const int cores = available_cores();
+  const int cores = affinity_cores();
   const int jobs = a.jobs == 0 ? (mpi_ranks() > 1 ? 1 : cores) : a.jobs;
   if (jobs < 1 || jobs > 1024)
     return "--jobs " + std::to_string(a.jobs) + ": allowed 1 to 1024 (0: the " +

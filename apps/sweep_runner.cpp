@@ -14,6 +14,7 @@
 #include "apps/run_pool.hpp"
 #include "coarsegrain/frame.hpp"
 #include "dem/checkpoint.hpp"
+#include "dem/progress.hpp"
 #include "dem/scene.hpp"
 #include "io/output_file.hpp"
 #include "study/keep_observables.hpp"
@@ -379,7 +380,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
       now += (now.empty() ? "" : ", ") + prepared[r.index].point.label() + " (" +
              std::to_string(static_cast<int>(100 * f)) + "%)";
       if (leg_fraction(r, f) > 0.05)
-        running_left += elapsed * (1 - f) / (f - r.start_fraction);  // at this leg's rate
+        running_left += eta_seconds(1.0, r.start_fraction, f, elapsed);  // at this leg's rate
       else if (per_sim > 0)
         running_left += std::max(
             0.0, prepared[r.index].duration_s * (1 - r.start_fraction) * per_sim - elapsed);
