@@ -17,6 +17,30 @@ namespace po = boost::program_options;
 
 namespace granflow::app {
 
+namespace {
+
+// What a continued run says of its earlier legs' times (checkpoints before 2026-12-21 hold no
+// wall time, those before sitting 20 no CPU time: then the times reported count this leg only).
+std::string earlier_legs_text(const Checkpoint& ck) {
+  if (ck.wall_time_s < 0)
+    return " (the checkpoint does not record the wall or CPU time before it: the times reported "
+           "count this leg only)";
+  char b[200];
+  if (ck.cpu_time_s < 0)
+    std::snprintf(b, sizeof b,
+                  " after %.3f s of wall time (the wall time reported counts both; the checkpoint "
+                  "does not record the CPU time before it: the CPU time reported counts this leg)",
+                  ck.wall_time_s);
+  else
+    std::snprintf(b, sizeof b,
+                  " after %.3f s of wall time and %.3f s of CPU time (the times reported count "
+                  "both)",
+                  ck.wall_time_s, ck.cpu_time_s);
+  return b;
+}
+
+}  // namespace
+
 int cmd_run(int argc, char** argv) {
   po::options_description opts("granflow run options");
   opts.add_options()("help,h", "list the options and every scene key")(
@@ -62,16 +86,8 @@ int cmd_run(int argc, char** argv) {
       if (!std::filesystem::exists(ck.trajectory))
         throw CheckpointError("the trajectory '" + ck.trajectory + "' that '" + ro.restart_from +
                               "' continues is gone");
-      char before[32];
-      std::snprintf(before, sizeof before, "%.3f", ck.wall_time_s);
       std::cerr << "granflow run: continuing '" << ck.trajectory << "' from t = " << ck.sim_time_s
-                << " s"
-                << (ck.wall_time_s >= 0
-                        ? " after " + std::string(before) +
-                              " s of wall time (the wall time reported counts both)"
-                        : std::string(" (the checkpoint does not record the wall time before it: "
-                                      "the wall time reported counts this leg only)"))
-                << "\n";
+                << " s" << earlier_legs_text(ck) << "\n";
     } else {
       scene = load_scene(scene_path, overrides);
       io::check_output_path(scene.output_file, {scene_path}, "output.file");
@@ -82,8 +98,9 @@ int cmd_run(int argc, char** argv) {
     const RunSummary r = run_scene(scene, ro);
     std::printf("status: %s\n", r.status.c_str());
     std::printf(
-        "simulated %.4g s in %lld steps (dt = %.4g s), wall %.1f s, %.3g particle-steps/s\n",
-        r.sim_time_s, static_cast<long long>(r.steps), r.dt_s, r.wall_time_s,
+        "simulated %.4g s in %lld steps (dt = %.4g s), wall %.1f s (CPU %.1f s), %.3g "
+        "particle-steps/s\n",
+        r.sim_time_s, static_cast<long long>(r.steps), r.dt_s, r.wall_time_s, r.cpu_time_s,
         r.particle_steps_per_s);
     std::printf("particles: %zu present, %lld inserted, %lld removed through the exit\n",
                 r.particles, static_cast<long long>(r.inserted), static_cast<long long>(r.removed));

@@ -1,6 +1,7 @@
 #include "apps/mpi_runs.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -100,11 +101,11 @@ class MpiPool : public RunPool {
     MPI_Status st;
     MPI_Iprobe(MPI_ANY_SOURCE, kDone, MPI_COMM_WORLD, &flag, &st);
     if (!flag) return std::nullopt;
-    long long msg[2];
-    MPI_Recv(msg, 2, MPI_LONG_LONG, st.MPI_SOURCE, kDone, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    long long msg[3];  // ticket, exit code, CPU microseconds
+    MPI_Recv(msg, 3, MPI_LONG_LONG, st.MPI_SOURCE, kDone, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
     --busy_[st.MPI_SOURCE];
     return FinishedRun{static_cast<long>(msg[0]), static_cast<int>(msg[1]),
-                       "rank " + std::to_string(st.MPI_SOURCE)};
+                       "rank " + std::to_string(st.MPI_SOURCE), 1e-6 * static_cast<double>(msg[2])};
   }
   void stop_all() override {
     local_.stop_all();
@@ -176,8 +177,8 @@ int MpiRuns::serve() {
     }
     if (const auto f = local.poll()) {
       busy = true;
-      const long long msg[2] = {f->ticket, f->code};
-      if (!quit) MPI_Send(msg, 2, MPI_LONG_LONG, 0, kDone, MPI_COMM_WORLD);
+      const long long msg[3] = {f->ticket, f->code, std::llround(1e6 * f->cpu_s)};
+      if (!quit) MPI_Send(msg, 3, MPI_LONG_LONG, 0, kDone, MPI_COMM_WORLD);
     }
     if (!busy) pause_briefly();
   }

@@ -1,5 +1,6 @@
 #include "apps/run_pool.hpp"
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <csignal>
@@ -15,12 +16,17 @@ void LocalPool::start(long ticket, const std::vector<std::string>& args, const s
 std::optional<FinishedRun> LocalPool::poll() {
   while (!tickets_.empty()) {
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    rusage usage{};
+    const pid_t pid = wait4(-1, &status, WNOHANG, &usage);
     if (pid <= 0) return std::nullopt;
     const auto it = tickets_.find(pid);
     if (it == tickets_.end()) continue;  // not a run of this pool
+    auto seconds = [](const timeval& t) {
+      return static_cast<double>(t.tv_sec) + 1e-6 * t.tv_usec;
+    };
     const FinishedRun f{it->second,
-                        WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), ""};
+                        WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), "",
+                        seconds(usage.ru_utime) + seconds(usage.ru_stime)};
     tickets_.erase(it);
     return f;
   }

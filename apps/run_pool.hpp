@@ -19,6 +19,9 @@ struct FinishedRun {
   long ticket;        // as given to start()
   int code;           // the exit status; 128 + the signal that ended it
   std::string where;  // "rank 1" under MPI; empty here
+  // CPU seconds the run's process used (user + system, all its threads): its cost whatever
+  // else ran beside it, where its wall time grows with the machine's load.
+  double cpu_s = 0;
 };
 
 class RunPool {

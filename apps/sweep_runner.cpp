@@ -170,6 +170,7 @@ study::PointRecord SweepRunner::reanalysed(const Prepared& p, const study::Point
   study::PointRecord now;
   try {
     now = analysed(p, was.wall_time_s, was.pile_height_m);
+    now.cpu_time_s = was.cpu_time_s;
   } catch (const cg::TrajectoryError& e) {
     std::fprintf(stderr, "granflow sweep: %s cannot be analysed again (%s); its row stands\n",
                  p.name.c_str(), e.what());
@@ -310,6 +311,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     std::uintmax_t log_from = 0;  // the log's size at the start: this leg's lines follow it
     double start_fraction = 0;    // of the point's duration, done in earlier legs
     double wall_before_s = 0;     // wall seconds of the earlier legs (0 where unrecorded)
+    double cpu_before_s = 0;      // CPU seconds of the earlier legs (NaN where unrecorded)
   };
   auto starting = [&](std::size_t i) {
     Running r{i, Clock::now()};
@@ -322,6 +324,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
         const Checkpoint ck = read_checkpoint(checkpoint);
         r.start_fraction = std::clamp(ck.sim_time_s / prepared[i].duration_s, 0.0, 1.0);
         r.wall_before_s = std::max(0.0, ck.wall_time_s);
+        r.cpu_before_s = ck.cpu_time_s >= 0 ? ck.cpu_time_s : std::nan("");
       } catch (const CheckpointError&) {
         // The run refuses it and says why in its log; the point's progress counts from zero.
       }
@@ -428,12 +431,14 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     const Prepared p = prepared[r.index];  // a copy: an extended point grows `prepared`
     const double leg_wall = seconds_since(r.started);
     const double wall = r.wall_before_s + leg_wall;  // the point's, over all its legs
+    const double cpu = r.cpu_before_s + finished->cpu_s;
     const int code = finished->code;
     clear_progress();
     std::string line;
     try {
       if (code == 0) {
         study::PointRecord rec = finish(p, wall);
+        rec.cpu_time_s = cpu;
         study::write_record(p.record, rec);
         done[r.index] = rec;
         ++out.ran;
@@ -459,6 +464,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
         rec.reason = last_line(p.log, "status: ");
         rec.duration_s = p.duration_s;
         rec.wall_time_s = wall;
+        rec.cpu_time_s = cpu;
         rec.trajectory = fs::path(p.trajectory).filename().string();
         study::write_record(p.record, rec);
         done[r.index] = rec;

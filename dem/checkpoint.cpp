@@ -84,7 +84,8 @@ std::string checkpoint_path(const std::string& output_file) {
 }
 
 void write_checkpoint(const std::string& path, const Scene& s, const std::string& trajectory,
-                      double sim_time_s, double wall_time_s, const StateArchive& state) {
+                      double sim_time_s, double wall_time_s, double cpu_time_s,
+                      const StateArchive& state) {
   const std::string tmp = io::partial_path(path);
   const hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) throw io::OutputError("cannot create '" + tmp + "': " + io::hdf5_error_reason());
@@ -97,12 +98,14 @@ void write_checkpoint(const std::string& path, const Scene& s, const std::string
     put_bytes(meta, "scene_origin", text_bytes(s.source_origin), 1);
     put_bytes(meta, "overrides", text_bytes(overrides), 1);
     put_bytes(meta, "trajectory", text_bytes(trajectory), 1);
-    std::vector<char> t(sizeof(double)), w(sizeof(double)), v(sizeof(int));
+    std::vector<char> t(sizeof(double)), w(sizeof(double)), cpu(sizeof(double)), v(sizeof(int));
     std::memcpy(t.data(), &sim_time_s, sizeof(double));
     std::memcpy(w.data(), &wall_time_s, sizeof(double));
+    std::memcpy(cpu.data(), &cpu_time_s, sizeof(double));
     std::memcpy(v.data(), &kFormatVersion, sizeof(int));
     put_bytes(meta, "sim_time_s", t, sizeof(double));
     put_bytes(meta, "wall_time_s", w, sizeof(double));
+    put_bytes(meta, "cpu_time_s", cpu, sizeof(double));
     put_bytes(meta, "format_version", v, sizeof(int));
     H5Gclose(meta);
     const hid_t g = H5Gcreate2(f, "state", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -144,6 +147,7 @@ Checkpoint read_checkpoint(const std::string& path) {
                           "; this build reads " + std::to_string(kFormatVersion));
   meta.value("sim_time_s", c.sim_time_s);
   if (meta.has("wall_time_s")) meta.value("wall_time_s", c.wall_time_s);
+  if (meta.has("cpu_time_s")) meta.value("cpu_time_s", c.cpu_time_s);
   c.scene_text = bytes_text(meta, "scene_text");
   c.scene_origin = bytes_text(meta, "scene_origin");
   c.trajectory = bytes_text(meta, "trajectory");

@@ -42,6 +42,7 @@ struct RunSummary {
   std::string checkpoint;    // the checkpoint an interrupted run wrote, to restart from
   std::int64_t steps = 0;
   double sim_time_s = 0, wall_time_s = 0, dt_s = 0;
+  double cpu_time_s = 0;  // the process's CPU seconds during the run, over all legs
   std::size_t particles = 0;
   std::int64_t inserted = 0, removed = 0;
   double outflow_rate_per_s = 0;         // over the second half of the run

@@ -21,7 +21,6 @@
 #include <type_traits>
 #include <variant>
 
-#include "io/adaptive_team.hpp"
 #include "dem/channel.hpp"
 #include "dem/checkpoint.hpp"
 #include "dem/contact_laws.hpp"
@@ -34,6 +33,8 @@
 #include "dem/scene_resolve.hpp"
 #include "dem/simulation.hpp"
 #include "dem/time_grid.hpp"
+#include "io/adaptive_team.hpp"
+#include "io/cpu_time.hpp"
 #include "io/output_file.hpp"
 
 namespace granflow::run_detail {
@@ -67,6 +68,7 @@ class Runner {
     RunSummary out;
     out.dt_s = s_.dt_s;
     wall_start_ = std::chrono::steady_clock::now();
+    cpu_start_s_ = io::process_cpu_seconds();
     std::unique_ptr<H5mdWriter> writer;
     if (opt_.write_output) {
       std::vector<double> lo(D), hi(D);
@@ -254,6 +256,7 @@ class Runner {
     out.sim_time_s = sim_.time();
     const double leg_wall_s = leg_wall_time_s();
     out.wall_time_s = wall_before_s_ + leg_wall_s;
+    out.cpu_time_s = cpu_before_s_ + leg_cpu_time_s();
     out.particles = sim_.particles().size();
     out.inserted = inflow_.inserted();
     out.removed = removed_;
@@ -340,7 +343,7 @@ class Runner {
     H5mdWriter::Counts c = writer_->counts();
     visit_state(a, c);
     write_checkpoint(checkpoint_path(s_.output_file), s_, partial_, sim_.time(),
-                     wall_before_s_ + leg_wall_time_s(), a);
+                     wall_before_s_ + leg_wall_time_s(), cpu_before_s_ + leg_cpu_time_s(), a);
   }
 
   void restore(const std::string& path, std::unique_ptr<H5mdWriter>& writer) {
@@ -353,7 +356,10 @@ class Runner {
     writer = std::make_unique<H5mdWriter>(partial_, D, c);
     restored_ = true;
     wall_before_s_ = std::max(0.0, ck.wall_time_s);  // unrecorded (< 0): this leg's only
+    cpu_before_s_ = std::max(0.0, ck.cpu_time_s);
   }
+
+  double leg_cpu_time_s() const { return io::process_cpu_seconds() - cpu_start_s_; }
 
   double leg_wall_time_s() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
@@ -654,6 +660,7 @@ class Runner {
   // Wall time: this leg's from its start; the earlier legs' from the checkpoint continued.
   std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
   double wall_before_s_ = 0;
+  double cpu_start_s_ = 0, cpu_before_s_ = 0;  // the process's CPU seconds; earlier legs'
   // The run loop's own state between event steps (a checkpoint saves it).
   std::int64_t removed_since_outflow_ = 0, removed_at_half_ = 0;
   std::int64_t removed_since_frame_ = 0, last_frame_step_ = 0, last_outflow_step_ = 0;

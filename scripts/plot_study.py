@@ -222,6 +222,15 @@ def main():
     core_s = sum(float(r["wall_time_s"]) for r in runs)
     out += [f"The {len(runs)} runs' own wall times sum to {core_s / 60:.1f} core-minutes "
             f"({core_s / 120:.1f} min on 2 cores at one run per core).", ""]
+    # The CPU time is the cost whatever else ran beside the runs; tables before sitting 20
+    # (2026-12-21) have no such column, and a run continued from an older checkpoint has NaN.
+    cpu = [float(r.get("cpu_time_s") or "nan") for r in runs]
+    if cpu and not any(math.isnan(c) for c in cpu):
+        out += [f"Their CPU times sum to {sum(cpu) / 60:.1f} core-minutes.", ""]
+    elif cpu and not all(math.isnan(c) for c in cpu):
+        known = [c for c in cpu if not math.isnan(c)]
+        out += [f"The CPU time is recorded for {len(known)} of them: "
+                f"{sum(known) / 60:.1f} core-minutes.", ""]
     out += ["## Critical exit width", "",
             "| v0 (m/s) | arrival (m/s) | simulated d_c (mm) | predicted d_c (mm) | model Q_max at "
             "the dense end (1/s) | runs | note |", "|---|---|---|---|---|---|---|"]

@@ -48,7 +48,8 @@ void write_record(const std::string& path, const PointRecord& r) {
       {"growth_stderr_per_s", r.growth_stderr_per_s},
       {"final_count", r.final_count},
       {"pile_height_m", r.pile_height_m},
-      {"wall_time_s", r.wall_time_s}};
+      {"wall_time_s", r.wall_time_s},
+      {"cpu_time_s", r.cpu_time_s}};
   for (const auto& [k, v] : numbers) o << k << " = " << exact_text(v) << "\n";
   o << "steps = " << r.steps << "\ntrajectory = " << r.trajectory << "\n";
   if (!r.rule.empty()) o << "rule = " << one_line(r.rule) << "\n";
@@ -105,6 +106,7 @@ PointRecord read_record(const std::string& path) {
   r.final_count = number("final_count");
   r.pile_height_m = number("pile_height_m");
   r.wall_time_s = number("wall_time_s");
+  if (kv.count("cpu_time_s")) r.cpu_time_s = number("cpu_time_s");
   r.steps = static_cast<long long>(number("steps"));
   r.trajectory = kv.count("trajectory") ? kv["trajectory"] : "";
   r.rule = kv.count("rule") ? kv["rule"] : "";

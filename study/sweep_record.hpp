@@ -3,6 +3,7 @@
 // after every point, and by which a restarted sweep knows the point is done.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,6 +27,10 @@ struct PointRecord {
   double final_count = 0;
   double pile_height_m = -1;  // -1: not measured
   double wall_time_s = 0;
+  // CPU seconds of the run's process over its legs: its cost whatever else ran beside it. NaN
+  // where unrecorded (records before 2026-12-21, sitting 20; a leg continued from a checkpoint
+  // that did not record it).
+  double cpu_time_s = std::numeric_limits<double>::quiet_NaN();
   long long steps = 0;
   std::string trajectory;  // file name under DIR/runs/, empty when not kept
   // The classifier's rule the state was given by (describe_rule): empty for a guard's stop and

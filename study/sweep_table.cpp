@@ -53,6 +53,7 @@ const std::vector<NumberColumn>& number_columns() {
       {"pile_height_m", "m", [](const PointRecord& r) { return r.pile_height_m; }},
       {"duration_s", "s", [](const PointRecord& r) { return r.duration_s; }},
       {"wall_time_s", "s", [](const PointRecord& r) { return r.wall_time_s; }},
+      {"cpu_time_s", "s", [](const PointRecord& r) { return r.cpu_time_s; }},
       {"steps", "1", [](const PointRecord& r) { return static_cast<double>(r.steps); }},
   };
   return c;

@@ -28,6 +28,10 @@ granflow_test(test_scene unit)
 add_test(NAME layering_holds
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(layering_holds PROPERTIES LABELS unit)
+add_test(NAME dc_error_table_script
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dc_error_table.py
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dc_error_table_check)
+set_tests_properties(dc_error_table_script PROPERTIES LABELS unit)
 granflow_test(test_time_grid unit)
 granflow_test(test_progress unit)
 granflow_test(test_adaptive_team unit)

@@ -28,8 +28,10 @@ TEST(Pour, TenThousandGrainsSettleInClosedChannel) {
   const double w = 0.3, l = 0.25;
   const Channel<2> ch = build_channel<2>(w, l, 0.0, 0.0);
   SimulationConfig<2> cfg;
-  // t_contact / 50 at 2 m/s, above any impact speed of this pour (drop heights below 2 cm).
-  cfg.dt_s = normal.contact_time(0.5 * m, 2.0) / 50;
+  // t_contact / 25 at 2 m/s, above any impact speed of this pour (drop heights below 2 cm).
+  // Every check below passed unchanged at t_contact / 50, which cost this test (the suite's
+  // longest) twice the time: 208 s on a free core (2026-12-21).
+  cfg.dt_s = normal.contact_time(0.5 * m, 2.0) / 25;
   cfg.gravity_m_s2 = Vec<2>(0, -kG);
   cfg.skin_m = 2e-4;
   Simulation<2, KuwabaraKonoNormal, ViscousCoulombTangential> sim(normal, tangential, cfg,

@@ -1,8 +1,8 @@
 // Checkpoint and restart: a run stopped part-way (SIGTERM, or SIGKILL after a periodic
 // checkpoint) and continued with `granflow run --restart` writes the same trajectory, bit for
 // bit (h5diff of every dataset but the scene record, which names the output file), as the run
-// that was never stopped; on 1 and 2 threads and with both integrators. The wall time it reports
-// counts both legs.
+// that was never stopped; on 1 and 2 threads and with both integrators. The wall and CPU times it
+// reports count both legs.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -111,6 +111,14 @@ void check_restart(int threads, const std::string& integrator, int signal,
   EXPECT_GE(before_s, 0.3) << resumed.output;
   EXPECT_GE(total_s, before_s - 0.05) << resumed.output;
   EXPECT_LE(total_s, before_s + resume_wall_s + 0.05) << resumed.output;
+  // So does the CPU time: the first leg's from the checkpoint, this one's at most the command's
+  // whole time on each thread (a waiting thread of the team may spin).
+  const double cpu_before_s = number_after(resumed.output, " s of wall time and ");
+  const double cpu_total_s = number_after(resumed.output, "(CPU ");
+  EXPECT_GT(cpu_before_s, 0) << resumed.output;
+  EXPECT_LE(cpu_before_s, threads * before_s + 0.01) << resumed.output;
+  EXPECT_GE(cpu_total_s, cpu_before_s - 0.05) << resumed.output;
+  EXPECT_LE(cpu_total_s, cpu_before_s + threads * resume_wall_s + 0.05) << resumed.output;
   EXPECT_FALSE(fs::exists(checkpoint)) << "a finished run leaves no checkpoint";
   const auto diff = shell_command("h5diff --exclude-path /parameters " + a + " " + b);
   EXPECT_EQ(diff.code, 0) << threads << " threads, " << integrator << ", signal " << signal << ":\n"

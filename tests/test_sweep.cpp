@@ -142,12 +142,12 @@ std::size_t interrupted_runs(const std::string& dir) {
   return n;
 }
 
-// Every column but the wall time, which differs between any two runs.
+// Every column but the wall and CPU times, which differ between any two runs.
 void expect_same_rows(const Table& a, const Table& b, const std::string& also_skip = "") {
   ASSERT_EQ(a.rows.size(), b.rows.size());
   for (std::size_t i = 0; i < a.rows.size(); ++i)
     for (const auto& [k, v] : a.rows[i]) {
-      if (k == "wall_time_s" || k == also_skip) continue;
+      if (k == "wall_time_s" || k == "cpu_time_s" || k == also_skip) continue;
       EXPECT_EQ(v, b.rows[i].at(k)) << "row " << i << ", " << k;
     }
 }
@@ -238,6 +238,15 @@ void stop_and_continue(int signal) {
     EXPECT_GE(before_s, 0.2) << pl.str();
     EXPECT_GE(num(row, "wall_time_s"), before_s) << pl.str();
     EXPECT_LE(num(row, "wall_time_s"), before_s + again_wall_s) << pl.str();
+    // Its CPU time as well: the first leg's (the checkpoint's, in its log), then this leg's,
+    // which the second command measured of its child; one thread, so at most its wall time.
+    const std::string cpu_marker = " s of wall time and ";
+    const auto cpu_at = pl.str().find(cpu_marker);
+    ASSERT_NE(cpu_at, std::string::npos) << pl.str();
+    const double cpu_before_s = std::atof(pl.str().c_str() + cpu_at + cpu_marker.size());
+    EXPECT_GT(cpu_before_s, 0) << pl.str();
+    EXPECT_GE(num(row, "cpu_time_s"), cpu_before_s) << pl.str();
+    EXPECT_LE(num(row, "cpu_time_s"), num(row, "wall_time_s") + 0.05) << pl.str();
   }
   EXPECT_EQ(continued, 1);
 }
@@ -260,6 +269,9 @@ TEST(Sweep, TheTableHasARowPerRunThatConservesGrains) {
     EXPECT_EQ(num(row, "window_from_s"), 0.3);
     EXPECT_EQ(num(row, "window_to_s"), 0.6);
     EXPECT_GT(num(row, "steps"), 0);
+    // The run's cost in CPU seconds, measured of the child (one thread: at most its wall time).
+    EXPECT_GT(num(row, "cpu_time_s"), 0);
+    EXPECT_LE(num(row, "cpu_time_s"), num(row, "wall_time_s") + 0.05);
     EXPECT_EQ(row.at("run_status"), "complete");
     EXPECT_TRUE(fs::exists(reference_dir() + "/runs/" + row.at("trajectory")));
   }
