@@ -254,7 +254,8 @@ def main():
                                    f"{shown(unit * float(r['outflow_stderr_per_s']))} "
                                    f"{r['state']}"
                                    for r in sel) or "-")
-        out.append(f"| {1e3 * float(d):.1f} | " + " | ".join(cells) + " |")
+        # As many digits as the exit has (the 3D study searches to 0.25 mm: 4.75, not 4.8).
+        out.append(f"| {1e3 * float(d):.6g} | " + " | ".join(cells) + " |")
     out += ["", "Figures: `fig4_outflow_against_exit.png`, `fig3_dc_against_arrival.png`, "
             "`fig5_density_maps.png` and `fig6_speed_maps.png` (when the study names a maps exit), "
             "`fig_pile_v*.png` (the exit's state and outflow against the pile height in the run "
