@@ -243,7 +243,10 @@ int bench_cg() {
   using namespace granflow::cg;
   class Frames : public TrajectoryReader {
    public:
-    Frames(std::size_t n, std::size_t frames) : n_(n), count_(frames) {}
+    // contacts: pairs per frame, each of a grain with a neighbour at 2R in a random direction
+    // (a dense pile has about two per grain), so the contact stress has its real work.
+    Frames(std::size_t n, std::size_t frames, std::size_t contacts = 0)
+        : n_(n), count_(frames), contacts_(contacts) {}
     bool next(Frame& f) override {
       if (k_ >= count_) return false;
       SplitMix64 rng(k_ + 1);
@@ -258,6 +261,18 @@ int bench_cg() {
         f.mass.push_back(1.6085e-5);
         f.id.push_back(static_cast<std::int64_t>(i));
       }
+      f.has_contacts = contacts_ > 0;
+      for (std::size_t c = 0; c < contacts_; ++c) {
+        const std::size_t i = c % n_;
+        const double angle = rng.uniform(0, 6.283185307179586);
+        f.contact_branch.push_back(2e-3 * std::cos(angle));
+        f.contact_branch.push_back(2e-3 * std::sin(angle));
+        f.contact_centre.push_back(f.x[2 * i]);
+        f.contact_centre.push_back(f.x[2 * i + 1]);
+        f.contact_force.push_back(rng.uniform(-1e-3, 1e-3));
+        f.contact_force.push_back(rng.uniform(-1e-3, 1e-3));
+        f.contact_wall.push_back(0);
+      }
       return true;
     }
     std::vector<double> frame_times() override {
@@ -268,7 +283,7 @@ int bench_cg() {
     void rewind() override { k_ = 0; }
 
    private:
-    std::size_t n_, count_, k_ = 0;
+    std::size_t n_, count_, contacts_, k_ = 0;
   };
   auto grid = [](double h) {
     Grid g;
@@ -281,13 +296,13 @@ int bench_cg() {
   std::printf("granflow bench cg: 2D, channel 60 x 300 mm, 100 frames per window\n");
   std::printf("%10s %9s %9s %11s %16s %16s\n", "particles", "h [mm]", "w [mm]", "points",
               "direct [p-fr/s]", "fft [p-fr/s]");
-  auto one = [&](std::size_t n, double h, double w) {
+  auto one = [&](std::size_t n, double h, double w, std::size_t contacts = 0, bool print = true) {
     const Grid g = grid(h);
     const Kernel k = Kernel::make("gaussian", w, 2);
     double rate[2];
     const cg::CgPath paths[2] = {cg::CgPath::direct, cg::CgPath::fft};
     for (int p = 0; p < 2; ++p) {
-      Frames frames(n, 100);
+      Frames frames(n, 100, contacts);
       CgOptions o;
       o.path = paths[p];
       // Frame generation is timed apart and subtracted.
@@ -304,14 +319,31 @@ int bench_cg() {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - gen;
       rate[p] = static_cast<double>(n) * 100 / std::max(s, 1e-9);
     }
-    std::printf("%10zu %9.2f %9.2f %11zu %16.3g %16.3g\n", n, h * 1e3, w * 1e3, grid(h).points(),
-                rate[0], rate[1]);
+    if (print)
+      std::printf(
+          "%10zu %9.2f %9.2f %11zu %16.3g %16.3g%s\n", n, h * 1e3, w * 1e3, grid(h).points(),
+          rate[0], rate[1],
+          contacts ? ("  with " + std::to_string(contacts) + " contacts per frame").c_str() : "");
+    return rate[0];
   };
-  one(1000, 1e-3, 1e-3);  // the paper's grid
+  // One untimed window first, so the first row does not carry the process's first allocations.
+  one(1000, 1e-3, 1e-3, 0, false);
+  const double plain = one(1000, 1e-3, 1e-3);  // the paper's grid
   one(10000, 1e-3, 1e-3);
   one(1000, 0.5e-3, 1e-3);
   one(1000, 1e-3, 2e-3);
   one(1000, 1e-3, 4e-3);
+  // The contact stress beside the fields of the grains alone (issue 17: within 3x of them):
+  // the two alternating, best of three each, as one shared core's load drifts.
+  double stress = one(1000, 1e-3, 1e-3, 2000), alone = plain;
+  for (int round = 0; round < 2; ++round) {
+    alone = std::max(alone, one(1000, 1e-3, 1e-3));
+    stress = std::max(stress, one(1000, 1e-3, 1e-3, 2000));
+  }
+  std::printf(
+      "contact stress (2 contacts per grain, line integrals along the branches): the "
+      "direct path %.2fx the cost of the grains' fields alone (best of 3 each)\n",
+      alone / stress);
 
   // A file as long as a 15 s run of the paper's scene at 100 frames/s (1500 frames of 800
   // grains, 1.2e6 particle-frames), written as granflow H5MD to the temporary directory: the

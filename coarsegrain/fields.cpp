@@ -137,11 +137,86 @@ void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) 
     accumulate_dim<2>(f, g, k, out);
 }
 
+namespace {
+
+// One pair contact's stress term in 2D with the Gaussian. Over the box of grid points the signed
+// distance t from the branch's line and the foot s* of the point on it are linear in the
+// indices, so are computed without dot products; exp(-t^2 / 2w^2) follows each row by the
+// recurrence of a Gaussian sampled at equal steps (E_i+1 = E_i R_i, R_i+1 = R_i Q) and the rows'
+// first points likewise: six exponentials a contact. The rest (the chord inside the cutoff, erf
+// from the table) runs over the whole box as one loop without branches, which the compiler
+// vectorises (outside the cutoff the chord is empty and the erf difference exactly zero). The
+// same values as SegmentIntegral to rounding (tests/test_coarsegrain.cpp).
+void planar_gaussian_contact(const Grid& g, const Kernel& k, const double* ctr, const double* fo,
+                             const double* b, int ix0, int ix1, int jy0, int jy1, double* contact,
+                             std::vector<double>& scratch) {
+  const double l2 = b[0] * b[0] + b[1] * b[1], l = std::sqrt(l2), inv_l = 1 / l, inv_l2 = 1 / l2,
+               kk = l / (std::sqrt(2.0) * k.width_m),
+               prefactor = k.norm * std::sqrt(M_PI) / (2 * kk), c2 = k.cutoff_m * k.cutoff_m,
+               a = k.inv_2w2;
+  const double fb[4] = {fo[0] * b[0], fo[0] * b[1], fo[1] * b[0], fo[1] * b[1]};
+  const int n = ix1 - ix0 + 1, rows = jy1 - jy0 + 1;
+  const std::size_t points = static_cast<std::size_t>(n) * static_cast<std::size_t>(rows);
+  scratch.resize(4 * points);
+  double* const psi = scratch.data();
+  double* const gauss = psi + points;
+  double* const t = gauss + points;
+  double* const s_star = t + points;
+  // t = (dx b_y - dy b_x) / l and s* = -(dx b_x + dy b_y) / l^2 step by these along x and y.
+  const double dt = g.h(0) * b[1] * inv_l, ds = -g.h(0) * b[0] * inv_l2;
+  const double dt_row = -g.h(1) * b[0] * inv_l, ds_row = -g.h(1) * b[1] * inv_l2;
+  const double dx0 = g.coord(0, ix0) - ctr[0], dy0 = g.coord(1, jy0) - ctr[1];
+  const double t00 = (dx0 * b[1] - dy0 * b[0]) * inv_l, s00 = -(dx0 * b[0] + dy0 * b[1]) * inv_l2;
+  // exp(-a t^2) at t = t00 + i dt + j dt_row: along a row the ratio r steps by q; from row to
+  // row the first value steps by e_step (whose ratio steps by q_row) and the first ratio by rho.
+  const double q = std::exp(-2 * a * dt * dt), q_row = std::exp(-2 * a * dt_row * dt_row),
+               rho = std::exp(-2 * a * dt_row * dt);
+  double e_first = std::exp(-a * t00 * t00),
+         e_step = std::exp(-a * (2 * t00 * dt_row + dt_row * dt_row)),
+         r_first = std::exp(-a * (2 * t00 * dt + dt * dt));
+  for (int j = 0; j < rows; ++j) {
+    double e = e_first, r = r_first;
+    const double t0 = t00 + j * dt_row, s0 = s00 + j * ds_row;
+    double* const gj = gauss + static_cast<std::size_t>(j) * n;
+    double* const tj = t + static_cast<std::size_t>(j) * n;
+    double* const sj = s_star + static_cast<std::size_t>(j) * n;
+    for (int i = 0; i < n; ++i) {
+      gj[i] = e;
+      e *= r;
+      r *= q;
+      tj[i] = t0 + i * dt;
+      sj[i] = s0 + i * ds;
+    }
+    e_first *= e_step;
+    e_step *= q_row;
+    r_first *= rho;
+  }
+  const ErfTable& erf = ErfTable::instance();
+  constexpr double kLimit = ErfTable::kLast * (1 - 1e-12);
+  for (std::size_t p = 0; p < points; ++p) {
+    const double half = std::sqrt(std::max(0.0, c2 - t[p] * t[p])) * inv_l;
+    const double s1 = std::max(0.0, s_star[p] - half);
+    const double s2 = std::max(s1, std::min(1.0, s_star[p] + half));
+    const double x1 = std::clamp(kk * (s1 - s_star[p]), -kLimit, kLimit);
+    const double x2 = std::clamp(kk * (s2 - s_star[p]), -kLimit, kLimit);
+    psi[p] = prefactor * gauss[p] * (erf.inside(x2) - erf.inside(x1));
+  }
+  for (int j = 0; j < rows; ++j) {
+    double* const row = contact + 4 * g.index(ix0, jy0 + j, 0);
+    const double* const pj = psi + static_cast<std::size_t>(j) * n;
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 4; ++c) row[4 * i + c] += fb[c] * pj[i];
+  }
+}
+
+}  // namespace
+
 void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
   const int dim = f.dim;
   if (out.contact.empty()) out.contact.assign(g.points() * dim * dim, 0.0);
   if (out.boundary.empty()) out.boundary.assign(g.points() * dim, 0.0);
   const double c = k.cutoff_m;
+  std::vector<double> scratch;
   for (std::size_t q = 0; q < f.contacts(); ++q) {
     const double* ctr = &f.contact_centre[q * dim];
     const double* fo = &f.contact_force[q * dim];
@@ -157,12 +232,19 @@ void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFiel
       outside = outside || lo[a] > hi[a];
     }
     if (outside) continue;
+    const bool wall = !f.contact_wall.empty() && f.contact_wall[q];
+    if (dim == 2 && k.kind == KernelKind::Gaussian && !wall && (b[0] != 0 || b[1] != 0)) {
+      planar_gaussian_contact(g, k, ctr, fo, b, lo[0], hi[0], lo[1], hi[1], out.contact.data(),
+                              scratch);
+      continue;
+    }
+    const SegmentIntegral along(k, ctr, b);
     const int kz0 = dim == 3 ? lo[2] : 0, kz1 = dim == 3 ? hi[2] : 0;
     for (int kz = kz0; kz <= kz1; ++kz)
       for (int jy = lo[1]; jy <= hi[1]; ++jy)
         for (int ix = lo[0]; ix <= hi[0]; ++ix) {
           const double p[3] = {g.coord(0, ix), g.coord(1, jy), dim == 3 ? g.coord(2, kz) : 0.0};
-          const double psi = k.line_integral(p, ctr, b);
+          const double psi = along(p);
           const std::size_t gq = g.index(ix, jy, kz);
           if (!f.contact_wall.empty() && f.contact_wall[q]) {
             // The wall's force density, smeared around the contact point c = centre - b.

@@ -7,9 +7,12 @@
 //   bin:       uniform disc/ball of radius c = width (Heaviside).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "coarsegrain/erf_table.hpp"
 
 namespace granflow::cg {
 
@@ -121,6 +124,51 @@ struct Kernel {
     }
     return 0.0;
   }
+};
+
+// line_integral at many points p of one segment (a contact's branch): what depends on the
+// segment alone is computed once. For the Gaussian the same formula as line_integral, with erf
+// interpolated from a table (erf_table.hpp; its arguments inside the cutoff stay within
+// |x| <= c / (sqrt(2) w), the table's range): the values agree with line_integral's within 1e-10
+// of the kernel's peak (tests/test_coarsegrain.cpp). Other kernels go through line_integral.
+class SegmentIntegral {
+ public:
+  SegmentIntegral(const Kernel& k, const double* c, const double* b) : k_(k), c_(c), b_(b) {
+    for (int a = 0; a < k.dim; ++a) l2_ += b[a] * b[a];
+    gaussian_ = k.kind == KernelKind::Gaussian && l2_ > 0;
+    if (gaussian_) {
+      inv_l2_ = 1 / l2_;
+      const double l = std::sqrt(l2_);
+      inv_l_ = 1 / l;
+      kk_ = l / (std::sqrt(2.0) * k.width_m);
+      prefactor_ = k.norm * std::sqrt(M_PI) / (2 * kk_);
+      c2_ = k.cutoff_m * k.cutoff_m;
+    }
+  }
+
+  double operator()(const double* p) const {
+    if (!gaussian_) return k_.line_integral(p, c_, b_);
+    double d0b = 0, d02 = 0;
+    for (int a = 0; a < k_.dim; ++a) {
+      const double d = p[a] - c_[a];
+      d0b += d * b_[a];
+      d02 += d * d;
+    }
+    const double t2 = std::max(0.0, d02 - d0b * d0b * inv_l2_);  // squared distance to the line
+    if (t2 >= c2_) return 0.0;
+    const double s_star = -d0b * inv_l2_, half = std::sqrt(c2_ - t2) * inv_l_;
+    const double s1 = std::max(0.0, s_star - half), s2 = std::min(1.0, s_star + half);
+    if (s2 <= s1) return 0.0;
+    return prefactor_ * std::exp(-t2 * k_.inv_2w2) *
+           (erf_.inside(kk_ * (s2 - s_star)) - erf_.inside(kk_ * (s1 - s_star)));
+  }
+
+ private:
+  const Kernel& k_;
+  const ErfTable& erf_ = ErfTable::instance();
+  const double *c_, *b_;
+  double l2_ = 0, inv_l2_ = 0, inv_l_ = 0, kk_ = 0, prefactor_ = 0, c2_ = 0;
+  bool gaussian_ = false;
 };
 
 }  // namespace granflow::cg

@@ -14,6 +14,7 @@
 #include <random>
 #include <sstream>
 
+#include "coarsegrain/erf_table.hpp"
 #include "coarsegrain/exit_sampler.hpp"
 #include "coarsegrain/field_writer.hpp"
 #include "coarsegrain/fields.hpp"
@@ -737,6 +738,81 @@ TEST(CoarseGrain, KernelLineIntegralAgainstQuadrature) {
         }
         EXPECT_NEAR(k.line_integral(p, c, b), sum / n, 1e-5 * peak) << kname << " " << dim << "D";
       }
+    }
+}
+
+// The table's erf (erf_table.hpp) against std::erf over its whole range, sampled finer than
+// its nodes: the Hermite bound is 2.7e-12 (erf_table.hpp); with rounding, below 3e-12.
+TEST(CoarseGrain, TabulatedErfMatchesTheLibrary) {
+  const ErfTable& table = ErfTable::instance();
+  double worst = 0;
+  for (int i = -200000; i <= 200000; ++i) {
+    const double x = ErfTable::kLast * (1 - 1e-9) * i / 200000.0;
+    worst = std::max(worst, std::abs(table.inside(x) - std::erf(x)));
+  }
+  EXPECT_LT(worst, 3e-12);
+  EXPECT_EQ(table(3.0), std::erf(3.0));  // beyond the table: the library's
+  EXPECT_EQ(table(-0.0), 0.0);
+}
+
+// The contact stress as accumulate_contacts deposits it (the 2D Gaussian a row at a time by its
+// recurrences, the rest point by point through SegmentIntegral) against the sum over every
+// grid point of f (x) b line_integral(p, centre, b), the kernel's own exact formula: within
+// 1e-10 of the largest value, for every kernel, 2D and 3D, branches along the axes and
+// oblique, long and short, and a wall contact among them.
+TEST(CoarseGrain, ContactDepositMatchesThePointwiseLineIntegral) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int dim : {2, 3})
+    for (const char* kname : {"gaussian", "lucy", "bin"}) {
+      Grid g;
+      g.dim = dim;
+      g.lo = {0, 0, 0};
+      g.hi = {0.02, 0.03, dim == 3 ? 0.01 : 0.0};
+      g.n = {20, 30, dim == 3 ? 10 : 1};
+      const Kernel k = Kernel::make(kname, 1e-3, dim);
+      Frame f;
+      f.dim = dim;
+      f.has_contacts = true;
+      for (int q = 0; q < 40; ++q) {
+        for (int a = 0; a < dim; ++a) {
+          f.contact_centre.push_back(0.5 * (g.lo[a] + g.hi[a]) +
+                                     0.4 * (g.hi[a] - g.lo[a]) * u(rng));
+          // Along an axis (q % 4 == 0: along x; 1: along y), else oblique; 0.2-3 mm long.
+          const bool zero = (q % 4 == 0 && a != 0) || (q % 4 == 1 && a != 1);
+          f.contact_branch.push_back(zero ? 0.0 : (q % 3 == 0 ? 2e-3 : 0.2e-3) * u(rng));
+          f.contact_force.push_back(u(rng));
+        }
+        f.contact_wall.push_back(q == 7 ? 1 : 0);
+      }
+      RawFields got;
+      accumulate_contacts(f, g, k, got);
+      const std::size_t dd = static_cast<std::size_t>(dim * dim);
+      std::vector<double> want(g.points() * dd, 0.0);
+      for (std::size_t q = 0; q < f.contacts(); ++q) {
+        const double* c = &f.contact_centre[q * dim];
+        const double* b = &f.contact_branch[q * dim];
+        const double* fo = &f.contact_force[q * dim];
+        for (int kz = 0; kz < g.n[2]; ++kz)
+          for (int jy = 0; jy < g.n[1]; ++jy)
+            for (int ix = 0; ix < g.n[0]; ++ix) {
+              const double p[3] = {g.coord(0, ix), g.coord(1, jy), dim == 3 ? g.coord(2, kz) : 0};
+              const double psi = k.line_integral(p, c, b);
+              for (int a = 0; a < dim; ++a)
+                for (int bb = 0; bb < dim; ++bb)
+                  want[g.index(ix, jy, kz) * dd + static_cast<std::size_t>(a * dim + bb)] +=
+                      fo[a] * b[bb] * psi;
+            }
+      }
+      ASSERT_EQ(got.contact.size(), want.size());
+      double largest = 0, worst = 0;
+      for (std::size_t i = 0; i < want.size(); ++i) {
+        largest = std::max(largest, std::abs(want[i]));
+        worst = std::max(worst, std::abs(got.contact[i] - want[i]));
+      }
+      ASSERT_GT(largest, 0);
+      EXPECT_LT(worst, 1e-10 * largest)
+          << kname << " " << dim << "D: " << worst << " of " << largest;
     }
 }
 
