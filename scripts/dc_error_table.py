@@ -40,7 +40,8 @@ def read_search(path):
         cpu += x
     dc = float(c["critical_exit_width_m"]) if c["critical_exit_width_m"] else math.nan
     err = float(c["error"]) if c["error"] else math.nan
-    return {"f": f, "T_s": t, "v0_m_s": v, "dc_m": dc, "dc_error_m": err, "runs": len(runs),
+    return {"f": f, "T_s": t, "v0_m_s": v, "dc_m": dc, "dc_error_m": err,
+            "seeds": c.get("seeds_used", ""), "runs": len(runs),
             "cpu_s": cpu, "wall_only_runs": wall_only, "note": c.get("note", "")}
 
 
@@ -63,15 +64,16 @@ def main():
             r["change_error_m"] = (0.0 if r is ref
                                    else math.hypot(r["dc_error_m"], ref["dc_error_m"]))
     rows.sort(key=lambda r: (r["v0_m_s"], -r["f"], r["T_s"]))
-    fields = ["v0_m_s", "f", "T_s", "dc_m", "dc_error_m", "reference", "change_m",
+    fields = ["v0_m_s", "f", "T_s", "seeds", "dc_m", "dc_error_m", "reference", "change_m",
               "change_error_m", "runs", "cpu_s", "wall_only_runs", "note"]
     with open(prefix + ".csv", "w", newline="") as out:
         w = csv.DictWriter(out, fieldnames=fields, extrasaction="ignore", lineterminator="\n")
         w.writeheader()
         w.writerows(rows)
 
-    md = ["| v0 (m/s) | softening f | run length (s) | d_c (mm) | change against the reference "
-          "(mm) | runs | CPU time of the search (core-min) |", "|---|---|---|---|---|---|---|"]
+    md = ["| v0 (m/s) | softening f | run length (s) | seeds | d_c (mm) | change against the "
+          "reference (mm) | runs | CPU time of the search (core-min) |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         dc = (f"{1e3 * r['dc_m']:.2f} ± {1e3 * r['dc_error_m']:.2f}"
               if not math.isnan(r["dc_m"]) else "- (" + r["note"] + ")")
@@ -80,8 +82,8 @@ def main():
               if "change_m" in r and not math.isnan(r["change_m"]) else "-")
         cost = f"{r['cpu_s'] / 60:.1f}" + (f" ({r['wall_only_runs']} by wall time)"
                                            if r["wall_only_runs"] else "")
-        md.append(f"| {r['v0_m_s']:g} | {r['f']:g} | {r['T_s']:g} | {dc} | {ch} | {r['runs']} | "
-                  f"{cost} |")
+        md.append(f"| {r['v0_m_s']:g} | {r['f']:g} | {r['T_s']:g} | {r['seeds']} | {dc} | {ch} | "
+                  f"{r['runs']} | {cost} |")
     open(prefix + ".md", "w").write("\n".join(md) + "\n")
 
     import matplotlib

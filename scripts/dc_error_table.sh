@@ -3,8 +3,11 @@
 # (contact softening f, run length T, arrival speed v0), each in OUT/f{F}_T{T}_v{V}, then the
 # table and the log-log figure (scripts/dc_error_table.py).
 #
-# usage: scripts/dc_error_table.sh GRANFLOW OUT F:T:V:LO,HI [F:T:V:LO,HI ...]
+# usage: scripts/dc_error_table.sh GRANFLOW OUT F:T:V:LO,HI[:SEEDS] [...]
 #   e.g. scripts/dc_error_table.sh build/apps/granflow dc_error 30:2:0:0.016,0.024 30:2:4:0.013,0.021
+# SEEDS (default 1): runs per point with run.seed = 1, 2, ...; d_c is then the mean of the
+# per-seed searches and its error includes their spread. More seeds in a directory reuse the
+# runs of the fewer.
 #
 # The settings run one after another, one thread each: start one such command per free core.
 # Every search reuses the finished runs in its directory, so the same command continues a
@@ -21,15 +24,16 @@ shift 2
 here=$(cd "$(dirname "$0")/.." && pwd)
 mkdir -p "$out"
 for setting in "$@"; do
-  IFS=: read -r f t v bracket <<<"$setting"
+  IFS=: read -r f t v bracket seeds <<<"$setting"
   if [ -z "$bracket" ]; then
-    echo "dc_error_table.sh: '$setting': expected F:T:V:LO,HI" >&2
+    echo "dc_error_table.sh: '$setting': expected F:T:V:LO,HI[:SEEDS]" >&2
     exit 2
   fi
+  seeds=${seeds:-1}
   dir="$out/f${f}_T${t}_v${v}"
-  echo "== f = $f, T = $t s, v0 = $v m/s, bracket $bracket m: $dir"
+  echo "== f = $f, T = $t s, v0 = $v m/s, bracket $bracket m, $seeds seed(s): $dir"
   "$granflow" critical "$here/data/scenes/huang2006.ini" --speed "$v" --bracket "$bracket" \
-    --tolerance 0.0005 --set contact.stiffness_scale="$f" --set inflow.fixed_n=0 \
+    --tolerance 0.0005 --seeds "$seeds" --set contact.stiffness_scale="$f" --set inflow.fixed_n=0 \
     --set run.duration_s="$t" --set observers.energy_interval_s=0 \
     --set observers.contacts_interval_s=0 --keep all --jobs 1 -o "$dir"
 done
