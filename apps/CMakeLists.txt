@@ -6,6 +6,7 @@ add_executable(granflow
   cmd_bench.cpp
   bench_busy_core.cpp
   bench_tube.cpp
+  bench_lattice.cpp
   cpu_clock.cpp
   cmd_fit.cpp
   fit_legend.cpp

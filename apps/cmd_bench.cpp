@@ -23,6 +23,7 @@
 
 #include "apps/app_util.hpp"
 #include "apps/bench_busy_core.hpp"
+#include "apps/bench_lattice.hpp"
 #include "apps/bench_tube.hpp"
 #include "apps/cpu_clock.hpp"
 #include "apps/subcommands.hpp"
@@ -607,6 +608,31 @@ int cmd_bench(int argc, char** argv) {
       const std::int64_t saved = steps;
       steps = std::max<std::int64_t>(20, static_cast<std::int64_t>(2e7 / n));
       measure(make, "hex packing, wide box");
+      steps = saved;
+    }
+    // The same N with contacts (issue 17 §4): lattices of touching grains under gravity, 2D
+    // (the paper's grains and law) and 3D (the experiment's beads and law, as the tube case, in
+    // a box of flat walls), after kLatticeSettleSteps; each reports its contacts per grain.
+    // 2e7 particle-steps a size, or --steps if fewer.
+    constexpr int kLatticeSettleSteps = 100;
+    Scene beads;
+    try {
+      beads = load_scene(path_beside_executable("experiment3d.ini"), {});
+    } catch (const std::exception& e) {
+      std::cerr << "granflow bench: the 3D lattice's scene: " << e.what() << "\n";
+      return 2;
+    }
+    std::printf(
+        "contact-rich lattices: touching neighbours in closed boxes, %d steps under "
+        "gravity before they are timed\n",
+        kLatticeSettleSteps);
+    for (std::size_t n = 10000; n <= max_n; n *= 10) {
+      const std::int64_t saved = steps;
+      steps = std::min(saved, std::max<std::int64_t>(20, static_cast<std::int64_t>(2e7 / n)));
+      measure([&] { return touching_hex_lattice(paper.scene, n, kLatticeSettleSteps); },
+              "hex lattice, 2D");
+      measure([&] { return touching_fcc_lattice(beads, n, kLatticeSettleSteps); },
+              "fcc lattice, 3D");
       steps = saved;
     }
   }

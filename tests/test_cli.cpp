@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -232,6 +233,30 @@ TEST(Cli, BenchsTubeCaseIsAFullLoadedTube) {
   const Result no_steps = granflow::testing::shell_command(bench + " --case tube --steps 0");
   EXPECT_EQ(no_steps.code, 2) << no_steps.output;
   EXPECT_NE(no_steps.output.find("--steps 0 out of range"), std::string::npos) << no_steps.output;
+}
+
+// bench's scaling case times contact-rich lattices beside the gapped one: touching neighbours,
+// squeezed by 1e-5 of a diameter, in closed boxes; 10^4 grains hold more than 4 contacts each
+// (a gapped lattice holds none), at most the lattice's 6 (2D) and 12 (3D) neighbours and walls.
+TEST(Cli, BenchsScalingCaseTimesContactRichLattices) {
+  const std::string bench = "OMP_NUM_THREADS=1 " + std::string(GRANFLOW_BINARY) + " bench";
+  const Result r =
+      granflow::testing::shell_command(bench + " --case scaling --max-n 10000 --steps 10");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const auto& [name, most] : {std::pair{"hex lattice, 2D", 6.0}, {"fcc lattice, 3D", 12.0}}) {
+    const auto at = r.output.find(name);
+    ASSERT_NE(at, std::string::npos) << r.output;
+    std::size_t n = 0;
+    ASSERT_EQ(std::sscanf(r.output.c_str() + at + std::strlen(name), " N = %zu", &n), 1)
+        << r.output;
+    EXPECT_GT(n, 9000u) << name;
+    EXPECT_LE(n, 10000u) << name;
+    const auto c = r.output.find("contacts per grain", at);
+    ASSERT_NE(c, std::string::npos) << r.output;
+    const double contacts = std::stod(r.output.substr(r.output.rfind(':', c) + 1));
+    EXPECT_GT(contacts, 4.0) << name << "\n" << r.output;
+    EXPECT_LE(contacts, most + 1) << name << "\n" << r.output;
+  }
 }
 
 // A packing CSV (bench --pour's format) reaches the LAMMPS export grain for grain, with its
