@@ -240,6 +240,17 @@ void write_lammps_data(const PaperSim& sim, const std::string& path) {
 // does not depend on where they are, only on how many grid points each one reaches).
 namespace fs = std::filesystem;
 
+// The experiment's scene (data/scenes/experiment3d.ini, copied beside the executable), or
+// nullopt after saying why it cannot be read, for `user`.
+std::optional<Scene> experiment_scene(const char* user) {
+  try {
+    return load_scene(path_beside_executable("experiment3d.ini"), {});
+  } catch (const std::exception& e) {
+    std::cerr << "granflow bench: the scene of " << user << ": " << e.what() << "\n";
+    return std::nullopt;
+  }
+}
+
 int bench_cg() {
   using namespace granflow::cg;
   class Frames : public TrajectoryReader {
@@ -580,13 +591,9 @@ int cmd_bench(int argc, char** argv) {
   if (which == "all" || which == "tube") {
     // The experiment's tube, full of beads: the 3D pair kernel, neighbour search and walls of
     // revolution (the scene's softened law and its own dt).
-    Scene tube_scene;
-    try {
-      tube_scene = load_scene(path_beside_executable("experiment3d.ini"), {});
-    } catch (const std::exception& e) {
-      std::cerr << "granflow bench: the tube case's scene: " << e.what() << "\n";
-      return 2;
-    }
+    const std::optional<Scene> beads = experiment_scene("the tube case");
+    if (!beads) return 2;
+    const Scene& tube_scene = *beads;
     std::printf(
         "tube case: experiment3d.ini, W = %g mm, h = %g mm, beads of R = %g mm, k_n / f = %.3g N "
         "m^-3/2 (f = %g), dt = %.4g s, %d settling steps\n",
@@ -615,13 +622,8 @@ int cmd_bench(int argc, char** argv) {
     // a box of flat walls), after kLatticeSettleSteps; each reports its contacts per grain.
     // 2e7 particle-steps a size, or --steps if fewer.
     constexpr int kLatticeSettleSteps = 100;
-    Scene beads;
-    try {
-      beads = load_scene(path_beside_executable("experiment3d.ini"), {});
-    } catch (const std::exception& e) {
-      std::cerr << "granflow bench: the 3D lattice's scene: " << e.what() << "\n";
-      return 2;
-    }
+    const std::optional<Scene> beads = experiment_scene("the 3D lattices");
+    if (!beads) return 2;
     std::printf(
         "contact-rich lattices: touching neighbours in closed boxes, %d steps under "
         "gravity before they are timed\n",
@@ -631,7 +633,7 @@ int cmd_bench(int argc, char** argv) {
       steps = std::min(saved, std::max<std::int64_t>(20, static_cast<std::int64_t>(2e7 / n)));
       measure([&] { return touching_hex_lattice(paper.scene, n, kLatticeSettleSteps); },
               "hex lattice, 2D");
-      measure([&] { return touching_fcc_lattice(beads, n, kLatticeSettleSteps); },
+      measure([&] { return touching_fcc_lattice(*beads, n, kLatticeSettleSteps); },
               "fcc lattice, 3D");
       steps = saved;
     }
