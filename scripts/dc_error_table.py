@@ -8,8 +8,8 @@ speed V m/s), holding critical.csv and sweep.csv. For each speed the reference i
 setting there (smallest F; of those the longest T): every other setting's d_c is compared with
 it. Cost: the search's CPU time (sweep.csv's cpu_time_s, summed over its runs), which does not
 depend on what else ran on the machine; where a run lacks it, its wall time stands in and the
-table says so. Writes OUT_PREFIX.csv, OUT_PREFIX.md and OUT_PREFIX.png (|change of d_c| against
-the CPU time, log-log, with each setting's statistical error beside it).
+table says so. Writes OUT_PREFIX.csv, OUT_PREFIX.md and OUT_PREFIX.png (the change of d_c,
+signed, with its combined error, against the CPU time on a log axis).
 """
 import csv
 import math
@@ -90,26 +90,31 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    # The change against the reference, signed, with its combined error as a bar, against the
+    # search's CPU time on a log axis. Signed and linear rather than |change| on a log axis:
+    # where the changes sit within their errors, and some are zero, a log axis hides that.
     for v, marker in zip(sorted({r["v0_m_s"] for r in rows}), "os^D"):
-        pts = [r for r in rows if r["v0_m_s"] == v and r.get("change_error_m", 0) > 0]
+        pts = [r for r in rows if r["v0_m_s"] == v and "change_m" in r
+               and not math.isnan(r["change_m"])]
         if not pts:
             continue
         x = [r["cpu_s"] / 60 for r in pts]
-        y = [max(abs(1e3 * r["change_m"]), 1e-3) for r in pts]
-        e = [1e3 * r["change_error_m"] for r in pts]
-        line = ax.plot(x, y, marker, label=f"|change of d_c|, v0 = {v:g} m/s")[0]
-        ax.plot(x, e, marker, mfc="none", color=line.get_color(),
-                label=f"its statistical error, v0 = {v:g} m/s")
+        y = [1e3 * r["change_m"] for r in pts]
+        e = [1e3 * (r["change_error_m"] if r["change_error_m"] > 0 else r["dc_error_m"])
+             for r in pts]
+        ax.errorbar(x, y, yerr=e, fmt=marker, capsize=3, label=f"v0 = {v:g} m/s")
         for r, xi, yi in zip(pts, x, y):
-            ax.annotate(f"f={r['f']:g}, {r['T_s']:g} s", (xi, yi), fontsize=7,
-                        xytext=(4, 3), textcoords="offset points")
+            ax.annotate(f"f={r['f']:g}, {r['T_s']:g} s" + (f", {r['seeds']} seeds"
+                                                          if str(r["seeds"]) not in ("", "1")
+                                                          else ""),
+                        (xi, yi), fontsize=7, xytext=(4, 3), textcoords="offset points")
+    ax.axhline(0, color="grey", lw=0.8)
     ax.set_xscale("log")
-    ax.set_yscale("log")
     ax.set_xlabel("CPU time of the search (core-minutes)")
-    ax.set_ylabel("d_c against the stiffest setting (mm)")
+    ax.set_ylabel("d_c minus the reference's (mm)")
     refs = sorted({(r["v0_m_s"], r.get("reference", "")) for r in rows})
-    ax.set_title("Error of d_c against cost; reference: " +
-                 "; ".join(f"v0={v:g}: {t}" for v, t in refs), fontsize=8)
+    ax.set_title("d_c against the cost of its search; reference (its own error as its bar): " +
+                 "; ".join(f"v0={v:g}: {t}" for v, t in refs), fontsize=7)
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
