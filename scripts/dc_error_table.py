@@ -4,7 +4,8 @@
 usage: dc_error_table.py OUT_PREFIX DIR [DIR ...]
 
 Each DIR is one `granflow critical` search named f{F}_T{T}_v{V} (softening F, run length T s,
-speed V m/s), holding critical.csv and sweep.csv. For each speed the reference is the stiffest
+speed V m/s; a suffix _s{N} may tell searches of several seeds apart, whose count the table
+takes from critical.csv), holding critical.csv and sweep.csv. For each speed the reference is the stiffest
 setting there (smallest F; of those the longest T): every other setting's d_c is compared with
 it. Cost: the search's CPU time (sweep.csv's cpu_time_s, summed over its runs), which does not
 depend on what else ran on the machine; where a run lacks it, its wall time stands in and the
@@ -19,9 +20,11 @@ import sys
 
 
 def setting_of(path):
-    m = re.fullmatch(r"f([0-9.]+)_T([0-9.]+)_v([0-9.]+)", os.path.basename(os.path.normpath(path)))
+    m = re.fullmatch(r"f([0-9.]+)_T([0-9.]+)_v([0-9.]+)(_s[0-9]+)?",
+                     os.path.basename(os.path.normpath(path)))
     if not m:
-        sys.exit(f"dc_error_table.py: '{path}': expected a directory named f{{F}}_T{{T}}_v{{V}}")
+        sys.exit(f"dc_error_table.py: '{path}': expected a directory named f{{F}}_T{{T}}_v{{V}}"
+                 " (and optionally _s{SEEDS})")
     return float(m.group(1)), float(m.group(2)), float(m.group(3))
 
 
@@ -103,11 +106,14 @@ def main():
         e = [1e3 * (r["change_error_m"] if r["change_error_m"] > 0 else r["dc_error_m"])
              for r in pts]
         ax.errorbar(x, y, yerr=e, fmt=marker, capsize=3, label=f"v0 = {v:g} m/s")
+        # Labels of the two speeds on either side of their points, as their costs are close.
+        below = marker != "o"
         for r, xi, yi in zip(pts, x, y):
             ax.annotate(f"f={r['f']:g}, {r['T_s']:g} s" + (f", {r['seeds']} seeds"
                                                           if str(r["seeds"]) not in ("", "1")
                                                           else ""),
-                        (xi, yi), fontsize=7, xytext=(4, 3), textcoords="offset points")
+                        (xi, yi), fontsize=6, xytext=(4, -9 if below else 3),
+                        textcoords="offset points", color="C1" if below else "C0")
     ax.axhline(0, color="grey", lw=0.8)
     ax.set_xscale("log")
     ax.set_xlabel("CPU time of the search (core-minutes)")
