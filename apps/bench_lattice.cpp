@@ -1,37 +1,11 @@
 #include "apps/bench_lattice.hpp"
 
 #include <cmath>
-#include <stdexcept>
-#include <variant>
 
+#include "apps/bench_sim.hpp"
 #include "dem/channel.hpp"
-#include "dem/scene_resolve.hpp"
 
 namespace granflow::app {
-
-namespace {
-
-template <int D>
-Simulation<D, KuwabaraKonoNormal, ViscousCoulombTangential> make_sim(const Scene& scene,
-                                                                     const Channel<D>& box) {
-  const NormalLaw normal = make_normal(scene);
-  const TangentialLaw tangential = make_tangential(scene);
-  if (!std::holds_alternative<KuwabaraKonoNormal>(normal) ||
-      !std::holds_alternative<ViscousCoulombTangential>(tangential))
-    throw std::invalid_argument(
-        "the lattice series needs contact.normal_law = kuwabara_kono and "
-        "contact.tangential_law = viscous_coulomb");
-  SimulationConfig<D> config;
-  config.dt_s = check_time_step(scene).dt_s;
-  config.gravity_m_s2 = Vec<D>::Zero();
-  config.gravity_m_s2[1] = -scene.g_m_s2;
-  config.skin_m = scene.skin_m;
-  return Simulation<D, KuwabaraKonoNormal, ViscousCoulombTangential>(
-      std::get<KuwabaraKonoNormal>(normal), std::get<ViscousCoulombTangential>(tangential), config,
-      box.walls);
-}
-
-}  // namespace
 
 // Neighbours closer than 2R by this fraction: at exactly 2R a contact has no overlap and no
 // force, and a 2D lattice kept only the contacts gravity made (1.2-2.6 per grain after 100
@@ -46,7 +20,7 @@ LatticeSim2 touching_hex_lattice(const Scene& scene, std::size_t n, int settle_s
   const auto per_row = static_cast<std::size_t>(std::ceil(std::sqrt(n * dy / dx)));
   const std::size_t rows = (n + per_row - 1) / per_row;
   const double w = per_row * dx + r * (1 - kSqueeze), h = (rows - 1) * dy + 3 * r;
-  LatticeSim2 sim = make_sim<2>(scene, build_channel<2>(w, h, 0.0, 0.0));
+  LatticeSim2 sim = bench_sim<2>(scene, build_channel<2>(w, h, 0.0, 0.0).walls, "the 2D lattice");
   const GrainSpec grain = grain_spec(scene);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t row = k / per_row, col = k % per_row;
@@ -63,7 +37,8 @@ LatticeSim3 touching_fcc_lattice(const Scene& scene, std::size_t n, int settle_s
   const double r = scene.radius_m, a = 2 * std::sqrt(2.0) * r * (1 - kSqueeze);  // the cubic cell
   const int cells = static_cast<int>(std::ceil(std::cbrt(n / 4.0)));
   const double side = cells * a + 2 * r;
-  LatticeSim3 sim = make_sim<3>(scene, build_channel<3>(side, side, 0.0, side));
+  LatticeSim3 sim =
+      bench_sim<3>(scene, build_channel<3>(side, side, 0.0, side).walls, "the 3D lattice");
   const GrainSpec grain = grain_spec(scene);
   const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
   std::int64_t id = 0;

@@ -14,8 +14,8 @@
 
 namespace granflow::app {
 
-using LatticeSim2 = Simulation<2, KuwabaraKonoNormal, ViscousCoulombTangential>;
-using LatticeSim3 = Simulation<3, KuwabaraKonoNormal, ViscousCoulombTangential>;
+using LatticeSim2 = Simulation<2, KuwabaraKonoNormal, ViscousCoulombTangential, Wall<2>>;
+using LatticeSim3 = Simulation<3, KuwabaraKonoNormal, ViscousCoulombTangential, Wall<3>>;
 
 // About n grains of the scene on a hexagonal lattice of touching neighbours (2R apart, less 1e-5
 // of it, so each contact carries a force from the start) filling a

@@ -2,29 +2,18 @@
 
 #include <cmath>
 #include <stdexcept>
-#include <variant>
 
+#include "apps/bench_sim.hpp"
 #include "dem/channel.hpp"
-#include "dem/scene_resolve.hpp"
 
 namespace granflow::app {
 
 TubeSim tube_packing(const Scene& scene, int settle_steps) {
-  const NormalLaw normal = make_normal(scene);
-  const TangentialLaw tangential = make_tangential(scene);
-  if (scene.dimension != 3 || scene.channel_shape != "tube" ||
-      !std::holds_alternative<KuwabaraKonoNormal>(normal) ||
-      !std::holds_alternative<ViscousCoulombTangential>(tangential))
+  if (scene.dimension != 3 || scene.channel_shape != "tube")
     throw std::invalid_argument(
-        "the tube case needs a 3D tube scene with contact.normal_law = kuwabara_kono and "
-        "contact.tangential_law = viscous_coulomb (data/scenes/experiment3d.ini)");
+        "the tube case needs a 3D tube scene (data/scenes/experiment3d.ini)");
   const Channel<3, RevolvedWall> tube = build_tube(scene.width_m, scene.height_m, 0.0);
-  SimulationConfig<3> config;
-  config.dt_s = check_time_step(scene).dt_s;
-  config.gravity_m_s2 = Vec<3>(0, -scene.g_m_s2, 0);
-  config.skin_m = scene.skin_m;
-  TubeSim sim(std::get<KuwabaraKonoNormal>(normal), std::get<ViscousCoulombTangential>(tangential),
-              config, tube.walls);
+  TubeSim sim = bench_sim<3>(scene, tube.walls, "the tube case");
   const GrainSpec grain = grain_spec(scene);
   const double r = scene.radius_m;
   // Face-centred cubic: nearest neighbours a / sqrt(2) = 2 r apart, touching, so that gravity

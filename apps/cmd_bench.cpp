@@ -24,6 +24,7 @@
 #include "apps/app_util.hpp"
 #include "apps/bench_busy_core.hpp"
 #include "apps/bench_lattice.hpp"
+#include "apps/bench_sim.hpp"
 #include "apps/bench_tube.hpp"
 #include "apps/cpu_clock.hpp"
 #include "apps/subcommands.hpp"
@@ -60,14 +61,7 @@ struct Paper {
   Channel<2> channel(double exit_m = 0) const {
     return build_channel<2>(scene.width_m, scene.height_m, exit_m, 0.0);
   }
-  PaperSim make(const Channel<2>& ch) const {
-    SimulationConfig<2> c;
-    c.dt_s = dt;
-    c.gravity_m_s2 = Vec<2>(0, -scene.g_m_s2);
-    c.skin_m = scene.skin_m;
-    return PaperSim(std::get<KuwabaraKonoNormal>(make_normal(scene)),
-                    std::get<ViscousCoulombTangential>(make_tangential(scene)), c, ch.walls);
-  }
+  PaperSim make(const Channel<2>& ch) const { return bench_sim<2>(scene, ch.walls, "bench"); }
 };
 
 // The default scene's insertion: 3000 grains/s at v0 = 0, at random in the 20 mm band under

@@ -62,52 +62,9 @@ struct Kernel {
   }
 
   // psi = integral over s in [0, 1] of phi(p - (c - s b)): the kernel along the segment from c to
-  // c - b (a contact's branch vector), for the contact stress. Exact for the Gaussian (erf, over
-  // the part of the segment inside the cutoff) and the bin kernel (the length inside); the Lucy
-  // kernel by 16-point Gauss-Legendre over the part inside, where it is smooth.
-  double line_integral(const double* p, const double* c, const double* b) const {
-    double d0b = 0, d02 = 0, l2 = 0;
-    for (int a = 0; a < dim; ++a) {
-      const double d = p[a] - c[a];
-      d0b += d * b[a];
-      d02 += d * d;
-      l2 += b[a] * b[a];
-    }
-    if (l2 == 0.0) return (*this)(d02);
-    const double l = std::sqrt(l2), s_star = -d0b / l2;
-    const double t2 = std::max(0.0, d02 - d0b * d0b / l2);  // squared distance to the line
-    const double c2 = cutoff_m * cutoff_m;
-    if (t2 >= c2) return 0.0;
-    const double half = std::sqrt(c2 - t2) / l;
-    const double s1 = std::max(0.0, s_star - half), s2 = std::min(1.0, s_star + half);
-    if (s2 <= s1) return 0.0;
-    switch (kind) {
-      case KernelKind::Gaussian: {
-        const double k = l / (std::sqrt(2.0) * width_m);
-        return norm * std::exp(-t2 * inv_2w2) * (std::sqrt(M_PI) / (2 * k)) *
-               (std::erf(k * (s2 - s_star)) - std::erf(k * (s1 - s_star)));
-      }
-      case KernelKind::Bin:
-        return norm * (s2 - s1);
-      case KernelKind::Lucy: {
-        static const double x[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274,
-                                    0.6178762444026438, 0.7554044083550030, 0.8656312023878318,
-                                    0.9445750230732326, 0.9894009349916499};
-        static const double w[8] = {0.1894506104550685, 0.1826034150449236, 0.1691565193950025,
-                                    0.1495959888165767, 0.1246289712555339, 0.0951585116824928,
-                                    0.0622535239386479, 0.0271524594117541};
-        const double mid = 0.5 * (s1 + s2), hw = 0.5 * (s2 - s1);
-        double sum = 0;
-        for (int i = 0; i < 8; ++i)
-          for (int sign : {-1, 1}) {
-            const double s = mid + sign * hw * x[i], u = s - s_star;
-            sum += w[i] * (*this)(t2 + l2 * u * u);
-          }
-        return hw * sum;
-      }
-    }
-    return 0.0;
-  }
+  // c - b (a contact's branch vector), for the contact stress. SegmentIntegral below, for one
+  // point.
+  double line_integral(const double* p, const double* c, const double* b) const;
 
   // phi at squared distance r2 [m^2]; zero beyond the cutoff.
   double operator()(double r2) const {
@@ -126,41 +83,62 @@ struct Kernel {
   }
 };
 
-// line_integral at many points p of one segment (a contact's branch): what depends on the
-// segment alone is computed once. For the Gaussian the same formula as line_integral, with erf
-// interpolated from a table (erf_table.hpp; its arguments inside the cutoff stay within
-// |x| <= c / (sqrt(2) w), the table's range): the values agree with line_integral's within 1e-10
-// of the kernel's peak (tests/test_coarsegrain.cpp). Other kernels go through line_integral.
+// The kernel along one segment (a contact's branch) at many points p: what depends on the
+// segment alone is computed once. Exact for the Gaussian (erf, over the part of the segment
+// inside the cutoff; erf from erf_table.hpp, within 2.7e-12, whose range the arguments inside
+// the cutoff never leave: |x| <= c / (sqrt(2) w)) and the bin kernel (the length inside); the
+// Lucy kernel by 16-point Gauss-Legendre over the part inside, where it is smooth.
 class SegmentIntegral {
  public:
   SegmentIntegral(const Kernel& k, const double* c, const double* b) : k_(k), c_(c), b_(b) {
     for (int a = 0; a < k.dim; ++a) l2_ += b[a] * b[a];
-    gaussian_ = k.kind == KernelKind::Gaussian && l2_ > 0;
-    if (gaussian_) {
+    if (l2_ > 0) {
       inv_l2_ = 1 / l2_;
       const double l = std::sqrt(l2_);
       inv_l_ = 1 / l;
       kk_ = l / (std::sqrt(2.0) * k.width_m);
       prefactor_ = k.norm * std::sqrt(M_PI) / (2 * kk_);
-      c2_ = k.cutoff_m * k.cutoff_m;
     }
+    c2_ = k.cutoff_m * k.cutoff_m;
   }
 
   double operator()(const double* p) const {
-    if (!gaussian_) return k_.line_integral(p, c_, b_);
     double d0b = 0, d02 = 0;
     for (int a = 0; a < k_.dim; ++a) {
       const double d = p[a] - c_[a];
       d0b += d * b_[a];
       d02 += d * d;
     }
+    if (l2_ == 0.0) return k_(d02);
     const double t2 = std::max(0.0, d02 - d0b * d0b * inv_l2_);  // squared distance to the line
     if (t2 >= c2_) return 0.0;
     const double s_star = -d0b * inv_l2_, half = std::sqrt(c2_ - t2) * inv_l_;
     const double s1 = std::max(0.0, s_star - half), s2 = std::min(1.0, s_star + half);
     if (s2 <= s1) return 0.0;
-    return prefactor_ * std::exp(-t2 * k_.inv_2w2) *
-           (erf_.inside(kk_ * (s2 - s_star)) - erf_.inside(kk_ * (s1 - s_star)));
+    switch (k_.kind) {
+      case KernelKind::Gaussian:
+        return prefactor_ * std::exp(-t2 * k_.inv_2w2) *
+               (erf_.inside(kk_ * (s2 - s_star)) - erf_.inside(kk_ * (s1 - s_star)));
+      case KernelKind::Bin:
+        return k_.norm * (s2 - s1);
+      case KernelKind::Lucy: {
+        static const double x[8] = {0.0950125098376374, 0.2816035507792589, 0.4580167776572274,
+                                    0.6178762444026438, 0.7554044083550030, 0.8656312023878318,
+                                    0.9445750230732326, 0.9894009349916499};
+        static const double w[8] = {0.1894506104550685, 0.1826034150449236, 0.1691565193950025,
+                                    0.1495959888165767, 0.1246289712555339, 0.0951585116824928,
+                                    0.0622535239386479, 0.0271524594117541};
+        const double mid = 0.5 * (s1 + s2), hw = 0.5 * (s2 - s1);
+        double sum = 0;
+        for (int i = 0; i < 8; ++i)
+          for (int sign : {-1, 1}) {
+            const double s = mid + sign * hw * x[i], u = s - s_star;
+            sum += w[i] * k_(t2 + l2_ * u * u);
+          }
+        return hw * sum;
+      }
+    }
+    return 0.0;
   }
 
  private:
@@ -168,7 +146,10 @@ class SegmentIntegral {
   const ErfTable& erf_ = ErfTable::instance();
   const double *c_, *b_;
   double l2_ = 0, inv_l2_ = 0, inv_l_ = 0, kk_ = 0, prefactor_ = 0, c2_ = 0;
-  bool gaussian_ = false;
 };
+
+inline double Kernel::line_integral(const double* p, const double* c, const double* b) const {
+  return SegmentIntegral(*this, c, b)(p);
+}
 
 }  // namespace granflow::cg

@@ -755,11 +755,11 @@ TEST(CoarseGrain, TabulatedErfMatchesTheLibrary) {
   EXPECT_EQ(table(-0.0), 0.0);
 }
 
-// The contact stress as accumulate_contacts deposits it (the 2D Gaussian a row at a time by its
-// recurrences, the rest point by point through SegmentIntegral) against the sum over every
-// grid point of f (x) b line_integral(p, centre, b), the kernel's own exact formula: within
-// 1e-10 of the largest value, for every kernel, 2D and 3D, branches along the axes and
-// oblique, long and short, and a wall contact among them.
+// The contact stress as accumulate_contacts deposits it (the 2D Gaussian a box at a time by its
+// recurrences and the table's erf in one branch-free loop, the rest point by point within each
+// contact's box) against the sum over every grid point of f (x) b line_integral(p, centre, b)
+// (tested against quadrature above): within 1e-10 of the largest value, for every kernel, 2D
+// and 3D, branches along the axes and oblique, long and short, and a wall contact among them.
 TEST(CoarseGrain, ContactDepositMatchesThePointwiseLineIntegral) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);
