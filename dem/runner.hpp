@@ -27,6 +27,7 @@
 #include "dem/h5md_writer.hpp"
 #include "dem/inflow.hpp"
 #include "dem/law_registry.hpp"
+#include "dem/overlap_diagnosis.hpp"
 #include "dem/progress.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene_geometry.hpp"
@@ -508,10 +509,16 @@ class Runner {
     }
     if (cs.max_overlap_over_radius > s_.max_overlap_fraction) {
       std::ostringstream o;
+      // The largest grains press the deepest overlap per radius (xi / R grows as R^(1/5)).
+      const double r = s_.max_radius(), m = grain_spec(s_).mass(r), v = advice_speed();
+      OverlapFacts facts;
+      facts.found_over_radius = cs.max_overlap_over_radius;
+      facts.wall_impact_over_radius = sim_.normal().max_overlap(m, v) / r;
+      facts.pair_impact_over_radius = sim_.normal().max_overlap(0.5 * m, v) / r;
+      facts.speed_m_s = v;
       o << "overlap " << cs.max_overlap_over_radius << " R at t = " << sim_.time()
-        << " s exceeds guard.max_overlap_fraction = " << s_.max_overlap_fraction
-        << " (largest approach speed " << cs.max_approach_speed_m_s << " m/s, dt " << s_.dt_s
-        << " s; " << advice() << "); stiffen the contact or reduce the impact speed";
+        << " s exceeds guard.max_overlap_fraction = " << s_.max_overlap_fraction << "; "
+        << explain_overlap(facts) << " (dt " << s_.dt_s << " s; " << advice() << ")";
       throw StabilityError(o.str());
     }
     const double e_now =

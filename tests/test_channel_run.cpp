@@ -16,6 +16,7 @@
 
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
+#include "dem/scene_resolve.hpp"
 
 using namespace granflow;
 
@@ -269,6 +270,24 @@ TEST(ChannelRun, GuardStopsOnExcessiveOverlap) {
   EXPECT_TRUE(r.stopped_by_guard) << r.status;
   EXPECT_NE(r.status.find("guard.max_overlap_fraction"), std::string::npos) << r.status;
   EXPECT_GT(r.max_overlap_over_radius, 0.05);
+  // The message sets the overlap against a head-on impact at the speed it names, by the
+  // closed form of physics.md 1.4 (xi_max = (5 m v^2 / (4 k_n))^(2/5)), on a wall (m) and
+  // between two grains (m/2): the numbers it prints are that formula's, to their 6 digits.
+  auto number_after = [&](const std::string& key) {
+    const auto at = r.status.find(key);
+    EXPECT_NE(at, std::string::npos) << key << " in " << r.status;
+    return at == std::string::npos ? 0.0 : std::stod(r.status.substr(at + key.size()));
+  };
+  const Scene sc = scene_from_text("", {"contact.stiffness_scale=1e5"});
+  const double v = number_after("head-on impact at "), wall = number_after("presses at most ");
+  const double pair = number_after(" R on a wall and ");
+  const double m = grain_spec(sc).mass(sc.radius_m);
+  auto closed_form = [&](double m_eff) {
+    return std::pow(1.25 * m_eff * v * v / sc.k_n, 0.4) / sc.radius_m;
+  };
+  EXPECT_GE(v, arrival_speed_m_s(sc) * (1 - 1e-5));  // never below the expected arrival
+  EXPECT_NEAR(wall / closed_form(m), 1.0, 1e-5) << r.status;
+  EXPECT_NEAR(pair / closed_form(0.5 * m), 1.0, 1e-5) << r.status;
   std::filesystem::remove(file);
 }
 

@@ -10,6 +10,7 @@
 
 #include "dem/binary_collision.hpp"
 #include "dem/collision_reference.hpp"
+#include "dem/overlap_diagnosis.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 
@@ -177,4 +178,31 @@ TEST(Stability, AdvisedTimeStepLimitIsAccepted) {
     EXPECT_NO_THROW(check_time_step(s))
         << "advised dt " << advised << " s refused, softening " << softening;
   }
+}
+
+// The overlap guard tells impacts from load. At the study's softening (f = 100) a grain arriving
+// at 7.97 m/s presses 0.058 R on the floor (physics.md 1.4): the 0.0524 R trip of the
+// v0 = 4 m/s search was an impact. Softened 1e5 times and fed gently (0.5 m/s: 0.10 R on the
+// floor), the bottom grain of a resting column of 2000 grains carries their weight at
+// xi = (N m g / k_n)^(2/3) = 0.34 R: load, which no arrival speed explains.
+TEST(Stability, OverlapGuardTellsLoadFromImpact) {
+  auto softened = [](double f) { return KuwabaraKonoNormal{5e9 / f, 300 * std::pow(f, -0.6)}; };
+  auto facts = [](const KuwabaraKonoNormal& law, double found, double v) {
+    return OverlapFacts{found, law.max_overlap(kM, v) / kR, law.max_overlap(0.5 * kM, v) / kR, v};
+  };
+  const OverlapFacts impact = facts(softened(100), 0.0524, 7.97);
+  EXPECT_NEAR(impact.wall_impact_over_radius, 0.0579, 5e-4);
+  EXPECT_FALSE(overlap_is_load(impact));
+  EXPECT_NE(explain_overlap(impact).find("impacts explain"), std::string::npos);
+
+  const KuwabaraKonoNormal silo = softened(1e5);
+  const double column = 2000 * kM * 9.8;  // N, the weight on the bottom contact
+  const double xi_static = std::pow(column / silo.k_n, 2.0 / 3.0);
+  EXPECT_NEAR(silo.elastic_force(xi_static) / column, 1.0, 1e-12);
+  const OverlapFacts load = facts(silo, xi_static / kR, 0.5);
+  EXPECT_NEAR(load.found_over_radius, 0.34, 0.01);
+  EXPECT_NEAR(load.wall_impact_over_radius, 0.10, 0.01);
+  EXPECT_TRUE(overlap_is_load(load));
+  EXPECT_NE(explain_overlap(load).find("comes from load"), std::string::npos);
+  EXPECT_NE(explain_overlap(load).find("contact.stiffness_scale"), std::string::npos);
 }
