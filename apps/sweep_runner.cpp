@@ -297,9 +297,10 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
   };
   const std::unique_ptr<RunPool> pool = make_run_pool(s_.jobs);
   std::fprintf(stderr,
-               "granflow sweep: %zu points in %s: %zu finished before (reused), %zu to run "
+               "granflow sweep: %zu point%s in %s: %zu finished before (reused), %zu to run "
                "(%zu continue from their checkpoints), %s\n",
-               prepared.size(), s_.dir.c_str(), out.reused, pending.size(), resumed,
+               prepared.size(), prepared.size() == 1 ? "" : "s", s_.dir.c_str(), out.reused,
+               pending.size(), resumed,
                pool->describe().c_str());
   if (out.reused > 0) write_tables();
 
