@@ -4,6 +4,7 @@
 
 #include <memory>
 
+#include "coarsegrain/erf_table.hpp"
 #include "coarsegrain/fft_accumulator.hpp"
 #include "coarsegrain/frame_pipeline.hpp"
 
@@ -144,8 +145,8 @@ namespace {
 // indices, so are computed without dot products; exp(-t^2 / 2w^2) follows each row by the
 // recurrence of a Gaussian sampled at equal steps (E_i+1 = E_i R_i, R_i+1 = R_i Q) and the rows'
 // first points likewise: six exponentials a contact. The rest (the chord inside the cutoff, erf
-// from the table) runs over the whole box as one loop without branches, which the compiler
-// vectorises (outside the cutoff the chord is empty and the erf difference exactly zero). The
+// from the table) runs over the whole box as one loop without branches, four points at a time
+// with AVX2 (outside the cutoff the chord is empty and the erf difference exactly zero). The
 // same values as SegmentIntegral to rounding (tests/test_coarsegrain.cpp).
 void planar_gaussian_contact(const Grid& g, const Kernel& k, const double* ctr, const double* fo,
                              const double* b, int ix0, int ix1, int jy0, int jy1, double* contact,
@@ -193,7 +194,29 @@ void planar_gaussian_contact(const Grid& g, const Kernel& k, const double* ctr, 
   }
   const ErfTable& erf = ErfTable::instance();
   constexpr double kLimit = ErfTable::kLast * (1 - 1e-12);
-  for (std::size_t p = 0; p < points; ++p) {
+  std::size_t p = 0;
+#ifdef GRANFLOW_ERF_TABLE_AVX2
+  // The loop below, four points at a time, with the table's blocks transposed (13% less time
+  // for the contact stress than the compiler's own vectorisation, which loads each coefficient
+  // singly: bench/README.md, "Contact stress").
+  const __m256d v_c2 = _mm256_set1_pd(c2), v_inv_l = _mm256_set1_pd(inv_l),
+                v_zero = _mm256_setzero_pd(), v_one = _mm256_set1_pd(1.0),
+                v_kk = _mm256_set1_pd(kk), v_hi = _mm256_set1_pd(kLimit),
+                v_lo = _mm256_set1_pd(-kLimit), v_pre = _mm256_set1_pd(prefactor);
+  const auto clamp4 = [&](__m256d x) { return _mm256_min_pd(v_hi, _mm256_max_pd(v_lo, x)); };
+  for (; p + 4 <= points; p += 4) {
+    const __m256d tp = _mm256_loadu_pd(t + p), sp = _mm256_loadu_pd(s_star + p);
+    const __m256d half = _mm256_mul_pd(
+        _mm256_sqrt_pd(_mm256_max_pd(v_zero, _mm256_fnmadd_pd(tp, tp, v_c2))), v_inv_l);
+    const __m256d s1 = _mm256_max_pd(v_zero, _mm256_sub_pd(sp, half));
+    const __m256d s2 = _mm256_max_pd(s1, _mm256_min_pd(v_one, _mm256_add_pd(sp, half)));
+    const __m256d x1 = clamp4(_mm256_mul_pd(v_kk, _mm256_sub_pd(s1, sp)));
+    const __m256d x2 = clamp4(_mm256_mul_pd(v_kk, _mm256_sub_pd(s2, sp)));
+    const __m256d e = _mm256_sub_pd(erf.inside4(x2), erf.inside4(x1));
+    _mm256_storeu_pd(psi + p, _mm256_mul_pd(_mm256_mul_pd(v_pre, _mm256_loadu_pd(gauss + p)), e));
+  }
+#endif
+  for (; p < points; ++p) {
     const double half = std::sqrt(std::max(0.0, c2 - t[p] * t[p])) * inv_l;
     const double s1 = std::max(0.0, s_star[p] - half);
     const double s2 = std::max(s1, std::min(1.0, s_star[p] + half));

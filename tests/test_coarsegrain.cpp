@@ -753,6 +753,17 @@ TEST(CoarseGrain, TabulatedErfMatchesTheLibrary) {
   EXPECT_LT(worst, 3e-12);
   EXPECT_EQ(table(3.0), std::erf(3.0));  // beyond the table: the library's
   EXPECT_EQ(table(-0.0), 0.0);
+#ifdef GRANFLOW_ERF_TABLE_AVX2
+  // Four at a time: the same cubic (fused, so to the last bits), lanes in order, signs kept.
+  double worst4 = 0;
+  for (int i = -200000; i <= 200000; i += 4) {
+    alignas(32) double x[4], y[4];
+    for (int l = 0; l < 4; ++l) x[l] = ErfTable::kLast * (1 - 1e-9) * (i + 3 * l) / 200003.0;
+    _mm256_store_pd(y, table.inside4(_mm256_load_pd(x)));
+    for (int l = 0; l < 4; ++l) worst4 = std::max(worst4, std::abs(y[l] - table.inside(x[l])));
+  }
+  EXPECT_LT(worst4, 4e-16);
+#endif
 }
 
 // The contact stress as accumulate_contacts deposits it (the 2D Gaussian a box at a time by its
