@@ -299,16 +299,17 @@ int bench_cg() {
     g.n = {static_cast<int>(std::lround(0.06 / h)), static_cast<int>(std::lround(0.3 / h)), 1};
     return g;
   };
-  std::printf("granflow bench cg: 2D, channel 60 x 300 mm, 100 frames per window\n");
+  std::printf("granflow bench cg: 2D, channel 60 x 300 mm, 100 frames per window unless said\n");
   std::printf("%10s %9s %9s %11s %16s %16s\n", "particles", "h [mm]", "w [mm]", "points",
               "direct [p-fr/s]", "fft [p-fr/s]");
-  auto one = [&](std::size_t n, double h, double w, std::size_t contacts = 0, bool print = true) {
+  auto one = [&](std::size_t n, double h, double w, std::size_t contacts = 0, bool print = true,
+                 std::size_t window = 100) {
     const Grid g = grid(h);
     const Kernel k = Kernel::make("gaussian", w, 2);
     double rate[2];
     const cg::CgPath paths[2] = {cg::CgPath::direct, cg::CgPath::fft};
     for (int p = 0; p < 2; ++p) {
-      Frames frames(n, 100, contacts);
+      Frames frames(n, window, contacts);
       CgOptions o;
       o.path = paths[p];
       // Frame generation is timed apart and subtracted.
@@ -323,18 +324,22 @@ int bench_cg() {
       coarse_grain(frames, g, k, o);
       const double s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - gen;
-      rate[p] = static_cast<double>(n) * 100 / std::max(s, 1e-9);
+      rate[p] = static_cast<double>(n * window) / std::max(s, 1e-9);
     }
+    std::string note;
+    if (contacts) note += "  with " + std::to_string(contacts) + " contacts per frame";
+    if (window != 100) note += "  " + std::to_string(window) + " frames in the window";
     if (print)
-      std::printf(
-          "%10zu %9.2f %9.2f %11zu %16.3g %16.3g%s\n", n, h * 1e3, w * 1e3, grid(h).points(),
-          rate[0], rate[1],
-          contacts ? ("  with " + std::to_string(contacts) + " contacts per frame").c_str() : "");
+      std::printf("%10zu %9.2f %9.2f %11zu %16.3g %16.3g%s\n", n, h * 1e3, w * 1e3,
+                  grid(h).points(), rate[0], rate[1], note.c_str());
     return rate[0];
   };
   // One untimed window first, so the first row does not carry the process's first allocations.
   one(1000, 1e-3, 1e-3, 0, false);
   const double plain = one(1000, 1e-3, 1e-3);  // the paper's grid
+  // A whole 15 s run's frames (100 frames/s) in one window: what a window costs once, whatever
+  // its frames (the grids' memory, ten blocks' derived fields and moments), spread over them.
+  one(1000, 1e-3, 1e-3, 0, true, 1500);
   one(10000, 1e-3, 1e-3);
   one(1000, 0.5e-3, 1e-3);
   one(1000, 1e-3, 2e-3);

@@ -65,8 +65,8 @@ inline void deposit_particle_rows(const std::array<double*, kParticleRawFields>&
 // One frame onto the grid, for one dimension (compiled apart, so the component loops unroll).
 // The Gaussian is separable, phi = norm exp(-dx^2/2w^2) exp(-dy^2/2w^2) (...) inside the cutoff:
 // its factors are computed once per particle and axis (about 7 exponentials in 2D instead of
-// about 28, one per point), which measured 2.3x faster on the paper's grid; the other kernels
-// are evaluated per point.
+// about 28, one per point), which measured 2.3x faster on the paper's grid, and along each axis
+// by a recurrence (two exponentials an axis); the other kernels are evaluated per point.
 template <int D>
 void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
   const double c = k.cutoff_m, c2 = c * c;
@@ -79,6 +79,8 @@ void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& o
   // Per axis and point of the particle's span: the squared distance and the Gaussian's factor.
   std::array<std::vector<double>, 3> d2, factor;
   std::array<int, 3> lo_idx{0, 0, 0}, hi_idx{0, 0, 0};
+  std::array<double, 3> step_ratio{};  // Q = exp(-2 h^2 / 2w^2) of each axis
+  for (int a = 0; a < D; ++a) step_ratio[a] = std::exp(-2 * g.h(a) * g.h(a) * k.inv_2w2);
   for (std::size_t p = 0; p < f.size(); ++p) {
     const double* x = &f.x[p * D];
     const double* v = &f.v[p * D];
@@ -98,7 +100,18 @@ void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& o
       for (std::size_t i = 0; i < span; ++i) {
         const double d = g.coord(a, lo_idx[a] + static_cast<int>(i)) - x[a];
         d2[a][i] = d * d;
-        if (separable) factor[a][i] = std::exp(-d * d * k.inv_2w2);
+      }
+      if (separable) {
+        // exp(-(d0 + i h)^2 / 2w^2) by the recurrence of a Gaussian at equal steps,
+        // E_i+1 = E_i R_i, R_i+1 = R_i Q: two exponentials an axis instead of one a point
+        // (within the cutoff E >= exp(-4.5), so nothing underflows; rounding grows as i eps).
+        const double h = g.h(a), d0 = g.coord(a, lo_idx[a]) - x[a];
+        double e = std::exp(-d0 * d0 * k.inv_2w2), r = std::exp(-(2 * d0 + h) * h * k.inv_2w2);
+        for (std::size_t i = 0; i < span; ++i) {
+          factor[a][i] = e;
+          e *= r;
+          r *= step_ratio[a];
+        }
       }
     }
     double values[C];
