@@ -86,6 +86,10 @@ void accumulate_dim(const Frame& f, const Grid& g, const Kernel& k, RawFields& o
     const double* v = &f.v[p * D];
     bool outside = false;
     for (int a = 0; a < D; ++a) {
+      // The readers refuse such values; a frame made some other way must not index with them.
+      if (!std::isfinite(x[a]))
+        throw TrajectoryError("grain " + std::to_string(p) + " of the frame at t = " +
+                              std::to_string(f.time_s) + " s has a position that is not finite");
       const double h = g.h(a);
       lo_idx[a] = std::max(0, static_cast<int>(std::ceil((x[a] - c - g.lo[a]) / h - 0.5)));
       hi_idx[a] =
@@ -257,6 +261,13 @@ void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFiel
     const double* ctr = &f.contact_centre[q * dim];
     const double* fo = &f.contact_force[q * dim];
     const double* b = &f.contact_branch[q * dim];
+    // The readers refuse such values; a frame made some other way must not index with them.
+    for (int a = 0; a < dim; ++a)
+      if (!std::isfinite(ctr[a]) || !std::isfinite(b[a]))
+        throw TrajectoryError("contact " + std::to_string(q) +
+                              " of the frame at t = " + std::to_string(f.time_s) +
+                              " s has a centre or branch that is not "
+                              "finite");
     // Grid points within a cutoff of the segment from the centre to centre - b.
     std::array<int, 3> lo{0, 0, 0}, hi{0, 0, 0};
     bool outside = false;

@@ -3,12 +3,45 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
+#include <sstream>
 
 #include "io/hdf5_errors.hpp"
 
 namespace granflow::cg {
 
 namespace {
+
+// A live grain's or a contact's values are refused by name unless finite: the fields would
+// carry a NaN into grid indices (a NaN branch sent the contact stress's table lookups past the
+// table) or into every sum. Empty slots (id < 0) are NaN by design and never reach here.
+bool all_finite(const double* v, int n) {
+  bool finite = true;
+  for (int a = 0; a < n; ++a) finite = finite && std::isfinite(v[a]);
+  return finite;
+}
+
+struct NamedValues {
+  const char* what;
+  const double* v;
+  int n;
+};
+
+[[noreturn]] void refuse_not_finite(const std::string& path, std::size_t frame, double time_s,
+                                    const std::string& whose,
+                                    std::initializer_list<NamedValues> values) {
+  std::ostringstream o;
+  o << path << ": frame " << frame << " (t = " << time_s << " s): " << whose;
+  for (const NamedValues& nv : values) {
+    if (all_finite(nv.v, nv.n)) continue;
+    o << " has a " << nv.what << " that is not finite (";
+    for (int a = 0; a < nv.n; ++a) o << (a ? ", " : "") << nv.v[a];
+    o << ")";
+    break;
+  }
+  o << "; the file is damaged or was written by a run that blew up";
+  throw TrajectoryError(o.str());
+}
 
 // Every HDF5 call is checked: a file damaged on disk (a flipped byte, a truncated copy) is an
 // error naming the dataset and HDF5's reason, never a frame of fill values.
@@ -420,6 +453,13 @@ bool H5mdReader::next(Frame& f) {
   f.id.clear();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (ids[i] < 0) continue;
+    if (!(all_finite(&x[i * dim_], dim_) && all_finite(&v[i * dim_], dim_) && std::isfinite(r[i]) &&
+          std::isfinite(m[i])))
+      refuse_not_finite(path_, k, times_[k], "grain id " + std::to_string(ids[i]),
+                        {{"position", &x[i * dim_], dim_},
+                         {"velocity", &v[i * dim_], dim_},
+                         {"radius", &r[i], 1},
+                         {"mass", &m[i], 1}});
     for (int a = 0; a < dim_; ++a) {
       f.x.push_back(x[i * dim_ + a]);
       f.v.push_back(v[i * dim_ + a]);
@@ -461,6 +501,12 @@ bool H5mdReader::next(Frame& f) {
       if (it == by_id.end() || it->first != cid[c])
         throw TrajectoryError(path_ + ": contact of grain id " + std::to_string(cid[c]) +
                               " at frame " + std::to_string(k) + " names no grain of that frame");
+      if (!(all_finite(&force[c * dim_], dim_) && all_finite(&branch[c * dim_], dim_)))
+        refuse_not_finite(
+            path_, k, times_[k],
+            "the contact of grain id " + std::to_string(cid[c]) + " with " +
+                (other[c] < 0 ? std::string("a wall") : "grain id " + std::to_string(other[c])),
+            {{"force", &force[c * dim_], dim_}, {"branch vector", &branch[c * dim_], dim_}});
       f.contact_wall.push_back(other[c] < 0 ? 1 : 0);
       for (int a = 0; a < dim_; ++a) {
         f.contact_centre.push_back(f.x[it->second * dim_ + a]);

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -208,6 +210,77 @@ TEST(BadTrajectories, AChunkWhoseFiltersAreMarkedSkippedIsRefused) {
   EXPECT_NE(r.output.find("'particles/all/position/value' chunk at ("), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("filters skipped (mask 90)"), std::string::npos) << r.output;
+}
+
+// A value that is not finite where the fields use it (a live grain's position, velocity,
+// radius or mass; a contact's force or branch) is refused by name, exit 2: a NaN branch had
+// sent the contact stress's erf table lookups out of bounds (a crash, signal 11).
+TEST(BadTrajectories, NonFiniteValuesAreRefusedByName) {
+  const std::string traj = scratch("nan.h5");
+  const auto run = shell_command(std::string(GRANFLOW_BINARY) + " run " + GRANFLOW_SOURCE_DIR +
+                                 "/data/scenes/huang2006.ini --set contact.stiffness_scale=100"
+                                 " --set run.duration_s=0.3 --set output.contacts=true"
+                                 " --set run.threads=1 -q -o " +
+                                 traj);
+  ASSERT_EQ(run.code, 0) << run.output;
+  // One double of `name` set to NaN, at `at` (a point of the dataset's rank).
+  const auto poison = [&](const char* name, std::vector<hsize_t> at) {
+    const hid_t f = H5Fopen(traj.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    const hid_t fs = H5Dget_space(d);
+    std::vector<hsize_t> one(at.size(), 1);
+    ASSERT_GE(H5Sselect_hyperslab(fs, H5S_SELECT_SET, at.data(), nullptr, one.data(), nullptr), 0);
+    const hsize_t n = 1;
+    const hid_t ms = H5Screate_simple(1, &n, nullptr);
+    const double nan = std::nan("");
+    ASSERT_GE(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, &nan), 0);
+    H5Sclose(ms);
+    H5Sclose(fs);
+    H5Dclose(d);
+    H5Fclose(f);
+  };
+  const std::string cg_command = "ASAN_OPTIONS=detect_leaks=0 " + std::string(GRANFLOW_BINARY) +
+                                 " cg " + traj + " -o " + scratch("nan_fields.h5");
+  const auto intact = shell_command(cg_command);
+  ASSERT_EQ(intact.code, 0) << intact.output;
+
+  poison("contacts/branch", {0, 0});
+  const auto branch = shell_command(cg_command);
+  EXPECT_EQ(branch.code, 2) << branch.output;
+  EXPECT_NE(branch.output.find(traj), std::string::npos) << branch.output;
+  EXPECT_NE(branch.output.find("has a branch vector that is not finite (nan"), std::string::npos)
+      << branch.output;
+
+  // A live grain of frame 1 (the first slot whose id is set).
+  std::vector<long long> ids;
+  {
+    const hid_t f = H5Fopen(traj.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t d = H5Dopen2(f, "particles/all/id/value", H5P_DEFAULT);
+    const hid_t fs = H5Dget_space(d);
+    hsize_t dims[2] = {0, 0};
+    H5Sget_simple_extent_dims(fs, dims, nullptr);
+    ids.resize(dims[1]);
+    const hsize_t start[2] = {1, 0}, count[2] = {1, dims[1]};
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    const hid_t ms = H5Screate_simple(2, count, nullptr);
+    ASSERT_GE(H5Dread(d, H5T_NATIVE_LLONG, ms, fs, H5P_DEFAULT, ids.data()), 0);
+    H5Sclose(ms);
+    H5Sclose(fs);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  const auto live = std::find_if(ids.begin(), ids.end(), [](long long id) { return id >= 0; });
+  ASSERT_NE(live, ids.end());
+  poison("particles/all/position/value", {1, static_cast<hsize_t>(live - ids.begin()), 1});
+  const auto position = shell_command(cg_command);
+  EXPECT_EQ(position.code, 2) << position.output;
+  EXPECT_NE(position.output.find("frame 1 (t = "), std::string::npos) << position.output;
+  EXPECT_NE(position.output.find("grain id " + std::to_string(*live) +
+                                 " has a position that is not finite ("),
+            std::string::npos)
+      << position.output;
 }
 
 // cg to a disk that fills (a file-size limit stands in for it): exit 5, no fields file and no
