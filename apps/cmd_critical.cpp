@@ -118,8 +118,12 @@ int cmd_critical(int argc, char** argv) {
                  "reused, so the same command continues a stopped search). d_c is the mean of "
                  "the per-seed bisections; its error combines their spread (sd / sqrt(seeds)) "
                  "and the final brackets (a value anywhere in a bracket: half-width / sqrt(3)). "
-                 "A search whose midpoint comes out undecided stops there: the transition lies "
-                 "in its bracket. With the exit searched, the pile-height model "
+                 "A midpoint that comes out undecided (after --extend-undecided, if given) "
+                 "starts a band of such points: the search then bisects from the dense end to "
+                 "the band and from the band to the dilute end, each to the tolerance, and the "
+                 "final bracket [last dense, first dilute] holds the band (the note gives it). "
+                 "A midpoint the stability guard stops ends that search, its bracket as it "
+                 "stands. With the exit searched, the pile-height model "
                  "(theory/pile_calibration.hpp) is calibrated on the frames of the runs at the "
                  "final dense end (their piles grow through the maximum dilute flux) and its "
                  "d_c is printed beside the simulated one; that needs --keep all (the default "
@@ -315,10 +319,18 @@ int cmd_critical(int argc, char** argv) {
         est.push_back(b.estimate());
         half.push_back(b.half_width());
         per_seed += (per_seed.empty() ? "" : ";") + shown(b.estimate(), "%.6g");
-        if (b.ended_undecided())
-          notes += tag + (sr.guard_stop.empty() ? "a midpoint came out undecided" : sr.guard_stop) +
-                   "; the transition lies in [" + shown(b.dense_value(), "%.6g") + ", " +
-                   shown(b.dilute_value(), "%.6g") + "]; ";
+        const std::string bracket =
+            "[" + shown(std::min(b.dense_value(), b.dilute_value()), "%.6g") + ", " +
+            shown(std::max(b.dense_value(), b.dilute_value()), "%.6g") + "]";
+        if (b.ended_stopped())
+          notes += tag + sr.guard_stop + "; the transition lies in " + bracket + "; ";
+        else if (b.has_undecided_band())
+          notes += tag + std::to_string(b.band_runs()) + " run" + (b.band_runs() == 1 ? "" : "s") +
+                   " undecided over [" +
+                   shown(std::min(b.band_near_dense(), b.band_near_dilute()), "%.6g") + ", " +
+                   shown(std::max(b.band_near_dense(), b.band_near_dilute()), "%.6g") +
+                   "], between the last dense and the first dilute: the transition lies in " +
+                   bracket + "; ";
         if (std::isnan(common_dense)) common_dense = b.dense_value();
       }
     }

@@ -1,5 +1,6 @@
 #include "study/bisection.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -26,12 +27,34 @@ Bisection::Bisection(double dense_end, double dilute_end, double tolerance, doub
                                 " is coarser than the tolerance " + shown(tolerance));
 }
 
+double Bisection::midpoint(double a, double b) const {
+  return grid_ * std::round(0.5 * (a + b) / grid_);
+}
+
+// The ends are rounded grid multiples: a bracket as wide as the tolerance can come out a few
+// ulps wider (5.5000000000000005 - 5 mm), and is within it; so is one with no grid value
+// strictly inside.
+bool Bisection::within_tolerance(double a, double b) const {
+  const double mid = midpoint(a, b);
+  return std::abs(b - a) <= tolerance_ * (1 + 1e-9) || mid == a || mid == b;
+}
+
+double Bisection::next_midpoint() const {
+  if (!band_) return within_tolerance(dense_, dilute_) ? NAN : midpoint(dense_, dilute_);
+  if (!within_tolerance(dense_, band_dense_side_)) return midpoint(dense_, band_dense_side_);
+  if (!within_tolerance(band_dilute_side_, dilute_)) return midpoint(band_dilute_side_, dilute_);
+  return NAN;
+}
+
 std::vector<double> Bisection::wanted() const {
-  if (failed() || converged_ || undecided_) return {};
+  if (failed() || converged_ || stopped_) return {};
   std::vector<double> v;
   if (!dense_checked_) v.push_back(dense_);
   if (!dilute_checked_) v.push_back(dilute_);
-  if (v.empty()) v.push_back(grid_ * std::round(0.5 * (dense_ + dilute_) / grid_));
+  if (v.empty()) {
+    const double next = next_midpoint();
+    if (!std::isnan(next)) v.push_back(next);
+  }
   return v;
 }
 
@@ -44,6 +67,9 @@ void Bisection::record(double value, FlowState state, const std::string& reason)
                ? " was stopped by the stability guard" + why + ": the run has no flow state"
                : " came out " + to_string(state) + why + ": " + advice;
   };
+  const auto between = [](double x, double a, double b) {
+    return x >= std::min(a, b) && x <= std::max(a, b);
+  };
   if (!dense_checked_ && value == dense_) {
     dense_checked_ = true;
     if (state != FlowState::dense)
@@ -54,24 +80,34 @@ void Bisection::record(double value, FlowState state, const std::string& reason)
     if (state != FlowState::dilute)
       failure_ += (failure_.empty() ? "" : "; ") + std::string("the bracket's dilute end ") +
                   shown(value) + outcome("move it further into the dilute side");
-  } else if (state == FlowState::dense) {
-    dense_ = value;
-  } else if (state == FlowState::dilute) {
-    dilute_ = value;
-  } else {
-    undecided_ = true;  // undecided or stopped: the transition lies in the bracket as it stands
-    stopped_ = state == FlowState::stopped;
+  } else if (state == FlowState::stopped) {
+    stopped_ = true;  // no flow state: the transition lies in the bracket as it stands
     return;
+  } else if (!band_) {
+    if (state == FlowState::dense) {
+      dense_ = value;
+    } else if (state == FlowState::dilute) {
+      dilute_ = value;
+    } else {
+      band_ = true;
+      band_dense_side_ = band_dilute_side_ = value;
+      ++band_runs_;
+    }
+  } else {
+    // Between an end and the band: the end's own state narrows that side; anything else there
+    // (undecided, or the other side's state next to an undecided point) widens the band.
+    const bool dense_side = between(value, dense_, band_dense_side_);
+    if (dense_side || between(value, band_dilute_side_, dilute_)) {
+      if (state == (dense_side ? FlowState::dense : FlowState::dilute)) {
+        (dense_side ? dense_ : dilute_) = value;
+      } else {
+        (dense_side ? band_dense_side_ : band_dilute_side_) = value;
+        ++band_runs_;
+      }
+    }
   }
   if (failed()) return;
-  if (dense_checked_ && dilute_checked_) {
-    const double mid = grid_ * std::round(0.5 * (dense_ + dilute_) / grid_);
-    // Done when the bracket is within tolerance, or the grid has no value strictly inside it.
-    // The ends are rounded grid multiples: a bracket as wide as the tolerance can come out a few
-    // ulps wider (5.5000000000000005 - 5 mm), and is within it.
-    converged_ =
-        std::abs(dilute_ - dense_) <= tolerance_ * (1 + 1e-9) || mid == dense_ || mid == dilute_;
-  }
+  if (dense_checked_ && dilute_checked_) converged_ = std::isnan(next_midpoint());
 }
 
 }  // namespace granflow::study

@@ -345,12 +345,46 @@ TEST(Bisection, AnInflowSearchHasItsDenseEndAbove) {
   EXPECT_EQ(std::fmod(b.dense_value(), 1.0), 0.0);  // on the grid
 }
 
-TEST(Bisection, AnUndecidedMidpointEndsTheSearchWithTheTransitionInItsBracket) {
-  const Bisection b = search(0.019, 0.002, 0.012, 0.030, 0.0005);
-  EXPECT_TRUE(b.ended_undecided());
-  EXPECT_FALSE(b.converged());
-  EXPECT_LE(b.dense_value(), 0.019);
-  EXPECT_GE(b.dilute_value(), 0.021);
+// A band of undecided states (the marginal runs of 19-21 mm here) no longer ends the search at
+// its first undecided midpoint: both sides of the band are bisected to the tolerance, so the
+// final bracket [last dense, first dilute] is the band widened by at most a tolerance a side.
+TEST(Bisection, AnUndecidedBandIsBracketedToTheToleranceOnBothSides) {
+  for (double dc : {0.0131, 0.019, 0.0243}) {
+    const double band = 0.002, tol = 0.0005;
+    const Bisection b = search(dc, band, 0.012, 0.030, tol);
+    ASSERT_TRUE(b.converged()) << dc;
+    EXPECT_FALSE(b.ended_stopped());
+    ASSERT_TRUE(b.has_undecided_band()) << dc;
+    EXPECT_LT(b.dense_value(), dc) << dc;
+    EXPECT_GE(b.dilute_value(), dc + band) << dc;
+    EXPECT_GE(b.band_near_dense(), dc) << dc;
+    EXPECT_LT(b.band_near_dilute(), dc + band) << dc;
+    EXPECT_LE(b.band_near_dense() - b.dense_value(), tol * (1 + 1e-9)) << dc;
+    EXPECT_LE(b.dilute_value() - b.band_near_dilute(), tol * (1 + 1e-9)) << dc;
+    EXPECT_GE(b.band_runs(), 1);
+    // The estimate is the bracket's middle; its half-width holds the band.
+    EXPECT_NEAR(b.estimate(), 0.5 * (b.dense_value() + b.dilute_value()), 1e-15);
+    EXPECT_GE(2 * b.half_width(), band - 1e-12);
+    // Two ends, the halvings to the band, then at most ceil(log2(band side / tol)) + 1 a side.
+    EXPECT_LE(b.runs(), 2 + 7 + 2 * 4) << dc;
+  }
+}
+
+// A point on the wrong side of an undecided one (dilute below it, dense above: the marginal
+// zone is not monotone) widens the band; it never moves an end past the band.
+TEST(Bisection, AWrongSidedPointInsideTheBracketWidensTheBand) {
+  Bisection b(0.012, 0.030, 0.0005, 1e-5);
+  b.record(0.012, FlowState::dense);
+  b.record(0.030, FlowState::dilute);
+  ASSERT_EQ(b.wanted(), std::vector<double>{0.021});
+  b.record(0.021, FlowState::undecided);
+  ASSERT_EQ(b.wanted(), std::vector<double>{0.0165});  // towards the dense end first
+  b.record(0.0165, FlowState::dilute);                 // dilute below an undecided point
+  EXPECT_TRUE(b.has_undecided_band());
+  EXPECT_EQ(b.band_near_dense(), 0.0165);
+  EXPECT_EQ(b.dense_value(), 0.012);
+  EXPECT_EQ(b.dilute_value(), 0.030);
+  EXPECT_EQ(b.band_runs(), 2);
 }
 
 // A midpoint the stability guard stopped ends the search as an undecided one does (the bracket
@@ -362,8 +396,8 @@ TEST(Bisection, AGuardStopEndsTheSearchAndIsNamed) {
   b.record(0.030, FlowState::dilute);
   ASSERT_EQ(b.wanted(), std::vector<double>{0.021});
   b.record(0.021, FlowState::stopped, "overlap 0.0502 R");
-  EXPECT_TRUE(b.ended_undecided());
   EXPECT_TRUE(b.ended_stopped());
+  EXPECT_FALSE(b.has_undecided_band());
   EXPECT_FALSE(b.failed());
   EXPECT_TRUE(b.wanted().empty());
   EXPECT_EQ(b.dense_value(), 0.012);

@@ -351,9 +351,9 @@ TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
   ASSERT_EQ(first.code, 0) << first.output;
   const Table runs = read_table(dir + "/sweep.csv");
   // The two ends and up to two halvings (36 mm -> 18 -> 9 mm, within the 10 mm tolerance); an
-  // undecided midpoint ends the search sooner.
+  // undecided midpoint adds at most one halving on each side of it.
   ASSERT_GE(runs.rows.size(), 3u) << first.output;
-  ASSERT_LE(runs.rows.size(), 4u) << first.output;
+  ASSERT_LE(runs.rows.size(), 6u) << first.output;
   EXPECT_EQ(runs.rows[0].at("channel.exit_width_m"), "0.004");
   EXPECT_EQ(runs.rows[0].at("state"), "dense");
   EXPECT_EQ(runs.rows[1].at("channel.exit_width_m"), "0.04");
@@ -370,7 +370,9 @@ TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
   const double dc = num(result.rows[0], "critical_exit_width_m");
   EXPECT_GE(dc, dense_max);
   EXPECT_LE(dc, dilute_min);
-  if (runs.rows.size() == 4 && runs.rows[3].at("state") != "undecided") {
+  bool any_undecided = false;
+  for (const auto& r : runs.rows) any_undecided |= r.at("state") == "undecided";
+  if (!any_undecided) {
     EXPECT_LE(dilute_min - dense_max, 0.01);
   }
   // One seed: the error is the bracket's, half-width / sqrt(3).
