@@ -319,17 +319,19 @@ int cmd_critical(int argc, char** argv) {
         est.push_back(b.estimate());
         half.push_back(b.half_width());
         per_seed += (per_seed.empty() ? "" : ";") + shown(b.estimate(), "%.6g");
-        const std::string bracket =
-            "[" + shown(std::min(b.dense_value(), b.dilute_value()), "%.6g") + ", " +
-            shown(std::max(b.dense_value(), b.dilute_value()), "%.6g") + "]";
+        const auto interval = [](double a, double b) {
+          return "[" + shown(std::min(a, b), "%.6g") + ", " + shown(std::max(a, b), "%.6g") + "]";
+        };
+        const auto span = [&](double a, double b) {
+          return a == b ? "at " + shown(a, "%.6g") : "over " + interval(a, b);
+        };
+        const std::string bracket = interval(b.dense_value(), b.dilute_value());
         if (b.ended_stopped())
           notes += tag + sr.guard_stop + "; the transition lies in " + bracket + "; ";
         else if (b.has_undecided_band())
           notes += tag + std::to_string(b.band_runs()) + " run" + (b.band_runs() == 1 ? "" : "s") +
-                   " undecided over [" +
-                   shown(std::min(b.band_near_dense(), b.band_near_dilute()), "%.6g") + ", " +
-                   shown(std::max(b.band_near_dense(), b.band_near_dilute()), "%.6g") +
-                   "], between the last dense and the first dilute: the transition lies in " +
+                   " undecided " + span(b.band_near_dense(), b.band_near_dilute()) +
+                   ", between the last dense and the first dilute: the transition lies in " +
                    bracket + "; ";
         if (std::isnan(common_dense)) common_dense = b.dense_value();
       }
