@@ -119,8 +119,9 @@ def main():
     ax.set_xlabel("CPU time of the search (core-minutes)")
     ax.set_ylabel("d_c minus the reference's (mm)")
     refs = sorted({(r["v0_m_s"], r.get("reference", "")) for r in rows})
-    ax.set_title("d_c against the cost of its search; reference (its own error as its bar): " +
-                 "; ".join(f"v0={v:g}: {t}" for v, t in refs), fontsize=7)
+    # One line per speed's reference: one line for all ran off the figure with three speeds.
+    ax.set_title("d_c against the cost of its search; reference (its own error as its bar):\n" +
+                 "\n".join(f"v0={v:g}: {t}" for v, t in refs), fontsize=7)
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
