@@ -47,7 +47,7 @@ double Bisection::next_midpoint() const {
 }
 
 std::vector<double> Bisection::wanted() const {
-  if (failed() || converged_ || stopped_) return {};
+  if (failed() || stopped_) return {};
   std::vector<double> v;
   if (!dense_checked_) v.push_back(dense_);
   if (!dilute_checked_) v.push_back(dilute_);
@@ -106,8 +106,6 @@ void Bisection::record(double value, FlowState state, const std::string& reason)
       }
     }
   }
-  if (failed()) return;
-  if (dense_checked_ && dilute_checked_) converged_ = std::isnan(next_midpoint());
 }
 
 }  // namespace granflow::study

@@ -36,7 +36,11 @@ class Bisection {
   // The state of the run at `value` (one wanted() gave).
   void record(double value, FlowState state, const std::string& reason = "");
 
-  bool converged() const { return converged_; }      // bracket(s) within tolerance
+  // Both ends came out as expected and the bracket(s) are within tolerance.
+  bool converged() const {
+    return dense_checked_ && dilute_checked_ && !failed() && !stopped_ &&
+           std::isnan(next_midpoint());
+  }
   bool failed() const { return !failure_.empty(); }  // the ends did not come out as expected
   const std::string& failure() const { return failure_; }
   // A midpoint was stopped by the engine's stability guard (no flow state): the search ended
@@ -62,7 +66,7 @@ class Bisection {
   bool within_tolerance(double a, double b) const;
 
   double dense_, dilute_, tolerance_, grid_;
-  bool dense_checked_ = false, dilute_checked_ = false, converged_ = false;
+  bool dense_checked_ = false, dilute_checked_ = false;
   bool stopped_ = false, band_ = false;
   double band_dense_side_ = 0, band_dilute_side_ = 0;
   std::string failure_;
