@@ -104,7 +104,8 @@ std::string describe_rule(const ClassifierRule& r) {
          z + " s_out and the pile above the exit (when measured) is at least " +
          fmt("%g", r.dense_pile_height_m) +
          " m (a lower pile: the insertion band limits the flow, undecided). dilute: |G| + " + z +
-         " s_G < T and |outflow - inflow| < T + " + z +
+         " s_G < T, G < " + z + " s_G (no significant growth, however slow) and |outflow - "
+         "inflow| < T + " + z +
          " s_diff. With inflow.fixed_n reached in the window the count is held: dense when the "
          "pile above the exit is at least " +
          fmt("%g", r.dense_pile_height_m) + " m, else undecided. Anything else: undecided.";
@@ -216,7 +217,12 @@ Classification classify(const RunSeries& run, const ClassifierRule& rule) {
   }
   const double balance = c.outflow.value - c.inflow.value;
   const double balance_error = std::hypot(c.outflow.error, c.inflow.error);
-  const bool steady = std::abs(c.growth.value) + z * c.growth.error < tolerance;
+  const bool within_tolerance = std::abs(c.growth.value) + z * c.growth.error < tolerance;
+  // One-sided: a count that falls has an exit that passes more than the inflow, so the pile
+  // drains; one that rises, however slowly, may be a channel filling (sitting 21: 26 +- 2 /s at
+  // 5 s, inside a 60 /s tolerance, was a pile that filled the channel by 11 s).
+  const bool filling = c.growth.value > z * c.growth.error;
+  const bool steady = within_tolerance && !filling;
   const bool balanced = std::abs(balance) < tolerance + z * balance_error;
   if (steady && balanced) {
     c.state = FlowState::dilute;
@@ -225,7 +231,10 @@ Classification classify(const RunSeries& run, const ClassifierRule& rule) {
                rate_text(c.inflow);
     return c;
   }
-  if (steady)
+  if (within_tolerance && filling)
+    c.reason = growth_text + ": inside " + tol_text + " but more than " + fmt("%g", z) +
+               " errors above zero, so the channel may be filling slowly; a longer run will tell";
+  else if (steady)
     c.reason = growth_text + " (steady) but the outflow " + rate_text(c.outflow) +
                " differs from the achieved inflow " + rate_text(c.inflow) + " by more than " +
                tol_text + " + " + fmt("%g", z) + " errors: grains lost or the inflow blocked";

@@ -13,8 +13,9 @@
 //   dense     when G - z s_G > tolerance (the count grows, by more than z errors), or when the
 //             inflow could not place its grains (queue growing) while the outflow falls short of
 //             the target inflow by more than tolerance + z s_out (the channel is full);
-//   dilute    when |G| + z s_G < tolerance and |outflow - achieved inflow| < tolerance + z s_diff
-//             (the count is steady, and what comes in goes out);
+//   dilute    when |G| + z s_G < tolerance, G < z s_G and |outflow - achieved inflow| <
+//             tolerance + z s_diff (the count is steady: measured inside the tolerance and not
+//             growing by more than z errors, however slowly; and what comes in goes out);
 //   fixed N   (inflow.fixed_n > 0, reached in the window): the count is held, so it no longer
 //             tells the state; dense when the pile above the exit stands at least
 //             dense_pile_height_m, else undecided;

@@ -74,13 +74,33 @@ TEST(Classifier, TheMarginalShortRunIsNotCalledDilute) {
 }
 
 TEST(Classifier, SlowGrowthInsideTheToleranceIsNotDenseAndNoiseLeavesItUndecided) {
-  // 30 /s is half the tolerance (0.02 x 3000): dilute when measured well, undecided when the
-  // error does not place it inside the tolerance.
+  // 30 /s is half the tolerance (0.02 x 3000): never dense; undecided when the error does not
+  // place it inside the tolerance, and undecided too when it does but the growth is clearly
+  // above zero (sitting 21: a run growing at 26 +- 2 /s at 5 s filled the channel by 11 s).
   const auto clean = classify(synthetic(10, 3000, 30, 2), ClassifierRule{});
-  EXPECT_EQ(clean.state, FlowState::dilute) << clean.reason;
+  EXPECT_EQ(clean.state, FlowState::undecided) << clean.reason;
+  EXPECT_NE(clean.reason.find("filling slowly"), std::string::npos) << clean.reason;
+  EXPECT_NE(clean.reason.find("longer run"), std::string::npos) << clean.reason;
   const auto noisy = classify(synthetic(1, 3000, 30, 80), ClassifierRule{});
   EXPECT_EQ(noisy.state, FlowState::undecided) << noisy.reason;
   EXPECT_NE(noisy.reason.find("longer run"), std::string::npos) << noisy.reason;
+  // A count that falls as slowly is a pile draining: the exit passes more than comes in.
+  const auto draining = classify(synthetic(10, 3000, -30, 2), ClassifierRule{});
+  EXPECT_EQ(draining.state, FlowState::dilute) << draining.reason;
+}
+
+TEST(Classifier, ASteadyCountIsRarelyTakenForASlowlyFillingOne) {
+  // Growth zero, noise independent per sample: the one-sided test G > 3 s_G with 8 degrees of
+  // freedom fires in 0.85% of realisations (Student t); of 400, 3.4 expected, more than 12 has
+  // a Poisson probability below 1e-4 and would mean an error estimate too small.
+  int filling = 0, dilute = 0;
+  for (int k = 0; k < 400; ++k) {
+    const auto c = classify(synthetic(2, 3000, 0, 10, 1000 + k), ClassifierRule{});
+    dilute += c.state == FlowState::dilute;
+    filling += c.reason.find("filling slowly") != std::string::npos;
+  }
+  EXPECT_LE(filling, 12);
+  EXPECT_EQ(dilute + filling, 400);
 }
 
 TEST(Classifier, TheGrowthErrorCoversTheTrueGrowth) {

@@ -614,14 +614,15 @@ TEST(Critical, AnExtendedEndDecidesTheSearch) {
 }
 
 TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
-  // The dual view: at a fixed exit, the critical inflow. 2000 /s through 22 mm is dilute; 5000 /s
-  // is dense; one halving to 3500 /s meets the tolerance of 1500 /s. A pipeline test in 0.6 s
+  // The dual view: at a fixed exit, the critical inflow. 1000 /s through 22 mm is dilute; 5000 /s
+  // is dense; one halving to 3000 /s meets the tolerance of 2000 /s. A pipeline test in 0.6 s
   // runs: the growth tolerance is widened to 10% of the inflow (the 2% default needs longer
-  // runs at 2000 /s).
+  // runs), and the dilute end is 1000 /s (at 1500 and 2000 /s the count still rises by 87 +- 10
+  // and 91 +- 6 /s in the second 0.3 s: filling, so undecided).
   const std::string dir = scratch("critical_inflow");
   const auto r =
       shell_command(on_test_scene("critical") +
-                    "--search inflow.rate_per_s --bracket 2000,5000 --tolerance 1500"
+                    "--search inflow.rate_per_s --bracket 1000,5000 --tolerance 2000"
                     " --vary channel.exit_width_m=0.022 --growth-tolerance 0.1 --keep none -q -o " +
                     dir);
   ASSERT_EQ(r.code, 0) << r.output;
@@ -629,15 +630,15 @@ TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
   ASSERT_EQ(runs.rows.size(), 3u) << r.output;
   EXPECT_EQ(runs.rows[0].at("inflow.rate_per_s"), "5000");
   EXPECT_EQ(runs.rows[0].at("state"), "dense") << runs.rows[0].at("reason");
-  EXPECT_EQ(runs.rows[1].at("inflow.rate_per_s"), "2000");
+  EXPECT_EQ(runs.rows[1].at("inflow.rate_per_s"), "1000");
   EXPECT_EQ(runs.rows[1].at("state"), "dilute") << runs.rows[1].at("reason");
-  EXPECT_EQ(runs.rows[2].at("inflow.rate_per_s"), "3500");
+  EXPECT_EQ(runs.rows[2].at("inflow.rate_per_s"), "3000");
   const Table result = read_table(dir + "/critical.csv");
   ASSERT_EQ(result.rows.size(), 1u);
   EXPECT_EQ(result.rows[0].at("channel.exit_width_m"), "0.022");
   const double qc = num(result.rows[0], "critical_rate_per_s");
-  // The middle of [2000, 3500] or [3500, 5000], or of [2000, 5000] if 3500 /s is undecided.
-  EXPECT_TRUE(qc == 2750 || qc == 4250 || qc == 3500) << qc;
+  // The middle of [1000, 3000] or [3000, 5000], or of [1000, 5000] if 3000 /s is undecided.
+  EXPECT_TRUE(qc == 2000 || qc == 4000 || qc == 3000) << qc;
   EXPECT_NE(r.output.find("no model prediction for the inflow search"), std::string::npos)
       << r.output;
 }
