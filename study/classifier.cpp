@@ -104,8 +104,10 @@ std::string describe_rule(const ClassifierRule& r) {
          z + " s_out and the pile above the exit (when measured) is at least " +
          fmt("%g", r.dense_pile_height_m) +
          " m (a lower pile: the insertion band limits the flow, undecided). dilute: |G| + " + z +
-         " s_G < T, G < " + z + " s_G (no significant growth, however slow) and |outflow - "
-         "inflow| < T + " + z +
+         " s_G < T, G < " + z +
+         " s_G (no significant growth, however slow) and |outflow - "
+         "inflow| < T + " +
+         z +
          " s_diff. With inflow.fixed_n reached in the window the count is held: dense when the "
          "pile above the exit is at least " +
          fmt("%g", r.dense_pile_height_m) + " m, else undecided. Anything else: undecided.";
