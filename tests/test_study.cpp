@@ -485,3 +485,26 @@ TEST(Classifier, StoredEngineRunsAreClassifiedAndConserveGrains) {
   check_stored_run("dense_D4mm.h5", "0.004", FlowState::dense);
   check_stored_run("dilute_D40mm.h5", "0.04", FlowState::dilute);
 }
+
+TEST(Classifier, AStoredRunThatFilledTheChannelLaterIsNotCalledDiluteAt5s) {
+  // The paper's scene (f = 100, rate-driven, v0 = 0) at D = 20.5 mm for 5 s: the count rose by
+  // 26.0 +- 2.1 /s in the second half, inside the 60 /s tolerance, and the run was called dilute
+  // by the rule of sitting 21. Run for 15 s the same point filled the channel by 11 s and is
+  // dense (data/results/huang2006/dc_error/T15_v0). Now it is undecided: a longer run will tell.
+  const std::string path =
+      std::string(GRANFLOW_SOURCE_DIR) + "/tests/data/sweep_runs/filling_D20.5mm_v0_5s.h5";
+  const Scene scene =
+      load_scene(std::string(GRANFLOW_SOURCE_DIR) + "/data/scenes/huang2006.ini",
+                 {"contact.stiffness_scale=100", "inflow.fixed_n=0", "inflow.speed_m_s=0",
+                  "run.duration_s=5", "observers.energy_interval_s=0",
+                  "observers.contacts_interval_s=0", "channel.exit_width_m=0.0205"});
+  const RunAnalysis a = analyse_run(path, scene, ClassifierRule{});
+  EXPECT_EQ(a.state.state, FlowState::undecided) << a.state.reason;
+  EXPECT_NE(a.state.reason.find("filling slowly"), std::string::npos) << a.state.reason;
+  // The numbers the run's record kept when it ran (the rule changed, not the fit).
+  EXPECT_NEAR(a.state.growth.value, 26.04, 0.01);
+  EXPECT_NEAR(a.state.growth.error, 2.15, 0.01);
+  // Conservation over the window: growth = achieved inflow - outflow.
+  EXPECT_NEAR(a.state.growth.value, a.state.inflow.value - a.state.outflow.value,
+              4 * std::hypot(a.state.growth.error, a.state.outflow.error) + 1);
+}
