@@ -113,7 +113,7 @@ class MpiPool : public RunPool {
       MPI_Send(nullptr, 0, MPI_CHAR, static_cast<int>(r), kStop, MPI_COMM_WORLD);
   }
   std::string describe() const override {
-    return std::to_string(slots()) + " at a time over " + std::to_string(busy_.size()) +
+    return "up to " + std::to_string(slots()) + " at a time over " + std::to_string(busy_.size()) +
            " MPI ranks (" + std::to_string(jobs_) + " per rank), one thread each";
   }
 

@@ -38,7 +38,7 @@ void LocalPool::stop_all() {
 }
 
 std::string LocalPool::describe() const {
-  return std::to_string(slots_) + " at a time, one thread each";
+  return "up to " + std::to_string(slots_) + " at a time, one thread each";
 }
 
 }  // namespace granflow::app
