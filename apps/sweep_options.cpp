@@ -31,7 +31,10 @@ po::options_description sweep_options(SweepArguments& a, const char* keep_defaul
       "growth-tolerance",
       with_default(&a.rule.growth_tolerance_fraction, a.rule.growth_tolerance_fraction),
       "T as a fraction of the inflow rate (see the rule below)")(
-      "z", with_default(&a.rule.z, a.rule.z), "standard errors a state must clear")(
+      "drift", with_default(&a.rule.drift_fraction, a.rule.drift_fraction),
+      "D as a fraction of the inflow rate: a growth below it is a steady pile's drift (see "
+      "the rule below)")("z", with_default(&a.rule.z, a.rule.z),
+                         "standard errors a state must clear")(
       "window-start", with_default(&a.rule.window_start_fraction, a.rule.window_start_fraction),
       "the window starts at this fraction of the run")(
       "dense-pile-height", with_default(&a.rule.dense_pile_height_m, a.rule.dense_pile_height_m),

@@ -86,6 +86,9 @@ void check_rule(const ClassifierRule& r) {
   if (!(r.z > 0 && r.z <= 10)) bad("z " + fmt("%g", r.z) + ": allowed (0, 10]");
   if (!(r.growth_tolerance_fraction > 0 && r.growth_tolerance_fraction < 1))
     bad("growth tolerance " + fmt("%g", r.growth_tolerance_fraction) + ": allowed (0, 1)");
+  if (!(r.drift_fraction >= 0 && r.drift_fraction < r.growth_tolerance_fraction))
+    bad("drift " + fmt("%g", r.drift_fraction) + ": allowed [0, growth tolerance " +
+        fmt("%g", r.growth_tolerance_fraction) + ")");
   if (!(r.dense_pile_height_m > 0 && std::isfinite(r.dense_pile_height_m)))
     bad("dense pile height " + fmt("%g", r.dense_pile_height_m) + " m: allowed > 0");
   if (r.min_samples_per_block < 1) bad("min samples per block: allowed >= 1");
@@ -104,9 +107,9 @@ std::string describe_rule(const ClassifierRule& r) {
          z + " s_out and the pile above the exit (when measured) is at least " +
          fmt("%g", r.dense_pile_height_m) +
          " m (a lower pile: the insertion band limits the flow, undecided). dilute: |G| + " + z +
-         " s_G < T, G < " + z +
-         " s_G (no significant growth, however slow) and |outflow - "
-         "inflow| < T + " +
+         " s_G < T, G < " + z + " s_G or G < D = " + fmt("%g", r.drift_fraction) +
+         " x the inflow rate (no growth beyond a steady pile's drift, however slow), and "
+         "|outflow - inflow| < T + " +
          z +
          " s_diff. With inflow.fixed_n reached in the window the count is held: dense when the "
          "pile above the exit is at least " +
@@ -223,7 +226,8 @@ Classification classify(const RunSeries& run, const ClassifierRule& rule) {
   // One-sided: a count that falls has an exit that passes more than the inflow, so the pile
   // drains; one that rises, however slowly, may be a channel filling (sitting 21: 26 +- 2 /s at
   // 5 s, inside a 60 /s tolerance, was a pile that filled the channel by 11 s).
-  const bool filling = c.growth.value > z * c.growth.error;
+  const double drift = rule.drift_fraction * run.target_inflow_per_s;
+  const bool filling = c.growth.value > z * c.growth.error && c.growth.value > drift;
   const bool steady = within_tolerance && !filling;
   const bool balanced = std::abs(balance) < tolerance + z * balance_error;
   if (steady && balanced) {
@@ -235,7 +239,8 @@ Classification classify(const RunSeries& run, const ClassifierRule& rule) {
   }
   if (within_tolerance && filling)
     c.reason = growth_text + ": inside " + tol_text + " but more than " + fmt("%g", z) +
-               " errors above zero, so the channel may be filling slowly; a longer run will tell";
+               " errors above zero and above a steady pile's drift of " + fmt("%.3g", drift) +
+               " /s, so the channel may be filling slowly; a longer run will tell";
   else if (steady)
     c.reason = growth_text + " (steady) but the outflow " + rate_text(c.outflow) +
                " differs from the achieved inflow " + rate_text(c.inflow) + " by more than " +

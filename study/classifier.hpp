@@ -13,9 +13,10 @@
 //   dense     when G - z s_G > tolerance (the count grows, by more than z errors), or when the
 //             inflow could not place its grains (queue growing) while the outflow falls short of
 //             the target inflow by more than tolerance + z s_out (the channel is full);
-//   dilute    when |G| + z s_G < tolerance, G < z s_G and |outflow - achieved inflow| <
-//             tolerance + z s_diff (the count is steady: measured inside the tolerance and not
-//             growing by more than z errors, however slowly; and what comes in goes out);
+//   dilute    when |G| + z s_G < tolerance, not (G > z s_G and G > drift), and |outflow -
+//             achieved inflow| < tolerance + z s_diff (the count is steady: measured inside
+//             the tolerance and not growing by more than z errors beyond a steady pile's
+//             drift; and what comes in goes out), drift = drift_fraction * the inflow rate;
 //   fixed N   (inflow.fixed_n > 0, reached in the window): the count is held, so it no longer
 //             tells the state; dense when the pile above the exit stands at least
 //             dense_pile_height_m, else undecided;
@@ -54,6 +55,11 @@ struct ClassifierRule {
   // chosen: 2% of the inflow (60 /s at the paper's 3000 /s): a pile growing this slowly gains
   // under 1000 grains in a 15 s run, where a dense pile gains thousands.
   double growth_tolerance_fraction = 0.02;
+  // chosen: 0.25% of the inflow (7.5 /s at 3000 /s) is taken as a steady pile's drift. Measured
+  // (sitting 21, data/results/huang2006/dc_error): a 5 s run 4 mm above d_c at v0 = 4 drifts
+  // 4.7 +- 1.4 /s; the slowest growth seen to end dense is 26 +- 2 /s (5 s, D = 20.5 mm, v0 =
+  // 0, the channel full at 11 s). Without a floor a long enough run makes any drift significant.
+  double drift_fraction = 0.0025;
   // chosen: a pile of 50 mm is 25 grain diameters, well above the dilute piles of the paper's
   // Figs. 5-6 (under 20 mm) and below its dense ones.
   double dense_pile_height_m = 0.05;

@@ -232,6 +232,7 @@ void write_sweep_h5(const std::string& path, const std::vector<PointRecord>& row
     t.attribute("blocks", context.rule.blocks);
     t.attribute("z", context.rule.z);
     t.attribute("growth_tolerance_fraction", context.rule.growth_tolerance_fraction);
+    t.attribute("drift_fraction", context.rule.drift_fraction);
     t.attribute("dense_pile_height_m", context.rule.dense_pile_height_m);
     t.attribute("command", context.command);
     t.attribute("scene", context.scene);

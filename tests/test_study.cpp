@@ -87,6 +87,15 @@ TEST(Classifier, SlowGrowthInsideTheToleranceIsNotDenseAndNoiseLeavesItUndecided
   // A count that falls as slowly is a pile draining: the exit passes more than comes in.
   const auto draining = classify(synthetic(10, 3000, -30, 2), ClassifierRule{});
   EXPECT_EQ(draining.state, FlowState::dilute) << draining.reason;
+  // 5 /s, measured to 0.1 /s, is below the drift D = 0.0025 x 3000 = 7.5 /s allowed a steady
+  // pile; with no drift allowed it is filling.
+  const auto drifting = classify(synthetic(10, 3000, 5, 2), ClassifierRule{});
+  EXPECT_EQ(drifting.state, FlowState::dilute) << drifting.reason;
+  ClassifierRule strict;
+  strict.drift_fraction = 0;
+  const auto strictly = classify(synthetic(10, 3000, 5, 2), strict);
+  EXPECT_EQ(strictly.state, FlowState::undecided) << strictly.reason;
+  EXPECT_NE(strictly.reason.find("filling slowly"), std::string::npos) << strictly.reason;
 }
 
 TEST(Classifier, ASteadyCountIsRarelyTakenForASlowlyFillingOne) {
@@ -194,6 +203,16 @@ TEST(Classifier, BadRulesAreRefusedByName) {
     FAIL() << "window start 1 accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("[0, 1)"), std::string::npos) << e.what();
+  }
+  r = {};
+  r.drift_fraction = r.growth_tolerance_fraction;  // a drift as large as T: dense by drift
+  try {
+    check_rule(r);
+    FAIL() << "drift = tolerance accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("drift 0.02: allowed [0, growth tolerance 0.02)"),
+              std::string::npos)
+        << e.what();
   }
 }
 
