@@ -10,7 +10,7 @@ setting there (smallest F; of those the longest T): every other setting's d_c is
 it. Cost: the search's CPU time (sweep.csv's cpu_time_s, summed over its runs), which does not
 depend on what else ran on the machine; where a run lacks it, its wall time stands in and the
 table says so. Writes OUT_PREFIX.csv, OUT_PREFIX.md and OUT_PREFIX.png (the change of d_c,
-signed, with its combined error, against the CPU time on a log axis).
+signed, with its combined error, against the CPU time on a log axis, one panel per speed).
 """
 import csv
 import math
@@ -92,38 +92,41 @@ def main():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
-    # The change against the reference, signed, with its combined error as a bar, against the
-    # search's CPU time on a log axis. Signed and linear rather than |change| on a log axis:
-    # where the changes sit within their errors, and some are zero, a log axis hides that.
-    for v, marker in zip(sorted({r["v0_m_s"] for r in rows}), "os^D"):
-        pts = [r for r in rows if r["v0_m_s"] == v and "change_m" in r
-               and not math.isnan(r["change_m"])]
-        if not pts:
-            continue
-        x = [r["cpu_s"] / 60 for r in pts]
-        y = [1e3 * r["change_m"] for r in pts]
-        e = [1e3 * (r["change_error_m"] if r["change_error_m"] > 0 else r["dc_error_m"])
-             for r in pts]
-        ax.errorbar(x, y, yerr=e, fmt=marker, capsize=3, label=f"v0 = {v:g} m/s")
-        # Labels of the two speeds on either side of their points, as their costs are close.
-        below = marker != "o"
-        for r, xi, yi in zip(pts, x, y):
-            ax.annotate(f"f={r['f']:g}, {r['T_s']:g} s" + (f", {r['seeds']} seeds"
-                                                          if str(r["seeds"]) not in ("", "1")
-                                                          else ""),
-                        (xi, yi), fontsize=6, xytext=(4, -9 if below else 3),
-                        textcoords="offset points", color="C1" if below else "C0")
-    ax.axhline(0, color="grey", lw=0.8)
-    ax.set_xscale("log")
-    ax.set_xlabel("CPU time of the search (core-minutes)")
-    ax.set_ylabel("d_c minus the reference's (mm)")
-    refs = sorted({(r["v0_m_s"], r.get("reference", "")) for r in rows})
-    # One line per speed's reference: one line for all ran off the figure with three speeds.
-    ax.set_title("d_c against the cost of its search; reference (its own error as its bar):\n" +
-                 "\n".join(f"v0={v:g}: {t}" for v, t in refs), fontsize=7)
-    ax.legend(fontsize=7)
-    ax.grid(True, which="both", alpha=0.3)
+    # One panel per speed, the change against the reference signed with its combined error as
+    # a bar, against the search's CPU time on a log axis. Signed and linear rather than
+    # |change| on a log axis: where the changes sit within their errors, and some are zero, a
+    # log axis hides that. Panels, not one axes: searches of two speeds cost about the same and
+    # their labels fell on each other.
+    speeds = sorted({r["v0_m_s"] for r in rows})
+    fig, axes = plt.subplots(1, len(speeds), figsize=(3.6 * len(speeds), 5.0), sharey=True,
+                             squeeze=False)
+    refs = dict(sorted({(r["v0_m_s"], r.get("reference", "")) for r in rows}))
+    for ax, v, marker in zip(axes[0], speeds, "os^D"):
+        pts = sorted((r for r in rows if r["v0_m_s"] == v and "change_m" in r
+                      and not math.isnan(r["change_m"])), key=lambda r: r["cpu_s"])
+        if pts:
+            x = [r["cpu_s"] / 60 for r in pts]
+            y = [1e3 * r["change_m"] for r in pts]
+            e = [1e3 * (r["change_error_m"] if r["change_error_m"] > 0 else r["dc_error_m"])
+                 for r in pts]
+            ax.errorbar(x, y, yerr=e, fmt=marker, capsize=3, color="C0")
+            # A number beside each point and the settings listed under the panel: searches of
+            # about the same cost sit side by side and their full labels fell on each other.
+            key = []
+            for k, (r, xi, yi) in enumerate(zip(pts, x, y), start=1):
+                seeds = f", {r['seeds']} seeds" if str(r["seeds"]) not in ("", "1") else ""
+                ax.annotate(str(k), (xi, yi), fontsize=7, xytext=(4, 2),
+                            textcoords="offset points")
+                key.append(f"{k}: f = {r['f']:g}, {r['T_s']:g} s{seeds}")
+            ax.text(0.02, -0.2, "\n".join(key), transform=ax.transAxes, fontsize=7, va="top")
+        ax.axhline(0, color="grey", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_xlabel("CPU time of the search (core-minutes)")
+        ax.set_title(f"v0 = {v:g} m/s; reference {refs.get(v, '')}", fontsize=7)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("d_c minus the reference's (mm)")
+    fig.suptitle("d_c against the cost of its search (the reference's own error as its bar)",
+                 fontsize=8)
     fig.tight_layout()
     fig.savefig(prefix + ".png", dpi=130)
     print(f"wrote {prefix}.csv, {prefix}.md, {prefix}.png ({len(rows)} searches)")
