@@ -8,6 +8,7 @@
 #include "apps/stop_signals.hpp"
 #include "apps/subcommands.hpp"
 #include "dem/checkpoint.hpp"
+#include "dem/continuation.hpp"
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 #include "io/hdf5_errors.hpp"
@@ -54,7 +55,15 @@ int cmd_run(int argc, char** argv) {
       "restart", po::value<std::string>(),
       "continue the run a checkpoint saved (OUTPUT.checkpoint, written every "
       "run.checkpoint_interval_s and on SIGINT/SIGTERM); its scene and output are the "
-      "checkpoint's own");
+      "checkpoint's own")(
+      "end-checkpoint",
+      "on completion keep the run's final state in OUTPUT.end-checkpoint, from which a longer "
+      "run of the same scene can continue (--continue)")(
+      "continue", po::value<std::string>(),
+      "start from the end of the finished run FROM.h5 (run with --end-checkpoint) instead of "
+      "from t = 0: the scene must be that run's with a longer run.duration_s and another "
+      "output; the result is the longer run made from scratch, bit for bit, at the cost of the "
+      "extra time only");
   po::positional_options_description pos;
   pos.add("scene", 1);
   po::variables_map vm;
@@ -76,10 +85,25 @@ int cmd_run(int argc, char** argv) {
                  "no scene, --set or -o with it\n";
     return 2;
   }
+  const bool continuing = vm.count("continue") > 0;
+  if (restart && continuing) {
+    std::cerr << "granflow run: --restart and --continue exclude each other\n";
+    return 2;
+  }
   try {
     RunOptions ro;
+    ro.keep_end_checkpoint = vm.count("end-checkpoint") > 0;
     Scene scene;
-    if (restart) {
+    if (continuing) {
+      const std::string from = vm["continue"].as<std::string>();
+      scene = load_scene(scene_path, overrides);
+      io::check_output_path(scene.output_file, {scene_path, from, end_checkpoint_path(from)},
+                            "output.file");
+      prepare_continuation(from, scene);
+      ro.restart_from = checkpoint_path(scene.output_file);
+      std::cerr << "granflow run: continuing '" << from << "' as '" << scene.output_file
+                << "' from t = " << read_checkpoint(ro.restart_from).sim_time_s << " s\n";
+    } else if (restart) {
       ro.restart_from = vm["restart"].as<std::string>();
       const Checkpoint ck = read_checkpoint(ro.restart_from);
       scene = scene_from_text(ck.scene_text, ck.overrides, ck.scene_origin);
@@ -130,7 +154,8 @@ int cmd_run(int argc, char** argv) {
     std::cerr << "granflow run: bad output path: " << e.what() << "\n";
     return 2;
   } catch (const CheckpointError& e) {
-    std::cerr << "granflow run: cannot restart: " << e.what() << "\n";
+    std::cerr << "granflow run: cannot " << (continuing ? "continue" : "restart") << ": "
+              << e.what() << "\n";
     return 2;
   } catch (const io::OutputError& e) {
     std::cerr << "granflow run: output failed: " << e.what() << "\n";

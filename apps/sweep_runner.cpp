@@ -14,6 +14,7 @@
 #include "apps/run_pool.hpp"
 #include "coarsegrain/frame.hpp"
 #include "dem/checkpoint.hpp"
+#include "dem/continuation.hpp"
 #include "dem/progress.hpp"
 #include "dem/scene.hpp"
 #include "io/output_file.hpp"
@@ -106,8 +107,15 @@ std::vector<std::string> SweepRunner::run_arguments(const Prepared& p) const {
   const std::string checkpoint = checkpoint_path(p.trajectory);
   // Not quiet: the run's plain progress lines (one per 10 s of wall time) go to its log, where
   // the sweep reads how far it is.
-  if (fs::exists(checkpoint)) return {"run", "--restart", checkpoint};
+  // A run that may be extended keeps its end, which the longer run continues.
+  const bool may_extend = s_.extend_undecided_to_s > p.duration_s;
+  if (fs::exists(checkpoint)) {
+    std::vector<std::string> a{"run", "--restart", checkpoint};
+    if (may_extend) a.push_back("--end-checkpoint");
+    return a;
+  }
   std::vector<std::string> a{"run"};
+  if (may_extend) a.push_back("--end-checkpoint");
   if (!s_.scene_path.empty()) a.push_back(s_.scene_path);
   for (const auto& o : point_overrides(s_, p.point)) {
     a.push_back("--set");
@@ -148,15 +156,29 @@ study::PointRecord SweepRunner::analysed(const Prepared& p, double wall_s,
   return r;
 }
 
-study::PointRecord SweepRunner::finish(const Prepared& p, double wall_s) {
-  study::PointRecord r = analysed(p, wall_s, -1);
+void SweepRunner::apply_keep(const Prepared& p, study::PointRecord& r) const {
   if (s_.keep == Keep::observables) {
     study::drop_frames(p.trajectory);
   } else if (s_.keep == Keep::none) {
     fs::remove(p.trajectory);
     r.trajectory.clear();
   }
-  return r;
+}
+
+bool SweepRunner::continue_from_end(const Prepared& p, const Prepared& q) const {
+  const std::string end = end_checkpoint_path(p.trajectory);
+  if (!fs::exists(end) || fs::exists(q.record) || fs::exists(checkpoint_path(q.trajectory)))
+    return false;
+  try {
+    std::vector<std::string> o = point_overrides(s_, q.point);
+    o.push_back("output.file=" + q.trajectory);
+    prepare_continuation(p.trajectory, load_scene(s_.scene_path, o));
+    return true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "granflow sweep: %s cannot continue %s (%s): it runs from t = 0\n",
+                 q.name.c_str(), p.name.c_str(), e.what());
+    return false;
+  }
 }
 
 study::PointRecord SweepRunner::reanalysed(const Prepared& p, const study::PointRecord& was,
@@ -237,6 +259,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
   std::vector<std::size_t> pending;
   std::size_t resumed = 0;
   // The longer run of an undecided point (--extend-undecided), scheduled after the point.
+  // Continued from the point's end when it kept one (it just ran), else from t = 0.
   const auto extension = [&](const Prepared& p, double duration_s) {
     study::SweepPoint longer = p.point;
     const double t = std::min(2 * duration_s, s_.extend_undecided_to_s);
@@ -245,7 +268,9 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     longer.varied.emplace_back("run.duration_s", v);
     prepared.push_back(prepare(longer));
     order_.push_back(prepared.back().name);
-    return std::string(v);
+    const bool continued = continue_from_end(p, prepared.back());
+    fs::remove(end_checkpoint_path(p.trajectory));
+    return std::string(v) + (continued ? " s, continuing its end" : " s");
   };
   // A final record asks the caller what to run next: those points join `prepared`, and the
   // admission below reuses or schedules them as it does the first ones.
@@ -277,10 +302,11 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
           // Finished undecided before, with a longer run now allowed: the admission meets the
           // extension next (reused too if it ran, else pending).
           if (s_.extend_undecided_to_s > r.duration_s && r.state == "undecided")
-            std::fprintf(stderr, "granflow sweep: %s was undecided: extended to %s s\n",
+            std::fprintf(stderr, "granflow sweep: %s was undecided: extended to %s\n",
                          p.name.c_str(), extension(p, r.duration_s).c_str());
           else
             follow(r);
+          fs::remove(end_checkpoint_path(p.trajectory));  // left by a sweep stopped just after it
           return;
         }
       } catch (const std::exception& e) {
@@ -300,8 +326,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
                "granflow sweep: %zu point%s in %s: %zu finished before (reused), %zu to run "
                "(%zu continue from their checkpoints), %s\n",
                prepared.size(), prepared.size() == 1 ? "" : "s", s_.dir.c_str(), out.reused,
-               pending.size(), resumed,
-               pool->describe().c_str());
+               pending.size(), resumed, pool->describe().c_str());
   if (out.reused > 0) write_tables();
 
   // A point continued from its checkpoint: its log is appended to, and its rate is that of
@@ -438,8 +463,13 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     std::string line;
     try {
       if (code == 0) {
-        study::PointRecord rec = finish(p, wall);
+        study::PointRecord rec = analysed(p, wall, -1);
         rec.cpu_time_s = cpu;
+        // The longer run is prepared before --keep thins this one's file: it continues it.
+        const bool extend = s_.extend_undecided_to_s > p.duration_s && rec.state == "undecided";
+        const std::string extended_to = extend ? extension(p, p.duration_s) : "";
+        fs::remove(end_checkpoint_path(p.trajectory));
+        apply_keep(p, rec);
         study::write_record(p.record, rec);
         done[r.index] = rec;
         ++out.ran;
@@ -450,8 +480,8 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
                       rec.state.c_str(), rec.outflow_per_s, rec.outflow_stderr_per_s,
                       rec.growth_per_s, rec.growth_stderr_per_s, minutes_text(wall).c_str());
         line = b;
-        if (s_.extend_undecided_to_s > p.duration_s && rec.state == "undecided")
-          line += "; extended to " + extension(p, p.duration_s) + " s";
+        if (extend)
+          line += "; extended to " + extended_to;
         else
           follow(rec);
       } else if (code == 3) {
@@ -490,6 +520,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     } catch (const cg::TrajectoryError& e) {
       ++out.failed;
       line = std::string(": its trajectory cannot be read: ") + e.what();
+      fs::remove(end_checkpoint_path(p.trajectory));
     }
     if (!s_.quiet || code != 0)
       std::fprintf(stderr, "[%zu/%zu] %s%s%s\n", done.size(), prepared.size(),

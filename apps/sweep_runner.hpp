@@ -81,7 +81,10 @@ class SweepRunner {
   std::vector<std::string> run_arguments(const Prepared& p) const;
   // The point's row from its file, as the classifier now reads it.
   study::PointRecord analysed(const Prepared& p, double wall_s, double stored_pile_height_m) const;
-  study::PointRecord finish(const Prepared& p, double wall_s);  // analysed, then --keep applied
+  void apply_keep(const Prepared& p, study::PointRecord& r) const;  // --keep on its files
+  // The longer run `q` of the undecided point `p` continues p's end (dem/continuation.hpp)
+  // when p kept one; else (or when that fails, said) q runs from t = 0. True when continued.
+  bool continue_from_end(const Prepared& p, const Prepared& q) const;
   // A reused row classified again (--reanalyse): rewritten and told when it changed; the row as
   // stored when its file is not kept or cannot be read (said), or the run did not complete.
   study::PointRecord reanalysed(const Prepared& p, const study::PointRecord& was,

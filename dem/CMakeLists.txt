@@ -12,6 +12,7 @@ target_link_libraries(granflow_scene PUBLIC Boost::program_options)
 add_library(granflow_dem
   h5md_writer.cpp
   checkpoint.cpp
+  continuation.cpp
   run_driver.cpp
   run_planar.cpp
   run_slab.cpp

@@ -32,6 +32,9 @@ struct RunOptions {
   // A checkpoint (OUTPUT.checkpoint) to continue from; the scene must be the one made again
   // from the checkpoint's own inputs (read_checkpoint, scene_from_text).
   std::string restart_from;
+  // On completion, keep the final state in OUTPUT.end-checkpoint (dem/continuation.hpp), from
+  // which a longer run of the same scene can continue.
+  bool keep_end_checkpoint = false;
 };
 
 struct RunSummary {

@@ -24,6 +24,7 @@
 #include "dem/channel.hpp"
 #include "dem/checkpoint.hpp"
 #include "dem/contact_laws.hpp"
+#include "dem/continuation.hpp"
 #include "dem/h5md_writer.hpp"
 #include "dem/inflow.hpp"
 #include "dem/law_registry.hpp"
@@ -137,6 +138,13 @@ class Runner {
     }
     std::int64_t removed_since_pass = 0;
     const std::int64_t half = total_steps / 2;
+    // A run continued from a shorter one's end (continuation.hpp) starts at or past its own
+    // half-way mark, which the shorter run placed elsewhere: count the removals up to it.
+    if (restored_ && sim_.step_count() >= half) {
+      const double t_half = (static_cast<double>(half) + 0.5) * dt;
+      removed_at_half_ = std::count_if(removal_times_.begin(), removal_times_.end(),
+                                       [t_half](double t) { return t < t_half; });
+    }
     // run.threads = 0: the team size is chosen as the run goes (adaptive_team.hpp), between the
     // cores this process may use and one; a given run.threads is kept.
     // OMP_NUM_THREADS, where set, bounds the team (ctest runs tests side by side at one each).
@@ -252,6 +260,9 @@ class Runner {
                 << " threads and one, as the other cores' load changed (run.threads = 0; set it "
                    "to fix the team)\n";
     if (writer_) writer_->set_status(out.status);
+    const bool complete = !out.interrupted && !out.stopped_by_guard;
+    if (writer_ && complete && opt_.keep_end_checkpoint)
+      write_checkpoint_now(end_checkpoint_path(s_.output_file));
 
     out.steps = sim_.step_count();
     out.sim_time_s = sim_.time();
@@ -287,6 +298,8 @@ class Runner {
         io::commit_partial(partial_, s_.output_file);
         out.output_path = s_.output_file;
         std::remove(checkpoint_path(s_.output_file).c_str());  // the run it could continue is done
+        if (!opt_.keep_end_checkpoint)  // one from an earlier run of this output is not this one's
+          std::remove(end_checkpoint_path(s_.output_file).c_str());
       }
     }
     return out;
@@ -338,13 +351,14 @@ class Runner {
     }
   }
 
-  void write_checkpoint_now() {
+  void write_checkpoint_now() { write_checkpoint_now(checkpoint_path(s_.output_file)); }
+  void write_checkpoint_now(const std::string& path) {
     writer_->flush();  // the trajectory on disk holds every row the checkpoint counts
     StateArchive a(StateArchive::Mode::save);
     H5mdWriter::Counts c = writer_->counts();
     visit_state(a, c);
-    write_checkpoint(checkpoint_path(s_.output_file), s_, partial_, sim_.time(),
-                     wall_before_s_ + leg_wall_time_s(), cpu_before_s_ + leg_cpu_time_s(), a);
+    write_checkpoint(path, s_, partial_, sim_.time(), wall_before_s_ + leg_wall_time_s(),
+                     cpu_before_s_ + leg_cpu_time_s(), a);
   }
 
   void restore(const std::string& path, std::unique_ptr<H5mdWriter>& writer) {

@@ -156,3 +156,72 @@ TEST(Restart, BadCheckpointsAreRefused) {
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("give no scene, --set or -o"), std::string::npos) << r.output;
 }
+
+namespace {
+
+// The paper's scene in a 100 mm channel (tests/test_sweep.cpp's test scene): grains leave
+// through the 22 mm exit from about 0.15 s on, so the second half of a 0.5 s run has outflow.
+std::string short_channel(const std::string& duration_s, const std::string& extra = "") {
+  return std::string(GRANFLOW_SOURCE_DIR) +
+         "/data/scenes/huang2006.ini --set contact.stiffness_scale=100 --set channel.height_m=0.1"
+         " --set inflow.fixed_n=0 --set inflow.speed_m_s=2 --set channel.exit_width_m=0.022"
+         " --set observers.count_interval_s=0.002 --set output.frame_interval_s=0.02"
+         " --set run.threads=1 --set run.duration_s=" +
+         duration_s + " " + extra + " -q";
+}
+
+}  // namespace
+
+// `granflow run --continue`: a 0.25 s run kept its end and a 0.5 s run continued from there
+// writes the 0.5 s run made from scratch, bit for bit (h5diff), and reports the same outflow
+// over its second half (counted from the removals up to 0.25 s, which the shorter run placed
+// at its own half-way mark, 0.125 s).
+TEST(Continuation, AContinuedRunIsTheLongerRunBitForBit) {
+  const std::string a = scratch("cont_a.h5"), b = scratch("cont_b.h5"), c = scratch("cont_c.h5");
+  const std::string bin = std::string(GRANFLOW_BINARY) + " run ";
+  const auto shorter = shell_command(bin + short_channel("0.25") + " --end-checkpoint -o " + a);
+  ASSERT_EQ(shorter.code, 0) << shorter.output;
+  ASSERT_TRUE(fs::exists(a + ".end-checkpoint"));
+  const auto whole = shell_command(bin + short_channel("0.5") + " -o " + b);
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  EXPECT_FALSE(fs::exists(b + ".end-checkpoint")) << "kept only when asked";
+  const auto continued =
+      shell_command(bin + short_channel("0.5") + " --continue " + a + " -o " + c);
+  ASSERT_EQ(continued.code, 0) << continued.output;
+  EXPECT_NE(continued.output.find("from t = 0.25 s"), std::string::npos) << continued.output;
+  EXPECT_FALSE(fs::exists(c + ".checkpoint"));
+  const auto diff = shell_command("h5diff --exclude-path /parameters " + b + " " + c);
+  EXPECT_EQ(diff.code, 0) << diff.output.substr(0, 2000);
+  const double out_b = number_after(whole.output, "outflow rate (second half of the run): ");
+  const double out_c = number_after(continued.output, "outflow rate (second half of the run): ");
+  EXPECT_GT(out_b, 100) << whole.output;
+  EXPECT_EQ(out_b, out_c) << whole.output << continued.output;
+  // Its wall time is its own leg's, not the shorter run's too.
+  EXPECT_NE(continued.output.find("continuing"), std::string::npos) << continued.output;
+  EXPECT_EQ(continued.output.find(" s after "), std::string::npos) << continued.output;
+}
+
+// What cannot be continued is refused by name, exit 2, and nothing is written under the new name.
+TEST(Continuation, AnotherSceneAShorterRunOrNoEndAreRefused) {
+  const std::string a = scratch("ref_a.h5"), d = scratch("ref_d.h5");
+  const std::string bin = std::string(GRANFLOW_BINARY) + " run ";
+  ASSERT_EQ(shell_command(bin + short_channel("0.05") + " --end-checkpoint -o " + a).code, 0);
+  auto r = shell_command(bin + short_channel("0.1", "--set contact.mu=0.3") + " --continue " + a +
+                         " -o " + d);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot continue"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("contact.mu"), std::string::npos) << r.output;
+  r = shell_command(bin + short_channel("0.05") + " --continue " + a + " -o " + d);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("needs run.duration_s above"), std::string::npos) << r.output;
+  const std::string no_end = scratch("ref_b.h5");
+  ASSERT_EQ(shell_command(bin + short_channel("0.05") + " -o " + no_end).code, 0);
+  r = shell_command(bin + short_channel("0.1") + " --continue " + no_end + " -o " + d);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("no end checkpoint"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d));
+  EXPECT_FALSE(fs::exists(d + ".checkpoint"));
+  // Continuing into the run it continues is refused as an output naming an input.
+  r = shell_command(bin + short_channel("0.1") + " --continue " + a + " -o " + a);
+  EXPECT_EQ(r.code, 2) << r.output;
+}

@@ -129,15 +129,19 @@ std::size_t files_ending(const std::string& dir, const std::string& suffix) {
   return n;
 }
 
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream b;
+  b << in.rdbuf();
+  return b.str();
+}
+
 // Runs whose log ends with the run's own "status: interrupted" line (they stopped cleanly).
 std::size_t interrupted_runs(const std::string& dir) {
   std::size_t n = 0;
   for (const auto& e : fs::directory_iterator(dir)) {
     if (e.path().extension() != ".log") continue;
-    std::ifstream in(e.path());
-    std::stringstream b;
-    b << in.rdbuf();
-    n += b.str().find("status: interrupted") != std::string::npos;
+    n += read_text(e.path().string()).find("status: interrupted") != std::string::npos;
   }
   return n;
 }
@@ -611,6 +615,29 @@ TEST(Critical, AnExtendedEndDecidesTheSearch) {
   const Table result = read_table(dir + "/critical.csv");
   ASSERT_EQ(result.rows.size(), 1u);
   EXPECT_FALSE(result.rows[0].at("critical_exit_width_m").empty()) << result.rows[0].at("note");
+  // The 0.8 s run continued the 0.4 s one from its end (dem/continuation.hpp), and is the
+  // 0.8 s run made from scratch: the same numbers to the last digit; no end checkpoint is left.
+  bool continued = false;
+  for (const auto& e : fs::directory_iterator(dir + "/runs")) {
+    EXPECT_EQ(e.path().string().find(".end-checkpoint"), std::string::npos) << e.path();
+    if (e.path().extension() == ".log")
+      continued |= read_text(e.path().string()).find("from t = 0.4 s") != std::string::npos;
+  }
+  EXPECT_TRUE(continued) << "no run log says it continued from t = 0.4 s";
+  const std::string fresh = scratch("critical_extend_fresh");
+  const auto f = shell_command(on_test_scene("sweep", "0.8") +
+                               "--vary channel.exit_width_m=0.04 --keep none -q -o " + fresh);
+  ASSERT_EQ(f.code, 0) << f.output;
+  const Table once = read_table(fresh + "/sweep.csv");
+  ASSERT_EQ(once.rows.size(), 1u);
+  int compared = 0;
+  for (const auto& row : runs.rows) {
+    if (row.at("channel.exit_width_m") != "0.04" || num(row, "duration_s") != 0.8) continue;
+    for (const char* k : {"growth_per_s", "outflow_per_s", "final_count", "state"})
+      EXPECT_EQ(row.at(k), once.rows[0].at(k)) << k;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 1);
 }
 
 TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
