@@ -104,9 +104,9 @@ int cmd_sweep(int argc, char** argv) {
   if (out.output_failed) return exit_after_output_failure();
   if (out.stop_signal) {
     std::printf(
-        "stopped by signal %d: %zu points wait with checkpoints; the same command "
+        "stopped by signal %d: %zu point%s with checkpoints; the same command "
         "continues the sweep\n",
-        out.stop_signal, out.interrupted);
+        out.stop_signal, out.interrupted, out.interrupted == 1 ? " waits" : "s wait");
     return exit_code_for_signal(out.stop_signal);
   }
   if (out.failed) {

@@ -301,7 +301,9 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
           ++out.reused;
           // Finished undecided before, with a longer run now allowed: the admission meets the
           // extension next (reused too if it ran, else pending).
-          if (s_.extend_undecided_to_s > r.duration_s && r.state == "undecided")
+          // A run the guard stopped is not extended: it would stop again where it did.
+          if (s_.extend_undecided_to_s > r.duration_s && r.state == "undecided" &&
+              r.run_status == "complete")
             std::fprintf(stderr, "granflow sweep: %s was undecided: extended to %s\n",
                          p.name.c_str(), extension(p, r.duration_s).c_str());
           else

@@ -424,6 +424,16 @@ TEST(Critical, ARunStoppedByTheGuardIsNamedAsSuch) {
       << note;
   EXPECT_EQ(note.find("came out undecided"), std::string::npos) << note;
   EXPECT_EQ(note.find("move it"), std::string::npos) << note;
+  // Asked again with longer runs allowed, the stopped runs are reused, not extended: they
+  // would stop where they did (sitting 22's study ran a guard-stopped point again for 4 s).
+  const auto again = shell_command(on_test_scene("critical") +
+                                   "--set guard.max_overlap_fraction=1e-4 --bracket 0.004,0.04 "
+                                   "--tolerance 0.01 --extend-undecided 1.2 -q -o " +
+                                   dir);
+  EXPECT_EQ(again.code, 1) << again.output;
+  EXPECT_EQ(again.output.find("extended to"), std::string::npos) << again.output;
+  for (const auto& row : read_table(dir + "/sweep.csv").rows)
+    EXPECT_EQ(num(row, "duration_s"), 0.6) << row.at("channel.exit_width_m");
 }
 
 TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
