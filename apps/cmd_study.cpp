@@ -95,6 +95,9 @@ int cmd_study(int argc, char** argv) {
       "output,o", po::value<std::string>(), "the study's directory (made if missing)")(
       "jobs,j", po::value<std::string>(&jobs)->default_value("0"),
       "runs side by side, one thread each (0: the cores available)")(
+      "seeds", po::value<int>(),
+      "runs per point, instead of the study file's study.seeds (the same directory reuses "
+      "the runs of fewer seeds: seed 1 is the same run)")(
       "no-figures", "leave out the figures and the summary (no matplotlib needed)")(
       "reanalyse",
       "classify the finished runs of every step again by the study's rule (granflow sweep "
@@ -128,6 +131,11 @@ int cmd_study(int argc, char** argv) {
     po::notify(sv);
   } catch (const po::error& e) {
     std::cerr << "granflow study: " << path << ": " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("seeds")) f.seeds = vm["seeds"].as<int>();
+  if (f.seeds < 1) {
+    std::cerr << "granflow study: seeds " << f.seeds << ": allowed 1 or more\n";
     return 2;
   }
   const fs::path scene = fs::path(path).parent_path() / f.scene;

@@ -134,6 +134,17 @@ TEST(Cli, BadInputExitsNonZeroAndWritesNothing) {
   std::filesystem::remove(ini);
 }
 
+// A study's seeds given on the command line are checked as the file's would be.
+TEST(Cli, AStudyWithNoSeedsIsRefused) {
+  const std::string dir = tmp("study_no_seeds");
+  std::filesystem::remove_all(dir);
+  const Result r = run("study " + std::string(GRANFLOW_SOURCE_DIR) +
+                       "/data/studies/huang2006.ini --seeds 0 -o " + dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("seeds 0: allowed 1 or more"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
 TEST(Cli, UnknownCommand) {
   const Result r = run("frobnicate");
   EXPECT_EQ(r.code, 2);
