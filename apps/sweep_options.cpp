@@ -27,7 +27,7 @@ po::options_description sweep_options(SweepArguments& a, const char* keep_defaul
       "its frames; what the classifier reads), none (the table's row and the log only)")(
       "extend-undecided", with_default(&a.extend_to_s, 0.0),
       "run an undecided point again with twice its run.duration_s, up to this many simulated "
-      "seconds (0: report it undecided)")(
+      "seconds, continuing it from its end (granflow run --continue; 0: report it undecided)")(
       "growth-tolerance",
       with_default(&a.rule.growth_tolerance_fraction, a.rule.growth_tolerance_fraction),
       "T as a fraction of the inflow rate (see the rule below)")(
