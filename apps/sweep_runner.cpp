@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 #include <thread>
+#include <vector>
 
 #include "apps/child_process.hpp"
 #include "apps/run_pool.hpp"
@@ -265,6 +266,8 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     const double t = std::min(2 * duration_s, s_.extend_undecided_to_s);
     char v[32];
     std::snprintf(v, sizeof v, "%.12g", t);
+    // An extension of an extension replaces its duration (given twice, the scene refuses it).
+    std::erase_if(longer.varied, [](const auto& kv) { return kv.first == "run.duration_s"; });
     longer.varied.emplace_back("run.duration_s", v);
     prepared.push_back(prepare(longer));
     order_.push_back(prepared.back().name);

@@ -650,6 +650,30 @@ TEST(Critical, AnExtendedEndDecidesTheSearch) {
   EXPECT_EQ(compared, 1);
 }
 
+// An extension that comes out undecided is extended again, from its own end: 0.4 -> 0.8 ->
+// 1.6 s. A tolerance of 0.1% of the inflow (3 /s, no drift allowed) keeps every leg undecided.
+// (Sitting 22: the second extension gave run.duration_s twice and the sweep died.)
+TEST(Sweep, AnExtensionIsExtendedAgainFromItsOwnEnd) {
+  const std::string dir = scratch("extend_twice");
+  const auto r = shell_command(on_test_scene("sweep", "0.4") +
+                               "--vary channel.exit_width_m=0.04 --growth-tolerance 0.001 "
+                               "--drift 0 --extend-undecided 1.6 --keep none -q -o " +
+                               dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const Table runs = read_table(dir + "/sweep.csv");
+  ASSERT_EQ(runs.rows.size(), 3u) << r.output;
+  const double durations[] = {0.4, 0.8, 1.6};
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(num(runs.rows[i], "duration_s"), durations[i]);
+    EXPECT_EQ(runs.rows[i].at("state"), "undecided") << runs.rows[i].at("reason");
+  }
+  bool from_08 = false;
+  for (const auto& e : fs::directory_iterator(dir + "/runs"))
+    if (e.path().extension() == ".log")
+      from_08 |= read_text(e.path().string()).find("from t = 0.8 s") != std::string::npos;
+  EXPECT_TRUE(from_08) << "the 1.6 s run did not continue the 0.8 s one";
+}
+
 TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
   // The dual view: at a fixed exit, the critical inflow. 1000 /s through 22 mm is dilute; 5000 /s
   // is dense; one halving to 3000 /s meets the tolerance of 2000 /s. A pipeline test in 0.6 s
