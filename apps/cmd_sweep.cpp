@@ -92,10 +92,13 @@ int cmd_sweep(int argc, char** argv) {
   std::size_t dense = 0, dilute = 0, undecided = 0;
   for (const auto& r : out.rows)
     (r.state == "dense" ? dense : r.state == "dilute" ? dilute : undecided) += 1;
+  // The rows hold the extensions too: each counts as a run, not as a point of the plan.
+  const std::size_t extensions = out.extended;
   std::printf(
-      "sweep: %zu of %zu points finished (%zu run now, %zu reused): %zu dense, %zu "
-      "dilute, %zu undecided\n",
-      out.rows.size(), out.planned, out.ran, out.reused, dense, dilute, undecided);
+      "sweep: %zu of %zu points finished, %zu longer run%s of undecided ones (%zu run now, %zu "
+      "reused): %zu dense, %zu dilute, %zu undecided\n",
+      out.rows.size() - extensions, out.planned, extensions, extensions == 1 ? "" : "s", out.ran,
+      out.reused, dense, dilute, undecided);
   if (s.reanalyse)
     std::printf("analysed again: %zu of the reused points, %zu changed state\n", out.reanalysed,
                 out.changed_state);

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -260,6 +261,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
   std::vector<std::size_t> pending;
   std::size_t resumed = 0;
   // The longer run of an undecided point (--extend-undecided), scheduled after the point.
+  std::set<std::string> extension_names;
   // Continued from the point's end when it kept one (it just ran), else from t = 0.
   const auto extension = [&](const Prepared& p, double duration_s) {
     study::SweepPoint longer = p.point;
@@ -271,6 +273,7 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
     longer.varied.emplace_back("run.duration_s", v);
     prepared.push_back(prepare(longer));
     order_.push_back(prepared.back().name);
+    extension_names.insert(prepared.back().name);
     const bool continued = continue_from_end(p, prepared.back());
     fs::remove(end_checkpoint_path(p.trajectory));
     return std::string(v) + (continued ? " s, continuing its end" : " s");
@@ -324,7 +327,11 @@ SweepOutcome SweepRunner::run(std::vector<study::SweepPoint> points, const Follo
   while (admitted < prepared.size()) admit(admitted++);
   auto table_rows = [&] {
     out.rows.clear();
-    for (const auto& [i, r] : done) out.rows.push_back(r);
+    out.extended = 0;
+    for (const auto& [i, r] : done) {
+      out.rows.push_back(r);
+      out.extended += extension_names.count(r.name);
+    }
   };
   const std::unique_ptr<RunPool> pool = make_run_pool(s_.jobs);
   std::fprintf(stderr,

@@ -45,6 +45,7 @@ struct SweepSettings {
 struct SweepOutcome {
   std::vector<study::PointRecord> rows;  // finished points, in plan order
   std::size_t planned = 0, reused = 0, ran = 0, failed = 0, interrupted = 0;
+  std::size_t extended = 0;  // of `rows`, the longer runs of undecided points (--extend-undecided)
   std::size_t reanalysed = 0, changed_state = 0;  // of the reused points, with --reanalyse
   // Reused rows (without --reanalyse) whose state was given by another rule than this
   // command's, or by one their record did not keep.

@@ -672,6 +672,10 @@ TEST(Sweep, AnExtensionIsExtendedAgainFromItsOwnEnd) {
     if (e.path().extension() == ".log")
       from_08 |= read_text(e.path().string()).find("from t = 0.8 s") != std::string::npos;
   EXPECT_TRUE(from_08) << "the 1.6 s run did not continue the 0.8 s one";
+  // The end line counts the plan's points apart from their longer runs.
+  EXPECT_NE(r.output.find("1 of 1 points finished, 2 longer runs of undecided ones"),
+            std::string::npos)
+      << r.output;
 }
 
 TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
