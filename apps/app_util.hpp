@@ -5,6 +5,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace granflow::app {
 
@@ -43,6 +44,11 @@ std::string path_beside_executable(const std::string& name);
 // Runs a Python script that sits beside this executable (apps/CMakeLists.txt copies the
 // plotting scripts there) with Debian's python3; returns the exit status.
 int run_script_beside_executable(const std::string& script, const std::string& args);
+
+// What stops those scripts from running, in words ("" when nothing does): a script that is not
+// beside this executable (a binary copied out of its build tree), or a python3 that cannot
+// import matplotlib. A command that plots at its end asks before it runs anything long.
+std::string plotting_unavailable(const std::vector<std::string>& scripts);
 
 // Exit code 5, "output failed", without the library teardown at exit: HDF5 cannot close a file
 // whose writes failed, and its exit handler would try again (and crash, or loop) on the file

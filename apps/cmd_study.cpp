@@ -98,7 +98,9 @@ int cmd_study(int argc, char** argv) {
       "seeds", po::value<int>(),
       "runs per point, instead of the study file's study.seeds (the same directory reuses "
       "the runs of fewer seeds: seed 1 is the same run)")(
-      "no-figures", "leave out the figures and the summary (no matplotlib needed)")(
+      "no-figures",
+      "leave out the figures and the summary (no matplotlib needed; without this option a "
+      "study whose plotting scripts or matplotlib are missing is refused before it runs)")(
       "reanalyse",
       "classify the finished runs of every step again by the study's rule (granflow sweep "
       "--reanalyse): after a change of the classifier, nothing runs again for it");
@@ -148,6 +150,18 @@ int cmd_study(int argc, char** argv) {
   if (!f.extend_undecided.empty())
     common.insert(common.end(), {"--extend-undecided", f.extend_undecided});
   if (vm.count("reanalyse")) common.push_back("--reanalyse");
+  // The figures come last, after up to an hour of runs: what would stop them is said now.
+  const bool figures = vm.count("no-figures") == 0;
+  if (figures) {
+    if (const std::string why = plotting_unavailable({"plot_study.py", "plot_pile.py"});
+        !why.empty()) {
+      std::cerr << "granflow study: the figures could not be made (" << why
+                << "); nothing was run. Run the granflow of a build tree (the build copies the "
+                   "scripts beside it) with matplotlib installed (scripts/install-deps.sh), or "
+                   "pass --no-figures for the runs and tables alone\n";
+      return 2;
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   Scene base;
   try {
@@ -192,12 +206,15 @@ int cmd_study(int argc, char** argv) {
       if (!speed.empty() && exit > best.first) best = {exit, r.trajectory};
     }
     for (const auto& [speed, end] : dense_end) {
-      const fs::path png = fs::path(dir) / ("fig_pile_v" + speed + ".png");
-      if (fs::exists(png) || end.second.empty()) continue;
+      // Without figures, the samples the figure would draw.
+      const fs::path made = fs::path(dir) / (figures ? "fig_pile_v" + speed + ".png"
+                                                     : "pile_v" + speed + "_samples.csv");
+      if (fs::exists(made) || end.second.empty()) continue;
       Scene at = base;
       at.inflow_speed_m_s = std::stod(speed);
       if (const int rc = step({"fit", "pile", (crit / "runs" / end.second).string(), "--speed",
-                               std::to_string(arrival_speed_m_s(at)), "--plot", png.string()},
+                               std::to_string(arrival_speed_m_s(at)),
+                               figures ? "--plot" : "--samples-csv", made.string()},
                               cmd_fit);
           rc != 0)
         return rc;
@@ -259,7 +276,7 @@ int cmd_study(int argc, char** argv) {
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::fprintf(stderr, "granflow study: runs done in %.0f s of wall time\n", wall);
-  if (vm.count("no-figures")) return 0;
+  if (!figures) return 0;
   std::string command = "granflow study";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   // The experiment weighed its outflow (g/s): a tube's study tables it so, at the mean grain's

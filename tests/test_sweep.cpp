@@ -470,6 +470,42 @@ TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/maps/fields_v2.h5")) << r.output;
 }
 
+// A granflow copied out of its build tree has no plotting scripts beside it: the study says so
+// before it runs anything (it used to stop after its runs, at the first figure), and with
+// --no-figures it makes the runs, the tables and the pile's samples without them.
+TEST(Study, AStudyThatCannotPlotSaysSoBeforeItRuns) {
+  const std::string bin = scratch("lone_binary");
+  fs::remove_all(bin);
+  fs::create_directories(bin);
+  fs::copy_file(GRANFLOW_BINARY, bin + "/granflow");
+  const std::string study = scratch("study_no_plots.ini");
+  std::ofstream(study) << "[study]\nscene = " << GRANFLOW_SOURCE_DIR
+                       << "/data/scenes/huang2006.ini\nspeeds = 2\n"
+                          "set = contact.stiffness_scale=100\nset = channel.height_m=0.1\n"
+                          "set = inflow.fixed_n=0\nset = run.duration_s=0.6\n"
+                          "set = observers.count_interval_s=0.002\n"
+                          "set = observers.energy_interval_s=0\n"
+                          "set = observers.contacts_interval_s=0\n"
+                          "[critical]\nbracket = 0.004,0.04\ntolerance = 0.036\n";
+  const std::string dir = scratch("study_no_plots");
+  fs::remove_all(dir);
+  const auto refused = shell_command(bin + "/granflow study " + study + " --jobs 1 -o " + dir);
+  EXPECT_EQ(refused.code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("plot_study.py is missing"), std::string::npos) << refused.output;
+  EXPECT_NE(refused.output.find("nothing was run"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(dir + "/critical")) << refused.output;
+
+  const auto tables =
+      shell_command(bin + "/granflow study " + study + " --no-figures --jobs 1 -o " + dir);
+  ASSERT_EQ(tables.code, 0) << tables.output;
+  const Table runs = read_table(dir + "/critical/sweep.csv");
+  ASSERT_EQ(runs.rows.size(), 2u) << tables.output;  // the bracket's ends; no midpoint
+  EXPECT_EQ(runs.rows[0].at("state"), "dense") << runs.rows[0].at("reason");
+  EXPECT_GE(read_table(dir + "/pile_v2_samples.csv").rows.size(), 10u) << tables.output;
+  EXPECT_FALSE(fs::exists(dir + "/fig_pile_v2.png"));
+  EXPECT_FALSE(fs::exists(dir + "/summary.md"));
+}
+
 TEST(Study, AStudyFileWithAnUnknownOrMissingKeyIsRefused) {
   const std::string bad = scratch("bad_study.ini");
   std::ofstream(bad) << "[study]\nscene = x.ini\nspeeds = 0\nwrong = 1\n";
