@@ -33,7 +33,7 @@ namespace {
 // The study file's keys, each with what it means; one table for the parser and for --help.
 struct StudyFile {
   std::string scene, speeds, exits, bracket, tolerance, maps_exit, maps_from, maps_width,
-      maps_spacing, dense_pile_height, extend_undecided;
+      maps_spacing, dense_pile_height, extend_undecided, growth_tolerance, drift;
   std::vector<std::string> sets;
   int seeds = 1;
 };
@@ -57,6 +57,12 @@ po::options_description study_keys(StudyFile& f) {
       "critical.dense_pile_height", po::value<std::string>(&f.dense_pile_height),
       "the classifier's dense pile height for every run, m (--dense-pile-height; omitted: its "
       "default, for the paper's 300 mm channel)")(
+      "critical.growth_tolerance", po::value<std::string>(&f.growth_tolerance),
+      "the classifier's growth tolerance T for every run, a fraction of the inflow "
+      "(--growth-tolerance; omitted: its default)")(
+      "critical.drift", po::value<std::string>(&f.drift),
+      "the classifier's steady-pile drift D for every run, a fraction of the inflow (--drift; "
+      "omitted: its default)")(
       "critical.extend_undecided", po::value<std::string>(&f.extend_undecided),
       "run an undecided point again, longer, up to this many simulated seconds "
       "(--extend-undecided; omitted: 0, report it undecided)")(
@@ -147,6 +153,9 @@ int cmd_study(int argc, char** argv) {
   // The classifier's settings: every sweep of the study classifies its runs alike.
   if (!f.dense_pile_height.empty())
     common.insert(common.end(), {"--dense-pile-height", f.dense_pile_height});
+  if (!f.growth_tolerance.empty())
+    common.insert(common.end(), {"--growth-tolerance", f.growth_tolerance});
+  if (!f.drift.empty()) common.insert(common.end(), {"--drift", f.drift});
   if (!f.extend_undecided.empty())
     common.insert(common.end(), {"--extend-undecided", f.extend_undecided});
   if (vm.count("reanalyse")) common.push_back("--reanalyse");

@@ -55,6 +55,17 @@ std::string on_test_scene(const std::string& command, const std::string& duratio
          " --set observers.contacts_interval_s=0 --set output.frame_interval_s=0.02 --jobs 1 ";
 }
 
+// The test scene's states differ between realisations, and a change of the engine at the
+// rounding level (another build, a new kernel) is another realisation: a test may not rest on
+// seed 1's. Measured over seeds 1-12 (sitting 23), the 40 mm exit's |growth| + 3 errors is
+// 55-212 /s after 0.4 s, 29-117 /s after 0.6 s, 29-78 after 0.8 s, 9-35 after 1.6 s and 5-15
+// after 3.2 s, and its growth never clears 3 errors; so at the default tolerance (2% of the
+// inflow, 60 /s) a 0.6 s run is dilute in 6 seeds of 12. Tests that need that end dilute at
+// 0.6 s classify with 5% (150 /s); tests of an undecided point that a longer run decides with
+// 1% (30 /s): undecided after 0.4 s in every seed, dilute by 3.2 s in every seed.
+const std::string kDiluteAt06s = "--growth-tolerance 0.05 ";
+const std::string kUndecidedAt04s = "--growth-tolerance 0.01 ";
+
 std::string sweep_args(const std::string& dir, const std::string& extra = "") {
   return on_test_scene("sweep") + "--vary channel.exit_width_m=0.04,0.004 -o " + dir + " " + extra;
 }
@@ -349,8 +360,8 @@ TEST(Sweep, BadInputIsRefusedBeforeAnythingRuns) {
 
 TEST(Critical, BisectsBetweenADenseAndADiluteRunAndReusesItsRuns) {
   const std::string dir = scratch("critical");
-  const std::string cmd =
-      on_test_scene("critical") + "--bracket 0.004,0.04 --tolerance 0.01 -q --json -o " + dir;
+  const std::string cmd = on_test_scene("critical") + kDiluteAt06s +
+                          "--bracket 0.004,0.04 --tolerance 0.01 -q --json -o " + dir;
   const auto first = shell_command(cmd);
   ASSERT_EQ(first.code, 0) << first.output;
   const Table runs = read_table(dir + "/sweep.csv");
@@ -461,6 +472,9 @@ TEST(Study, AReducedStudyMakesItsTablesFiguresAndSummary) {
   // Each step printed the command it ran.
   EXPECT_NE(r.output.find("granflow study: granflow sweep"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("granflow study: granflow critical"), std::string::npos) << r.output;
+  // The study file's classifier settings reach every step.
+  EXPECT_NE(r.output.find("--jobs 1 --growth-tolerance 0.05 --speed 2"), std::string::npos)
+      << r.output;
   // The outflow against pile height is measured on the run at the dense end (0.004 m here).
   EXPECT_NE(r.output.find("granflow study: granflow fit pile"), std::string::npos) << r.output;
   EXPECT_GE(read_table(dir + "/fig_pile_v2.png.samples.csv").rows.size(), 10u);
@@ -486,7 +500,8 @@ TEST(Study, AStudyThatCannotPlotSaysSoBeforeItRuns) {
                           "set = observers.count_interval_s=0.002\n"
                           "set = observers.energy_interval_s=0\n"
                           "set = observers.contacts_interval_s=0\n"
-                          "[critical]\nbracket = 0.004,0.04\ntolerance = 0.036\n";
+                          "[critical]\nbracket = 0.004,0.04\ntolerance = 0.036\n"
+                          "growth_tolerance = 0.05\n";  // kDiluteAt06s
   const std::string dir = scratch("study_no_plots");
   fs::remove_all(dir);
   const auto refused = shell_command(bin + "/granflow study " + study + " --jobs 1 -o " + dir);
@@ -520,62 +535,72 @@ TEST(Study, AStudyFileWithAnUnknownOrMissingKeyIsRefused) {
   EXPECT_NE(m.output.find("is required but missing"), std::string::npos) << m.output;
 }
 
+// The wide exit's 0.4 s run is undecided at a tolerance of 30 /s (kUndecidedAt04s); run again
+// with twice the duration until it is decided, it is dilute by 3.2 s. The table keeps every
+// row, each undecided one followed by its longer run.
 TEST(Sweep, AnUndecidedRunIsExtendedUpToTheLimit) {
-  // The wide exit after 0.4 s is still draining its first pile (the count falls: undecided); run
-  // again for 0.8 s it is dilute. The table keeps both rows, the first saying it was extended.
   const std::string dir = scratch("extend");
-  const auto r = shell_command(
-      on_test_scene("sweep", "0.4") +
-      "--vary channel.exit_width_m=0.04 --extend-undecided 0.8 --keep none -o " + dir);
+  const auto r = shell_command(on_test_scene("sweep", "0.4") + kUndecidedAt04s +
+                               "--vary channel.exit_width_m=0.04 --extend-undecided 3.2 "
+                               "--keep none -o " +
+                               dir);
   ASSERT_EQ(r.code, 0) << r.output;
   const Table t = read_table(dir + "/sweep.csv");
-  ASSERT_EQ(t.rows.size(), 2u) << r.output;
-  EXPECT_EQ(t.rows[0].at("state"), "undecided") << t.rows[0].at("reason");
-  EXPECT_EQ(num(t.rows[0], "duration_s"), 0.4);
+  ASSERT_GE(t.rows.size(), 2u) << r.output;
+  ASSERT_LE(t.rows.size(), 4u) << r.output;
   EXPECT_NE(r.output.find("extended to 0.8 s"), std::string::npos) << r.output;
-  EXPECT_EQ(num(t.rows[1], "duration_s"), 0.8);
-  EXPECT_EQ(t.rows[1].at("state"), "dilute") << t.rows[1].at("reason");
+  double duration = 0.4;
+  for (std::size_t i = 0; i < t.rows.size(); ++i, duration *= 2) {
+    EXPECT_EQ(num(t.rows[i], "duration_s"), duration);
+    EXPECT_EQ(t.rows[i].at("state"), i + 1 < t.rows.size() ? "undecided" : "dilute")
+        << t.rows[i].at("reason");
+  }
 }
 
 // A point that finished undecided in an earlier invocation is extended when the same command
 // now allows it (the extension is a point of its own, so a third invocation reuses both).
 TEST(Sweep, AnUndecidedPointFinishedBeforeIsExtendedWhenAllowed) {
   const std::string dir = scratch("extend_later");
-  const std::string cmd =
-      on_test_scene("sweep", "0.4") + "--vary channel.exit_width_m=0.04 --keep none -o " + dir;
+  const std::string cmd = on_test_scene("sweep", "0.4") + kUndecidedAt04s +
+                          "--vary channel.exit_width_m=0.04 --keep none -o " + dir;
   const auto first = shell_command(cmd);
   ASSERT_EQ(first.code, 0) << first.output;
   ASSERT_EQ(read_table(dir + "/sweep.csv").rows.at(0).at("state"), "undecided");
-  const auto second = shell_command(cmd + " --extend-undecided 0.8");
+  const auto second = shell_command(cmd + " --extend-undecided 3.2");
   ASSERT_EQ(second.code, 0) << second.output;
   EXPECT_NE(second.output.find("was undecided: extended to 0.8 s"), std::string::npos)
       << second.output;
   const Table t = read_table(dir + "/sweep.csv");
-  ASSERT_EQ(t.rows.size(), 2u) << second.output;
+  ASSERT_GE(t.rows.size(), 2u) << second.output;
   EXPECT_EQ(num(t.rows[1], "duration_s"), 0.8);
-  EXPECT_EQ(t.rows[1].at("state"), "dilute") << t.rows[1].at("reason");
-  const auto third = shell_command(cmd + " --extend-undecided 0.8");
-  EXPECT_NE(third.output.find("2 finished before (reused), 0 to run"), std::string::npos)
+  EXPECT_EQ(t.rows.back().at("state"), "dilute") << t.rows.back().at("reason");
+  const auto third = shell_command(cmd + " --extend-undecided 3.2");
+  EXPECT_NE(
+      third.output.find(std::to_string(t.rows.size()) + " finished before (reused), 0 to run"),
+      std::string::npos)
       << third.output;
 }
 
 // A reused row keeps the state its rule gave it, and a sweep under another rule says so;
 // --reanalyse classifies finished points again from their files, nothing rerun: the wide exit's
-// 0.4 s run, undecided with the default growth tolerance (2% of the inflow: its growth 3 +- 23
-// /s cannot clear 60 /s by 3 errors), is dilute at 5% (150 /s), and back under the default rule
-// its row is the first one's again, to the word, though its frames were dropped since
-// (--keep observables: the pile height comes from the row).
+// 0.4 s run, undecided at a growth tolerance of 1% of the inflow (kUndecidedAt04s: |growth| +
+// 3 errors is 55-212 /s), is dilute at 10% (300 /s) with a drift of 3% (90 /s: the growth, at
+// most 46 /s, is no slow filling), and back under the first rule its row is the first one's
+// again, to the word, though its frames were dropped since (--keep observables: the pile
+// height comes from the row).
 TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
   const std::string dir = scratch("reanalyse");
   fs::remove_all(dir);
-  const std::string cmd = on_test_scene("sweep", "0.4") +
-                          "--vary channel.exit_width_m=0.04 --keep observables -o " + dir;
+  const std::string runs = on_test_scene("sweep", "0.4") +
+                           "--vary channel.exit_width_m=0.04 --keep observables -o " + dir + " ";
+  const std::string cmd = runs + kUndecidedAt04s;
+  const std::string loose = "--growth-tolerance 0.1 --drift 0.03";
   const auto first = shell_command(cmd);
   ASSERT_EQ(first.code, 0) << first.output;
   const auto was = read_table(dir + "/sweep.csv").rows.at(0);
   ASSERT_EQ(was.at("state"), "undecided") << was.at("reason");
   // Reused under another rule without --reanalyse, the row stands and the sweep says so.
-  const auto told = shell_command(cmd + " --growth-tolerance 0.05");
+  const auto told = shell_command(runs + loose);
   ASSERT_EQ(told.code, 0) << told.output;
   EXPECT_NE(told.output.find("1 reused row(s) were classified by another rule than this "
                              "command's, 0 by one their record did not keep"),
@@ -585,10 +610,10 @@ TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
   EXPECT_EQ(kept.at("state"), "undecided");
   // Its row names the rule that gave its state, which is not this table's.
   EXPECT_EQ(was.at("rule"), "this table's");
-  EXPECT_NE(kept.at("rule").find("T = 0.02 x the scene's inflow rate"), std::string::npos)
+  EXPECT_NE(kept.at("rule").find("T = 0.01 x the scene's inflow rate"), std::string::npos)
       << kept.at("rule");
 
-  const auto looser = shell_command(cmd + " --reanalyse --growth-tolerance 0.05");
+  const auto looser = shell_command(runs + loose + " --reanalyse");
   ASSERT_EQ(looser.code, 0) << looser.output;
   EXPECT_NE(looser.output.find("1 finished before (reused), 0 to run"), std::string::npos)
       << looser.output;
@@ -600,7 +625,7 @@ TEST(Sweep, ReanalyseClassifiesFinishedRunsAgainWithoutRunningThem) {
   const auto now = read_table(dir + "/sweep.csv").rows.at(0);
   EXPECT_EQ(now.at("state"), "dilute") << now.at("reason");
   EXPECT_EQ(now.at("rule"), "this table's");
-  EXPECT_NE(now.at("reason").find("within 150 /s"), std::string::npos) << now.at("reason");
+  EXPECT_NE(now.at("reason").find("within 300 /s"), std::string::npos) << now.at("reason");
   EXPECT_EQ(now.at("outflow_per_s"), was.at("outflow_per_s"));
   EXPECT_EQ(now.at("wall_time_s"), was.at("wall_time_s"));
 
@@ -643,26 +668,29 @@ TEST(Sweep, RunsOfAnOlderSceneKeyVersionAreNamedAndNotReused) {
       << again.output;
 }
 
-// A search reads an extended point's longest run: the dilute end, undecided after 0.4 s (still
-// draining its first pile), is dilute after 0.8 s and the bisection goes on from it.
+// A search reads an extended point's longest run: the dilute end, undecided after 0.4 s at a
+// tolerance of 30 /s (kUndecidedAt04s), is dilute after at most 3.2 s and the bisection goes on
+// from it (its midpoint, 22 mm, is dense after 0.4 s in every seed: growth 282-395 /s).
 TEST(Critical, AnExtendedEndDecidesTheSearch) {
   const std::string dir = scratch("critical_extend");
-  const auto r = shell_command(on_test_scene("critical", "0.4") +
-                               "--bracket 0.004,0.04 --tolerance 0.02 --extend-undecided 0.8 "
+  const auto r = shell_command(on_test_scene("critical", "0.4") + kUndecidedAt04s +
+                               "--bracket 0.004,0.04 --tolerance 0.02 --extend-undecided 3.2 "
                                "--keep none -q -o " +
                                dir);
   ASSERT_EQ(r.code, 0) << r.output;
   const Table runs = read_table(dir + "/sweep.csv");
-  bool extended_end = false;
+  double extended_to = 0;  // the dilute end's decided run
   for (const auto& row : runs.rows)
-    extended_end |= row.at("channel.exit_width_m") == "0.04" && num(row, "duration_s") == 0.8 &&
-                    row.at("state") == "dilute";
-  EXPECT_TRUE(extended_end) << r.output;
+    if (row.at("channel.exit_width_m") == "0.04" && num(row, "duration_s") > 0.4 &&
+        row.at("state") == "dilute")
+      extended_to = num(row, "duration_s");
+  EXPECT_GT(extended_to, 0.4) << r.output;
   const Table result = read_table(dir + "/critical.csv");
   ASSERT_EQ(result.rows.size(), 1u);
   EXPECT_FALSE(result.rows[0].at("critical_exit_width_m").empty()) << result.rows[0].at("note");
-  // The 0.8 s run continued the 0.4 s one from its end (dem/continuation.hpp), and is the
-  // 0.8 s run made from scratch: the same numbers to the last digit; no end checkpoint is left.
+  // The 0.8 s run continued the 0.4 s one from its end (dem/continuation.hpp), and so on; the
+  // decided one is that run made from scratch: the same numbers to the last digit; no end
+  // checkpoint is left.
   bool continued = false;
   for (const auto& e : fs::directory_iterator(dir + "/runs")) {
     EXPECT_EQ(e.path().string().find(".end-checkpoint"), std::string::npos) << e.path();
@@ -671,14 +699,16 @@ TEST(Critical, AnExtendedEndDecidesTheSearch) {
   }
   EXPECT_TRUE(continued) << "no run log says it continued from t = 0.4 s";
   const std::string fresh = scratch("critical_extend_fresh");
-  const auto f = shell_command(on_test_scene("sweep", "0.8") +
+  char duration[16];
+  std::snprintf(duration, sizeof duration, "%g", extended_to);
+  const auto f = shell_command(on_test_scene("sweep", duration) + kUndecidedAt04s +
                                "--vary channel.exit_width_m=0.04 --keep none -q -o " + fresh);
   ASSERT_EQ(f.code, 0) << f.output;
   const Table once = read_table(fresh + "/sweep.csv");
   ASSERT_EQ(once.rows.size(), 1u);
   int compared = 0;
   for (const auto& row : runs.rows) {
-    if (row.at("channel.exit_width_m") != "0.04" || num(row, "duration_s") != 0.8) continue;
+    if (row.at("channel.exit_width_m") != "0.04" || num(row, "duration_s") != extended_to) continue;
     for (const char* k : {"growth_per_s", "outflow_per_s", "final_count", "state"})
       EXPECT_EQ(row.at(k), once.rows[0].at(k)) << k;
     ++compared;
@@ -717,14 +747,16 @@ TEST(Sweep, AnExtensionIsExtendedAgainFromItsOwnEnd) {
 TEST(Critical, TheInflowSearchHasItsDenseEndAtTheLargerInflow) {
   // The dual view: at a fixed exit, the critical inflow. 1000 /s through 22 mm is dilute; 5000 /s
   // is dense; one halving to 3000 /s meets the tolerance of 2000 /s. A pipeline test in 0.6 s
-  // runs: the growth tolerance is widened to 10% of the inflow (the 2% default needs longer
-  // runs), and the dilute end is 1000 /s (at 1500 and 2000 /s the count still rises by 87 +- 10
-  // and 91 +- 6 /s in the second 0.3 s: filling, so undecided).
+  // runs, so a loose rule: growth tolerance 15% of the inflow, drift 14%. Over seeds 1-12
+  // (sitting 23), at 1000 /s the count still grows by -6 to 68 /s (|growth| + 3 errors up to
+  // 98 /s: at 10% and the default drift 5 of 12 seeds were undecided), at 3000 /s by 112-193,
+  // at 5000 /s by 1375-1829 /s (3 errors at most 146).
   const std::string dir = scratch("critical_inflow");
   const auto r =
       shell_command(on_test_scene("critical") +
                     "--search inflow.rate_per_s --bracket 1000,5000 --tolerance 2000"
-                    " --vary channel.exit_width_m=0.022 --growth-tolerance 0.1 --keep none -q -o " +
+                    " --vary channel.exit_width_m=0.022 --growth-tolerance 0.15 --drift 0.14"
+                    " --keep none -q -o " +
                     dir);
   ASSERT_EQ(r.code, 0) << r.output;
   const Table runs = read_table(dir + "/sweep.csv");
