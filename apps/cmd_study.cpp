@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "apps/app_util.hpp"
 #include "apps/subcommands.hpp"
@@ -151,13 +152,11 @@ int cmd_study(int argc, char** argv) {
   for (const auto& s : f.sets) common.insert(common.end(), {"--set", s});
   common.insert(common.end(), {"--seeds", std::to_string(f.seeds), "--jobs", jobs});
   // The classifier's settings: every sweep of the study classifies its runs alike.
-  if (!f.dense_pile_height.empty())
-    common.insert(common.end(), {"--dense-pile-height", f.dense_pile_height});
-  if (!f.growth_tolerance.empty())
-    common.insert(common.end(), {"--growth-tolerance", f.growth_tolerance});
-  if (!f.drift.empty()) common.insert(common.end(), {"--drift", f.drift});
-  if (!f.extend_undecided.empty())
-    common.insert(common.end(), {"--extend-undecided", f.extend_undecided});
+  for (const auto& [option, value] : {std::pair{"--dense-pile-height", &f.dense_pile_height},
+                                      {"--growth-tolerance", &f.growth_tolerance},
+                                      {"--drift", &f.drift},
+                                      {"--extend-undecided", &f.extend_undecided}})
+    if (!value->empty()) common.insert(common.end(), {option, *value});
   if (vm.count("reanalyse")) common.push_back("--reanalyse");
   // The figures come last, after up to an hour of runs: what would stop them is said now.
   const bool figures = vm.count("no-figures") == 0;
