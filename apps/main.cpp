@@ -5,11 +5,27 @@
 #include <stdexcept>
 #include <string>
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include "apps/mpi_runs.hpp"
 #include "apps/subcommands.hpp"
 #include "io/hdf5_errors.hpp"
 
 namespace {
+// Freed memory stays with the process instead of going back to the system at every free: each
+// frame's chunks are compressed by HDF5's deflate filter into buffers it allocates and frees,
+// and glibc gave the top of the heap back after each frame (27 brk calls a frame) and faulted
+// its pages in again at the next: 3.6% of the README's run (bench/README.md, "The output's
+// cost"). Buffers up to 32 MiB come from the heap; up to 64 MiB of free heap is kept.
+void keep_freed_memory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
+}
+
 void usage(std::FILE* out) {
   std::fprintf(
       out,
@@ -31,6 +47,7 @@ void usage(std::FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  keep_freed_memory();
   if (argc < 2) {
     usage(stderr);
     return 2;

@@ -125,8 +125,7 @@ class Simulation {
     }
     const double dt = cfg_.dt_s, h = 0.5 * dt;
     const auto [dirty, parallel, limit2] = prepare_advance();
-#pragma omp parallel if (parallel)
-    {
+    const auto legs = [&, dirty = dirty, limit2 = limit2] {
       double& my_slot = threads_.displacement_slot();
       double busy_s = 0.0;
       drift(dt, h, !dirty, my_slot);
@@ -143,7 +142,8 @@ class Simulation {
         ThreadPlan::team_barrier();
       }
       threads_.record_busy_time(busy_s);
-    }
+    };
+    run_team(parallel, legs);
     threads_.update_speeds(blocks_);
     step_ += steps;
     time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;  // no drift from summing dt
@@ -413,13 +413,27 @@ class Simulation {
     bool dirty, parallel;
     double limit2;
   };
+  // An advance's steps on the team, or on this thread alone without entering a parallel
+  // region: libgomp's region of one thread still ends with a futex call, about 1 us, and a run
+  // advances a few dozen steps at a time between its boundary passes and frames (87025 calls,
+  // 2% of the README's run, bench/README.md). The orphaned worksharing and barriers in `legs`
+  // bind to this thread alone there.
+  template <class Legs>
+  static void run_team(bool parallel, const Legs& legs) {
+    if (!parallel) {
+      legs();
+      return;
+    }
+#pragma omp parallel
+    legs();
+  }
+
   AdvanceSetup prepare_advance() {
     const std::size_t n = p_.size();
     const bool dirty = lists_dirty_ || n != nl_.reference_positions().size();
     predicted_v_.resize(n);
     if constexpr (Tangential::has_force) predicted_w_.resize(n);
-    const bool parallel = n >= kParallelThreshold;
-    threads_.reset(parallel);
+    const bool parallel = threads_.reset(n >= kParallelThreshold) > 1;
     if (!dirty) threads_.plan(blocks_);
     return {dirty, parallel, 0.25 * nl_.skin() * nl_.skin()};
   }
@@ -443,8 +457,7 @@ class Simulation {
     gear_.catch_up(p_, dt);
     const auto [dirty, parallel, limit2] = prepare_advance();
     const Vec<D> g = cfg_.gravity_m_s2;
-#pragma omp parallel if (parallel)
-    {
+    run_team(parallel, [&, dirty = dirty, limit2 = limit2] {
       double& my_slot = threads_.displacement_slot();
       for (std::int64_t s = 0; s < steps; ++s) {
         const bool stale = s == 0 && dirty;
@@ -464,7 +477,7 @@ class Simulation {
         gear_.correct(p_, dt,
                       [&](std::size_t i, Vec<D>& f, Spin<D>& t) { take_totals(i, g, f, t); });
       }
-    }
+    });
     step_ += steps;
     time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;
   }
