@@ -124,7 +124,7 @@ class Simulation {
       return;
     }
     const double dt = cfg_.dt_s, h = 0.5 * dt;
-    const auto [dirty, parallel, limit2] = prepare_advance();
+    const auto [dirty, limit2] = prepare_advance();
     const auto legs = [&, dirty = dirty, limit2 = limit2] {
       double& my_slot = threads_.displacement_slot();
       double busy_s = 0.0;
@@ -143,7 +143,7 @@ class Simulation {
       }
       threads_.record_busy_time(busy_s);
     };
-    run_team(parallel, legs);
+    run_team(legs);
     threads_.update_speeds(blocks_);
     step_ += steps;
     time_s_ = time0_s_ + static_cast<double>(step_ - step0_) * dt;  // no drift from summing dt
@@ -407,20 +407,20 @@ class Simulation {
     kernel_.block(inputs(), blocks_, accumulator_.data(), history_, b);
   }
 
-  // What both integrators need before their parallel region: whether the lists are stale, whether
-  // to fork, the rebuild threshold (half the skin, squared), sized buffers and slots.
+  // What both integrators need before their parallel region: whether the lists are stale, the
+  // rebuild threshold (half the skin, squared), sized buffers and slots, the team planned.
   struct AdvanceSetup {
-    bool dirty, parallel;
+    bool dirty;
     double limit2;
   };
-  // An advance's steps on the team, or on this thread alone without entering a parallel
-  // region: libgomp's region of one thread still ends with a futex call, about 1 us, and a run
-  // advances a few dozen steps at a time between its boundary passes and frames (87025 calls,
-  // 2% of the README's run, bench/README.md). The orphaned worksharing and barriers in `legs`
-  // bind to this thread alone there.
+  // An advance's steps on the planned team, or, for a team of one, on this thread without
+  // entering a parallel region: libgomp's region of one thread still ends with a futex call,
+  // and a run advances a few dozen steps at a time between its boundary passes and frames
+  // (87025 calls in the README's run; bench/README.md, "The output's cost by time"). The
+  // orphaned worksharing and barriers in `legs` bind to this thread alone there.
   template <class Legs>
-  static void run_team(bool parallel, const Legs& legs) {
-    if (!parallel) {
+  void run_team(const Legs& legs) {
+    if (threads_.planned_threads() == 1) {
       legs();
       return;
     }
@@ -433,9 +433,9 @@ class Simulation {
     const bool dirty = lists_dirty_ || n != nl_.reference_positions().size();
     predicted_v_.resize(n);
     if constexpr (Tangential::has_force) predicted_w_.resize(n);
-    const bool parallel = threads_.reset(n >= kParallelThreshold) > 1;
+    threads_.reset(n >= kParallelThreshold);
     if (!dirty) threads_.plan(blocks_);
-    return {dirty, parallel, 0.25 * nl_.skin() * nl_.skin()};
+    return {dirty, 0.25 * nl_.skin() * nl_.skin()};
   }
 
   // Gravity plus the slices that cover particle i, in block order, into f and t; the entries
@@ -455,9 +455,9 @@ class Simulation {
   void advance_gear(std::int64_t steps) {
     const double dt = cfg_.dt_s;
     gear_.catch_up(p_, dt);
-    const auto [dirty, parallel, limit2] = prepare_advance();
+    const auto [dirty, limit2] = prepare_advance();
     const Vec<D> g = cfg_.gravity_m_s2;
-    run_team(parallel, [&, dirty = dirty, limit2 = limit2] {
+    run_team([&, dirty = dirty, limit2 = limit2] {
       double& my_slot = threads_.displacement_slot();
       for (std::int64_t s = 0; s < steps; ++s) {
         const bool stale = s == 0 && dirty;

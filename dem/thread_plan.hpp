@@ -23,8 +23,8 @@ inline constexpr std::size_t kParallelThreshold = 1024;
 class ThreadPlan {
  public:
   // Before a parallel region of `parallel` (or one) threads: fresh slots; a new team size
-  // forgets the thread speeds measured for the old one. Returns the team's size.
-  int reset(bool parallel) {
+  // forgets the thread speeds measured for the old one.
+  void reset(bool parallel) {
 #ifdef _OPENMP
     const int threads = parallel ? omp_get_max_threads() : 1;
 #else
@@ -35,7 +35,6 @@ class ThreadPlan {
     if (threads != planned_threads_) thread_speed_.clear();
     planned_threads_ = threads;
     busy_slot_.assign(displacement_slot_.size(), 0.0);
-    return threads;
   }
   int planned_threads() const {
     return planned_threads_;
