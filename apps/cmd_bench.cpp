@@ -24,6 +24,7 @@
 #include "apps/app_util.hpp"
 #include "apps/bench_busy_core.hpp"
 #include "apps/bench_lattice.hpp"
+#include "apps/bench_parts.hpp"
 #include "apps/bench_sim.hpp"
 #include "apps/bench_tube.hpp"
 #include "apps/cpu_clock.hpp"
@@ -431,7 +432,8 @@ int cmd_bench(int argc, char** argv) {
   opts.add_options()("help,h", "this help")("case",
                                             po::value<std::string>(&which)->default_value("all"),
                                             "dense | dilute | scaling | tube | all "
-                                            "(engine), cg, "
+                                            "(engine), parts (the neighbour search and the "
+                                            "wall kernel apart, 2D and 3D), cg, "
                                             "busy-core (1, 2 and adaptive threads beside a "
                                             "process spinning on CPU 1)")(
       "steps", po::value<std::int64_t>(&steps)->default_value(2000), "steps timed per case")(
@@ -463,9 +465,9 @@ int cmd_bench(int argc, char** argv) {
     return 0;
   }
   if (which != "all" && which != "dense" && which != "dilute" && which != "scaling" &&
-      which != "tube" && which != "cg" && which != "busy-core") {
+      which != "tube" && which != "parts" && which != "cg" && which != "busy-core") {
     std::cerr << "granflow bench: --case '" << which
-              << "' unknown; allowed: dense|dilute|scaling|tube|all|cg|busy-core\n";
+              << "' unknown; allowed: dense|dilute|scaling|tube|all|parts|cg|busy-core\n";
     return 2;
   }
   if (steps < 1) {
@@ -599,6 +601,31 @@ int cmd_bench(int argc, char** argv) {
         tube_scene.width_m * 1e3, tube_scene.height_m * 1e3, tube_scene.radius_m * 1e3,
         tube_scene.k_n, tube_scene.stiffness_scale, check_time_step(tube_scene).dt_s, settle_steps);
     measure([&] { return tube_packing(tube_scene, settle_steps); }, "tube packing (3D)");
+  }
+  if (which == "parts") {
+    // Issue 19's comparison: 2D and 3D states, each the search and the wall kernel per contact
+    // (apps/bench_parts.hpp); one thread.
+    omp_set_num_threads(1);
+    const std::optional<Scene> beads = experiment_scene("the parts case");
+    if (!beads) return 2;
+    std::printf("the neighbour search and the wall kernel apart, one thread, best of 5 rounds\n");
+    {
+      PaperSim pile = dense();
+      print_parts("2D poured pile", time_parts(pile));
+    }
+    {
+      LatticeSim2 hex = touching_hex_lattice(paper.scene, 10000, 100);
+      print_parts("2D hex lattice", time_parts(hex));
+    }
+    {
+      TubeSim tube = tube_packing(*beads, settle_steps);
+      print_parts("3D tube (fcc)", time_parts(tube));
+    }
+    {
+      LatticeSim3 fcc = touching_fcc_lattice(*beads, 10000, 100);
+      print_parts("3D fcc lattice, box", time_parts(fcc));
+    }
+    return 0;
   }
   if (which == "all" || which == "scaling") {
     for (std::size_t n = 1000; n <= max_n; n *= 10) {

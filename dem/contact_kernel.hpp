@@ -131,6 +131,18 @@ class ContactKernel {
     const double ri = in.radius[i];
     if (r2 >= ri * ri) return out;
     const Vec<D>& vi = in.vp[i];
+    if constexpr (kSpatialViscous) {
+      // The pair kernel with a body of radius and speed zero, as in 2D: its chain of roots and
+      // divisions is shorter than the vector path's (issue 19: 3D wall contacts cost 2.1x the
+      // 2D ones through it, bench/README.md).
+      (void)history;
+      const Spin<D> arm = ri * in.wp[i];
+      const SpatialForce c = spatial_pair_force(d.x(), d.y(), d.z(), r2, vi.x(), vi.y(), vi.z(),
+                                                arm.x(), arm.y(), arm.z(), ri);
+      out.force = Vec<D>(c.fx, c.fy, c.fz);
+      out.torque = -ri * Spin<D>(c.n0, c.n1, c.n2);
+      return out;
+    }
     if constexpr (kPlanarViscous) {
       // The pair kernel with a body of radius and speed zero (effective_pair's wall).
       (void)history;

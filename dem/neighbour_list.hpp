@@ -115,14 +115,19 @@ class NeighbourList {
         sorted[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
     }
 
-    // Pairs: visit the 3^D block of cells around each particle, keep j > i.
+    // Pairs: visit the 3^D block of cells around each particle, keep j > i. The offsets come in
+    // the order of the cells' indices, so with re-ordered slots (cell by cell) the first half of
+    // them, the cells before i's own, hold only j < i and are skipped, and i's own cell is read
+    // from i + 1: the same pairs in the same order, at half the cells (13 of 27 in 3D).
+    constexpr int kOffsets = D == 2 ? 9 : 27, kOwnCell = (kOffsets - 1) / 2;
     for (std::size_t i = 0; i < n; ++i) {
       const Vec<D>& xi = p.x[i];
       std::array<std::int64_t, D> ci;
       for (int a = 0; a < D; ++a) ci[a] = cell_coord(xi, a);
       std::array<std::int64_t, D> off;
       off.fill(-1);
-      for (;;) {
+      if (reorder) off = kOwnOffset;
+      for (int k = reorder ? kOwnCell : 0;; ++k) {
         bool inside = true;
         std::int64_t c = 0;
         for (int a = D - 1; a >= 0; --a) {
@@ -134,7 +139,9 @@ class NeighbourList {
           c = c * dims[a] + q;
         }
         if (inside) {
-          for (std::uint32_t s = cell_start[c]; s < cell_start[c + 1]; ++s) {
+          const std::uint32_t s0 =
+              reorder && k == kOwnCell ? static_cast<std::uint32_t>(i) + 1 : cell_start[c];
+          for (std::uint32_t s = s0; s < cell_start[c + 1]; ++s) {
             const std::uint32_t j = sorted[s];
             if (j <= i) continue;
             const double cut = p.radius[i] + p.radius[j] + skin_;
@@ -154,8 +161,9 @@ class NeighbourList {
     wall_begin.assign(n + 1, 0);
     wall_entry.clear();
     for (std::size_t i = 0; i < n; ++i) {
+      const double cut = p.radius[i] + skin_;
       for (std::size_t w = 0; w < walls.size(); ++w) {
-        if (walls[w].distance(p.x[i]) < p.radius[i] + skin_)
+        if (walls[w].squared_distance(p.x[i]) < cut * cut)
           wall_entry.push_back(static_cast<std::uint32_t>(w));
       }
       wall_begin[i + 1] = static_cast<std::uint32_t>(wall_entry.size());
@@ -185,6 +193,13 @@ class NeighbourList {
   }
 
  private:
+  // The odometer's state at the offset (0, ..., 0), i's own cell.
+  static constexpr std::array<std::int64_t, D> kOwnOffset = [] {
+    std::array<std::int64_t, D> o{};
+    o.fill(0);
+    return o;
+  }();
+
   void sort_pairs() {
     std::vector<std::uint32_t> idx(first.size());
     std::iota(idx.begin(), idx.end(), 0u);

@@ -56,18 +56,32 @@ struct RevolvedWall {
   Vec<3> closest_point(const Vec<3>& p) const {
     const double dx = p.x() - axis_x_m, dz = p.z() - axis_z_m;
     const double rho = std::sqrt(dx * dx + dz * dz);
-    const double t = std::clamp(
-        ((rho - rho0_m) * (rho1_m - rho0_m) + (p.y() - y0_m) * (y1_m - y0_m)) * inv_len2_, 0.0,
-        1.0);
+    const double t = along(rho, p.y());
     const double c_rho = rho0_m + t * (rho1_m - rho0_m), c_y = y0_m + t * (y1_m - y0_m);
     // On the axis every meridian is as near; any one will do.
-    const double ex = rho > 0 ? dx / rho : 1.0, ez = rho > 0 ? dz / rho : 0.0;
+    const double inv_rho = rho > 0 ? 1.0 / rho : 0.0;  // one division for both components
+    const double ex = rho > 0 ? dx * inv_rho : 1.0, ez = dz * inv_rho;
     return Vec<3>(axis_x_m + c_rho * ex, c_y, axis_z_m + c_rho * ez);
   }
 
-  double distance(const Vec<3>& p) const { return (p - closest_point(p)).norm(); }
+  // The distance in the grain's meridian plane, between (rho, y) and the segment's nearest point:
+  // one root and no division (the neighbour search's test of every grain against every wall).
+  double squared_distance(const Vec<3>& p) const {
+    const double dx = p.x() - axis_x_m, dz = p.z() - axis_z_m;
+    const double rho = std::sqrt(dx * dx + dz * dz);
+    const double t = along(rho, p.y());
+    const double d_rho = rho - (rho0_m + t * (rho1_m - rho0_m)),
+                 d_y = p.y() - (y0_m + t * (y1_m - y0_m));
+    return d_rho * d_rho + d_y * d_y;
+  }
+  double distance(const Vec<3>& p) const { return std::sqrt(squared_distance(p)); }
 
  private:
+  // Where along the segment (0 to 1) the point of the meridian plane at (rho, y) is nearest.
+  double along(double rho, double y) const {
+    return std::clamp(((rho - rho0_m) * (rho1_m - rho0_m) + (y - y0_m) * (y1_m - y0_m)) * inv_len2_,
+                      0.0, 1.0);
+  }
   double inv_len2_ = 0;
 };
 

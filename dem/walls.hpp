@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -42,7 +43,8 @@ struct Wall {
     return c;
   }
 
-  double distance(const Vec<D>& p) const { return (p - closest_point(p)).norm(); }
+  double squared_distance(const Vec<D>& p) const { return (p - closest_point(p)).squaredNorm(); }
+  double distance(const Vec<D>& p) const { return std::sqrt(squared_distance(p)); }
 
  private:
   std::array<double, D - 1> inv_len2_{};

@@ -115,6 +115,24 @@ TEST(RevolvedWall, TheNearestPointIsNearerThanEverySampleOfTheSurface) {
   }
 }
 
+// The neighbour search tests every grain against every wall by the meridian plane's distance
+// (squared_distance: one root, no division); the force takes the nearest point itself. The two
+// must agree, or a listed wall would touch where the kernel sees a gap (or the reverse).
+TEST(RevolvedWall, TheSearchsDistanceIsTheKernelsNearestPoint) {
+  const RevolvedWall walls[] = {RevolvedWall::cylinder(0.1, -0.2, kTubeR, 0.0, 4e-3, "tube"),
+                                RevolvedWall::annulus(0.1, -0.2, 1.2e-3, kTubeR, 0.0, "plate"),
+                                RevolvedWall(0.1, -0.2, 1e-3, 0.0, 3.5e-3, 4e-3, "cone")};
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> rho(0.0, 5e-3), phi(-kPi, kPi), y(-2e-3, 6e-3);
+  for (const auto& w : walls)
+    for (int trial = 0; trial < 2000; ++trial) {
+      const Vec<3> p = at(rho(rng), phi(rng), y(rng), 0.1, -0.2);
+      const double from_point = (p - w.closest_point(p)).norm();
+      // Rounding of positions 0.2 m from the origin: 1e-16 m relative to them, 1e-15 here.
+      EXPECT_NEAR(w.distance(p), from_point, 1e-15) << w.label;
+    }
+}
+
 // No gravity, Hertz elastic contacts softened 100x from 5e9 N m^-3/2, no friction: the grain
 // hits the walls 17 times in 0.1 s. At t_c / 500 velocity Verlet keeps the energy to 1e-6 over
 // them (at t_c / 50 it was 1.6e-5 after the 17 bounces: Verlet's error on a Hertz contact, which

@@ -12,6 +12,8 @@
 #include <numbers>
 #include <random>
 
+#include "dem/contact_kernel.hpp"
+#include "dem/revolved_wall.hpp"
 #include "dem/simulation.hpp"
 
 using namespace granflow;
@@ -123,6 +125,79 @@ TEST(SpatialKernel, MatchesTheVectorLawToRounding) {
   EXPECT_GT(f_scale, 1e-1);  // N: overlaps of up to 1e-5 m
   EXPECT_GT(t_scale, 1e-6);  // N m
   // Rounding only: a few ulps of the largest force, summed over a grain's contacts.
+  EXPECT_LT(f_err, 1e-12 * f_scale) << f_err << " N of " << f_scale;
+  EXPECT_LT(t_err, 1e-12 * t_scale) << t_err << " N m of " << t_scale;
+}
+
+// The wall contacts of the same laws (ContactKernel::wall: the pair kernel with a body of radius
+// and speed zero) against the vector law written out for a rigid wall of infinite mass and
+// radius: grains pressed into a tube, a plate with a hole and a funnel's cone (the experiment's
+// walls of revolution), moving and spinning as above, each contact's force and torque to
+// rounding.
+TEST(SpatialKernel, WallContactsMatchTheVectorLawToRounding) {
+  const std::vector<RevolvedWall> walls{RevolvedWall::cylinder(0, 0, 3.5e-3, 0.0, 0.03, "tube"),
+                                        RevolvedWall::annulus(0, 0, 1e-3, 3.5e-3, 0.0, "plate"),
+                                        RevolvedWall(0, 0, 3.5e-3, 0.03, 8e-3, 0.04, "cone")};
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), along(0.0, 1.0),
+      phi(-std::numbers::pi, std::numbers::pi), overlap(0.0, 5e-6);
+  std::bernoulli_distribution fast(0.5), inside(0.5);
+  const double r = 0.275e-3;  // m, the experiment's bead
+  Particles<3> p;
+  for (int k = 0; k < 1800; ++k) {
+    const RevolvedWall& w = walls[k % walls.size()];
+    // A point of the surface, the grain's centre r - xi from it along the meridian's normal.
+    const double s = along(rng), a = phi(rng);
+    const double rho = w.rho0_m + s * (w.rho1_m - w.rho0_m), y = w.y0_m + s * (w.y1_m - w.y0_m);
+    const double len = std::hypot(w.rho1_m - w.rho0_m, w.y1_m - w.y0_m);
+    const double side = inside(rng) ? 1.0 : -1.0, off = side * (r - overlap(rng));
+    const double n_rho = -(w.y1_m - w.y0_m) / len, n_y = (w.rho1_m - w.rho0_m) / len;
+    const double c_rho = rho + off * n_rho, c_y = y + off * n_y;
+    const double speed = fast(rng) ? 20.0 : 1e-3;  // m/s
+    p.add(Vec<3>(c_rho * std::cos(a), c_y, c_rho * std::sin(a)),
+          Vec<3>(speed * unit(rng), speed * unit(rng), speed * unit(rng)), r, kMass, kInertia, k);
+    p.w.back() = Vec<3>(unit(rng), unit(rng), unit(rng)) * (1e3 * speed);
+  }
+  NeighbourList<3> nl(0.1 * r);
+  nl.build(p, walls, false);
+  const ContactKernel<3, KuwabaraKonoNormal, ViscousCoulombTangential, RevolvedWall> kernel(
+      kNormal, kTangential, 1e-8);
+  const ContactHistory<3, false> none;
+  const ContactInputs<3, RevolvedWall> in(p, p.v.data(), p.w.data(), nl, walls);
+  int contacts = 0, sliding = 0, clamped = 0;
+  double f_scale = 0, f_err = 0, t_scale = 0, t_err = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (auto e = nl.wall_begin[i]; e < nl.wall_begin[i + 1]; ++e) {
+      const Vec<3> d = p.x[i] - walls[nl.wall_entry[e]].closest_point(p.x[i]);
+      const double dist = d.norm(), xi = r - dist;
+      const auto c = kernel.wall(in, none, i, e);
+      if (xi <= 0) {
+        EXPECT_EQ(c.force.norm(), 0.0);
+        continue;
+      }
+      ++contacts;
+      const Vec<3> n = d / dist, u = p.v[i];
+      const double fn_raw = std::sqrt(xi) * (kNormal.k_n * xi - kNormal.kappa_n * n.dot(u));
+      const double fn = std::max(0.0, fn_raw);
+      clamped += fn_raw < 0;
+      const Vec<3> vc = u - (r * p.w[i]).cross(n);
+      const Vec<3> vt = vc - vc.dot(n) * n;
+      Vec<3> ft = -kTangential.kappa_t * vt;
+      if (kTangential.kappa_t * vt.norm() > kTangential.mu * fn) {
+        ft = -kTangential.mu * fn * vt / vt.norm();
+        ++sliding;
+      }
+      const Vec<3> force = fn * n + ft, torque = -r * n.cross(ft);
+      f_scale = std::max(f_scale, force.norm());
+      t_scale = std::max(t_scale, torque.norm());
+      f_err = std::max(f_err, (c.force - force).norm());
+      t_err = std::max(t_err, (c.torque - torque).norm());
+    }
+  EXPECT_GT(contacts, 1600);
+  EXPECT_GT(sliding, 200);
+  EXPECT_GT(contacts - sliding, 200);
+  EXPECT_GT(clamped, 20);
+  EXPECT_GT(f_scale, 1e-2);  // N
   EXPECT_LT(f_err, 1e-12 * f_scale) << f_err << " N of " << f_scale;
   EXPECT_LT(t_err, 1e-12 * t_scale) << t_err << " N m of " << t_scale;
 }
