@@ -408,13 +408,12 @@ class ContactKernel {
       t2 -= ri * chunk.n2[p];
       const std::uint32_t j = chunk.j[p];
       const double rj = in.radius[j];
+      // In Eigen's shape (a pair of doubles and one), as finish_row adds into the slots: a slot
+      // stored in one shape and loaded in another stalls the load until the stores retire
+      // (store forwarding fails; 9% of the tube case's step, written component by component).
       Accumulator& other = slice[j - lo];
-      other.force[0] -= chunk.fx[p];
-      other.force[1] -= chunk.fy[p];
-      other.force[2] -= chunk.fz[p];
-      other.torque[0] -= rj * chunk.n0[p];
-      other.torque[1] -= rj * chunk.n1[p];
-      other.torque[2] -= rj * chunk.n2[p];
+      other.force -= Vec<D>(chunk.fx[p], chunk.fy[p], chunk.fz[p]);
+      other.torque -= rj * Spin<D>(chunk.n0[p], chunk.n1[p], chunk.n2[p]);
     }
     Accumulator own{};
     own.force = Vec<D>(f0, f1, f2);
