@@ -132,9 +132,9 @@ class ContactKernel {
     if (r2 >= ri * ri) return out;
     const Vec<D>& vi = in.vp[i];
     if constexpr (kSpatialViscous) {
-      // The pair kernel with a body of radius and speed zero, as in 2D: its chain of roots and
-      // divisions is shorter than the vector path's (issue 19: 3D wall contacts cost 2.1x the
-      // 2D ones through it, bench/README.md).
+      // The pair kernel with a body of radius and speed zero, as in 2D: fewer instructions than
+      // the vector path below (a division per component, the cap's own norm): 20.0 -> 15.6 ns
+      // per wall contact, the 2D kernel's 9.4 (bench/README.md, "... the wall kernel apart").
       (void)history;
       const Spin<D> arm = ri * in.wp[i];
       const SpatialForce c = spatial_pair_force(d.x(), d.y(), d.z(), r2, vi.x(), vi.y(), vi.z(),
