@@ -119,14 +119,13 @@ class NeighbourList {
     // the order of the cells' indices, so with re-ordered slots (cell by cell) the first half of
     // them, the cells before i's own, hold only j < i and are skipped, and i's own cell is read
     // from i + 1: the same pairs in the same order, at half the cells (13 of 27 in 3D).
-    constexpr int kOffsets = D == 2 ? 9 : 27, kOwnCell = (kOffsets - 1) / 2;
+    constexpr int kOwnCell = (D == 2 ? 9 - 1 : 27 - 1) / 2;  // (3^D - 1) / 2 offsets before it
     for (std::size_t i = 0; i < n; ++i) {
       const Vec<D>& xi = p.x[i];
       std::array<std::int64_t, D> ci;
       for (int a = 0; a < D; ++a) ci[a] = cell_coord(xi, a);
       std::array<std::int64_t, D> off;
-      off.fill(-1);
-      if (reorder) off = kOwnOffset;
+      off.fill(reorder ? 0 : -1);  // with re-ordered slots, from i's own cell
       for (int k = reorder ? kOwnCell : 0;; ++k) {
         bool inside = true;
         std::int64_t c = 0;
@@ -193,13 +192,6 @@ class NeighbourList {
   }
 
  private:
-  // The odometer's state at the offset (0, ..., 0), i's own cell.
-  static constexpr std::array<std::int64_t, D> kOwnOffset = [] {
-    std::array<std::int64_t, D> o{};
-    o.fill(0);
-    return o;
-  }();
-
   void sort_pairs() {
     std::vector<std::uint32_t> idx(first.size());
     std::iota(idx.begin(), idx.end(), 0u);
