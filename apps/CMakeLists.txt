@@ -47,6 +47,9 @@ configure_file(${PROJECT_SOURCE_DIR}/scripts/axial_plane.py ${CMAKE_CURRENT_BINA
 # `granflow bench`'s default dense case is the poured pile, found beside the executable.
 configure_file(${PROJECT_SOURCE_DIR}/data/bench/dense_poured_3000.csv
                ${CMAKE_CURRENT_BINARY_DIR}/dense_poured_3000.csv COPYONLY)
+# `granflow bench --case parts` times the 3D search and walls on this pile too.
+configure_file(${PROJECT_SOURCE_DIR}/data/bench/tube_poured_5000.csv
+               ${CMAKE_CURRENT_BINARY_DIR}/tube_poured_5000.csv COPYONLY)
 # `granflow bench --case tube` fills the experiment's tube of this scene, found beside the
 # executable.
 configure_file(${PROJECT_SOURCE_DIR}/data/scenes/experiment3d.ini

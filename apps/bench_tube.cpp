@@ -2,17 +2,27 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "apps/bench_sim.hpp"
+#include "apps/packing_csv.hpp"
 #include "dem/channel.hpp"
 
 namespace granflow::app {
 
-TubeSim tube_packing(const Scene& scene, int settle_steps) {
+namespace {
+// The scene's tube closed at the bottom (no orifice), for `user`; throws std::invalid_argument
+// unless the scene is a 3D tube.
+Channel<3, RevolvedWall> closed_tube(const Scene& scene, const char* user) {
   if (scene.dimension != 3 || scene.channel_shape != "tube")
-    throw std::invalid_argument(
-        "the tube case needs a 3D tube scene (data/scenes/experiment3d.ini)");
-  const Channel<3, RevolvedWall> tube = build_tube(scene.width_m, scene.height_m, 0.0);
+    throw std::invalid_argument(std::string(user) +
+                                " needs a 3D tube scene (data/scenes/experiment3d.ini)");
+  return build_tube(scene.width_m, scene.height_m, 0.0);
+}
+}  // namespace
+
+TubeSim tube_packing(const Scene& scene, int settle_steps) {
+  const Channel<3, RevolvedWall> tube = closed_tube(scene, "the tube case");
   TubeSim sim = bench_sim<3>(scene, tube.walls, "the tube case");
   const GrainSpec grain = grain_spec(scene);
   const double r = scene.radius_m;
@@ -37,6 +47,26 @@ TubeSim tube_packing(const Scene& scene, int settle_steps) {
         }
   sim.prime();
   for (int k = 0; k < settle_steps; ++k) sim.step();
+  return sim;
+}
+
+std::vector<TubeRow> read_tube_packing(const std::string& path) {
+  return read_packing_rows<9>(path, "x,y,z,vx,vy,vz,wx,wy,wz",
+                              "make one with scripts/pour_tube_packing.sh");
+}
+
+TubeSim tube_poured(const Scene& scene, const std::vector<TubeRow>& rows) {
+  TubeSim sim =
+      bench_sim<3>(scene, closed_tube(scene, "the poured tube case").walls, "the poured tube case");
+  const GrainSpec grain = grain_spec(scene);
+  const double r = scene.radius_m;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const TubeRow& c = rows[k];
+    sim.add_particle(Vec<3>(c[0], c[1], c[2]), Vec<3>(c[3], c[4], c[5]), r, grain.mass(r),
+                     grain.inertia(r), static_cast<std::int64_t>(k));
+    sim.particles().w.back() = Vec<3>(c[6], c[7], c[8]);
+  }
+  sim.prime();
   return sim;
 }
 

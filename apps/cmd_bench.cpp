@@ -17,7 +17,6 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -28,6 +27,7 @@
 #include "apps/bench_sim.hpp"
 #include "apps/bench_tube.hpp"
 #include "apps/cpu_clock.hpp"
+#include "apps/packing_csv.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
 #include "dem/channel.hpp"
@@ -180,23 +180,7 @@ int pour_packing(const Paper& paper, const std::string& path) {
 // The rows (x, y, vx, vy, w) of pour_packing's CSV; throws naming the file or the bad line.
 using PackingRow = std::array<double, 5>;
 std::vector<PackingRow> read_packing(const std::string& path) {
-  std::ifstream in(path);
-  if (!in)
-    throw std::runtime_error("cannot open packing file '" + path + "' (make one with --pour)");
-  std::vector<PackingRow> rows;
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    PackingRow c;
-    char sep;
-    std::istringstream ls(line);
-    ls >> c[0] >> sep >> c[1] >> sep >> c[2] >> sep >> c[3] >> sep >> c[4];
-    if (!ls)
-      throw std::runtime_error(path + ": line " + std::to_string(rows.size() + 2) +
-                               " is not x,y,vx,vy,w");
-    rows.push_back(c);
-  }
-  return rows;
+  return read_packing_rows<5>(path, "x,y,vx,vy,w", "make one with --pour");
 }
 
 // Paper grains at those positions and velocities in the closed paper channel.
@@ -620,6 +604,14 @@ int cmd_bench(int argc, char** argv) {
     {
       TubeSim tube = tube_packing(*beads, settle_steps);
       print_parts("3D tube (fcc)", time_parts(tube));
+    }
+    try {
+      TubeSim poured =
+          tube_poured(*beads, read_tube_packing(path_beside_executable("tube_poured_5000.csv")));
+      print_parts("3D poured pile (tube)", time_parts(poured));
+    } catch (const std::exception& e) {
+      std::cerr << "granflow bench: the parts case: " << e.what() << "\n";
+      return 2;
     }
     {
       LatticeSim3 fcc = touching_fcc_lattice(*beads, 10000, 100);

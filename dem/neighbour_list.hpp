@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <type_traits>
 #include <vector>
 
 #include "dem/particles.hpp"
@@ -115,46 +116,67 @@ class NeighbourList {
         sorted[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
     }
 
-    // Pairs: visit the 3^D block of cells around each particle, keep j > i. The offsets come in
-    // the order of the cells' indices, so with re-ordered slots (cell by cell) the first half of
-    // them, the cells before i's own, hold only j < i and are skipped, and i's own cell is read
-    // from i + 1: the same pairs in the same order, at half the cells (13 of 27 in 3D).
-    constexpr int kOwnCell = (D == 2 ? 9 - 1 : 27 - 1) / 2;  // (3^D - 1) / 2 offsets before it
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec<D>& xi = p.x[i];
-      std::array<std::int64_t, D> ci;
-      for (int a = 0; a < D; ++a) ci[a] = cell_coord(xi, a);
-      std::array<std::int64_t, D> off;
-      off.fill(reorder ? 0 : -1);  // with re-ordered slots, from i's own cell
-      for (int k = reorder ? kOwnCell : 0;; ++k) {
-        bool inside = true;
-        std::int64_t c = 0;
-        for (int a = D - 1; a >= 0; --a) {
-          const std::int64_t q = ci[a] + off[a];
-          if (q < 0 || q >= dims[a]) {
-            inside = false;
-            break;
+    // Pairs: the 3^D block of cells around each particle, keep j > i. Cells are numbered x
+    // fastest and slots grouped by cell in that order, so the three cells of a row along x hold
+    // one range of (sorted) slots: the block is 3^(D-1) ranges, visited in the cells' order. With
+    // re-ordered slots a row before i's own holds only j < i and is skipped, and i's own row is
+    // read from i + 1: the same pairs in the same order as cell by cell, at 5 ranges in 3D (2 in
+    // 2D) where there were 14 (5) cells, each with its own bounds and loop.
+    first.resize(first.capacity());  // the last build's room, written over
+    second.resize(first.size());
+    std::size_t count = 0;
+    const auto list_pairs = [&](auto reordered) {
+      constexpr bool kReordered = decltype(reordered)::value;
+      constexpr int kRows = D == 2 ? 3 : 9;
+      constexpr int kOwnRow = (kRows - 1) / 2;  // rows before it in the block's order
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec<D>& xi = p.x[i];
+        std::array<std::int64_t, D> ci;
+        for (int a = 0; a < D; ++a) ci[a] = cell_coord(xi, a);
+        const std::int64_t x_first = std::max<std::int64_t>(ci[0] - 1, 0);
+        const std::int64_t x_last = std::min<std::int64_t>(ci[0] + 1, dims[0] - 1);
+        for (int row = kReordered ? kOwnRow : 0; row < kRows; ++row) {
+          const std::int64_t y = ci[1] + row % 3 - 1;
+          if (y < 0 || y >= dims[1]) continue;
+          std::int64_t row_cell = y * dims[0];
+          if constexpr (D == 3) {
+            const std::int64_t z = ci[2] + row / 3 - 1;
+            if (z < 0 || z >= dims[2]) continue;
+            row_cell += z * dims[1] * dims[0];
           }
-          c = c * dims[a] + q;
-        }
-        if (inside) {
-          const std::uint32_t s0 =
-              reorder && k == kOwnCell ? static_cast<std::uint32_t>(i) + 1 : cell_start[c];
-          for (std::uint32_t s = s0; s < cell_start[c + 1]; ++s) {
-            const std::uint32_t j = sorted[s];
-            if (j <= i) continue;
+          const std::uint32_t s_end = cell_start[row_cell + x_last + 1];
+          const std::uint32_t s_begin = kReordered && row == kOwnRow
+                                            ? static_cast<std::uint32_t>(i) + 1
+                                            : cell_start[row_cell + x_first];
+          // Written at `count` unconditionally and kept by advancing it: a candidate's test is
+          // true for one in three to five, a branch the predictor cannot learn.
+          if (s_end <= s_begin) continue;
+          if (count + (s_end - s_begin) > first.size()) {
+            const std::size_t grown = std::max(2 * first.size(), count + (s_end - s_begin) + 64);
+            first.resize(grown);
+            second.resize(grown);
+          }
+          std::uint32_t* const to_first = first.data();
+          std::uint32_t* const to_second = second.data();
+          for (std::uint32_t s = s_begin; s < s_end; ++s) {
+            const std::uint32_t j = kReordered ? s : sorted[s];
             const double cut = p.radius[i] + p.radius[j] + skin_;
-            if ((p.x[j] - xi).squaredNorm() < cut * cut) {
-              first.push_back(static_cast<std::uint32_t>(i));
-              second.push_back(j);
-            }
+            bool listed = (p.x[j] - xi).squaredNorm() < cut * cut;
+            if constexpr (!kReordered) listed = listed && j > i;
+            to_first[count] = static_cast<std::uint32_t>(i);
+            to_second[count] = j;
+            count += listed ? 1 : 0;
           }
         }
-        int a = 0;
-        while (a < D && ++off[a] > 1) off[a++] = -1;
-        if (a == D) break;
       }
+    };
+    if (reorder) {
+      list_pairs(std::true_type{});
+    } else {
+      list_pairs(std::false_type{});
     }
+    first.resize(count);
+    second.resize(count);
     if (!reorder) sort_pairs();
 
     wall_begin.assign(n + 1, 0);

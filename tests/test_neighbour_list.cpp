@@ -64,13 +64,35 @@ void check_against_brute_force() {
     const auto expected = brute_force(p, skin);
     ASSERT_GT(expected.size(), 500u);
     EXPECT_EQ(listed(p, nl), expected) << "seed " << seed;
-    // The pair list is sorted by its first particle (the force blocks rely on it), with
-    // first < second.
-    for (std::size_t q = 0; q < nl.first.size(); ++q) {
-      EXPECT_LT(nl.first[q], nl.second[q]);
-      if (q > 0) {
-        EXPECT_LE(nl.first[q - 1], nl.first[q]);
+    // The pair list is sorted by its first particle (the force blocks rely on it) and then by
+    // its second (the cells' order, which the sums' order follows), with first < second.
+    const auto check_sorted = [](const NeighbourList<D>& l) {
+      for (std::size_t q = 0; q < l.first.size(); ++q) {
+        EXPECT_LT(l.first[q], l.second[q]);
+        if (q > 0) {
+          EXPECT_TRUE(l.first[q - 1] < l.first[q] ||
+                      (l.first[q - 1] == l.first[q] && l.second[q - 1] < l.second[q]))
+              << "pair " << q;
+        }
       }
+    };
+    check_sorted(nl);
+    // Without re-ordering (slots stay, cells map through a sorted index) the same pairs.
+    {
+      Particles<D> kept = p;
+      NeighbourList<D> unordered(skin);
+      unordered.build(kept, no_walls, false);
+      EXPECT_EQ(kept.id, p.id);
+      EXPECT_EQ(listed(kept, unordered), expected) << "seed " << seed << ", not re-ordered";
+      check_sorted(unordered);
+    }
+    // A rebuild of fewer grains in the same list writes over the last build's room: only its
+    // own pairs may remain.
+    {
+      Particles<D> few = random_particles<D>(200, 0.01, 2e-4, 2e-3, seed + 50);
+      NeighbourList<D> reused = nl;
+      reused.build(few, no_walls);
+      EXPECT_EQ(listed(few, reused), brute_force(few, skin)) << "seed " << seed << ", reused";
     }
 
     // Move every particle by less than skin/2: every actual contact must still be listed.
