@@ -5,7 +5,9 @@
 // - The search: the neighbour list rebuilt from the state (cells, pairs within the skin, the
 //   walls within the skin), per particle and per contact it finds.
 // - The wall kernel: every listed wall entry's distance and, where touching, its force (the
-//   kernel's wall contact, as the step evaluates it), per touching wall contact.
+//   kernel's wall contact, as the step evaluates it in 2D and in 3D blocks with few walls),
+//   per touching wall contact. 3D blocks with many take their wall contacts into the pairs'
+//   chunks; that path is timed by the step itself (`--case tube`, the poured pile).
 // Each is the best of kRounds rounds of at least kRoundSeconds (a shared host only slows them).
 #pragma once
 

@@ -585,6 +585,16 @@ int cmd_bench(int argc, char** argv) {
         tube_scene.width_m * 1e3, tube_scene.height_m * 1e3, tube_scene.radius_m * 1e3,
         tube_scene.k_n, tube_scene.stiffness_scale, check_time_step(tube_scene).dt_s, settle_steps);
     measure([&] { return tube_packing(tube_scene, settle_steps); }, "tube packing (3D)");
+    // The same tube holding a poured pile (data/bench/README.md): random contacts, a quarter of
+    // the beads on the wall, as the study's dense runs have them.
+    std::vector<TubeRow> poured;
+    try {
+      poured = read_tube_packing(path_beside_executable("tube_poured_5000.csv"));
+    } catch (const std::exception& e) {
+      std::cerr << "granflow bench: the tube case: " << e.what() << "\n";
+      return 2;
+    }
+    measure([&] { return tube_poured(tube_scene, poured); }, "tube poured pile (3D)");
   }
   if (which == "parts") {
     // Issue 19's comparison: 2D and 3D states, each the search and the wall kernel per contact

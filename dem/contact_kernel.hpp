@@ -174,14 +174,22 @@ class ContactKernel {
   void block(const Inputs in, ForceBlocks& blocks, Accumulator* buffer, History& history,
              std::uint32_t b) const {
     if constexpr (kSpatialViscous) {
-      chunked_block<SpatialChunk>(in, blocks, buffer, history, b);
+      // A block whose rows touch walls often (a pile in the tube) takes them into its chunks;
+      // one where they are rare (the fcc lattice, inflow) row by row, as its chunks' rows then
+      // pay the walls' bookkeeping for nothing (bench/README.md, "Wall contacts in the chunks").
+      const std::uint32_t lo = blocks.rows_begin(b), hi = blocks.rows_end(b);
+      if (kWallRowsPerEntry * (in.wall_begin[hi] - in.wall_begin[lo]) >= hi - lo) {
+        chunked_block<SpatialChunk, true>(in, blocks, buffer, history, b);
+      } else {
+        chunked_block<SpatialChunk, false>(in, blocks, buffer, history, b);
+      }
       return;
     }
     if constexpr (kPlanarViscous) {
       // Chunks pay for their gather where the rows hold touching pairs (a pile); a dilute
       // block goes row by row (bench/README.md, "The 2D pair kernel in chunks").
       if (blocks.touching(b) >= blocks.rows_end(b) - blocks.rows_begin(b)) {
-        chunked_block<PlanarChunk>(in, blocks, buffer, history, b);
+        chunked_block<PlanarChunk, false>(in, blocks, buffer, history, b);
         return;
       }
     }
@@ -304,6 +312,9 @@ class ContactKernel {
       if constexpr (Tangential::has_force) own.torque += c.torque;
       if constexpr (Tangential::has_history) history.wall(e) = c.spring;
     }
+    deposit(own, mine);
+  }
+  static void deposit(const Accumulator& own, Accumulator& mine) {
     mine.force += own.force;
     if constexpr (Tangential::has_force) mine.torque += own.torque;
   }
@@ -314,6 +325,11 @@ class ContactKernel {
   // squares (ViscousCoulombTangential::factor_from_squared).
   static constexpr bool kSpatialViscous =
       D == 3 && std::is_same_v<Tangential, ViscousCoulombTangential>;
+  // The 3D chunks of a block with many wall entries take their rows' wall contacts too
+  // (gather_walls): a quarter of a poured pile's beads touch the tube, and a wall contact alone
+  // took 32 ns (bench/README.md, "Wall contacts in the chunks"): one entry in 8 rows or more.
+  // In 2D a wall contact is a third of that and rarer: row by row.
+  static constexpr std::uint32_t kWallRowsPerEntry = 8;
 
   // A row is too short (2.7 listed pairs per grain in the 2D pile, 5.4 in the tube) to overlap
   // the chains of its pairs' roots and divisions, so the paper's laws take a block in chunks of
@@ -343,7 +359,7 @@ class ContactKernel {
 
   // Not inlined into block(): its row loop, which dilute blocks take, stays as compact as it was
   // without chunks (inlined, the dilute inflow bench ran 9% slower).
-  template <class Chunk>
+  template <class Chunk, bool kWallsInChunks>
   [[gnu::noinline]] void chunked_block(const Inputs& in, ForceBlocks& blocks, Accumulator* buffer,
                                        History& history, std::uint32_t b) const {
     Chunk chunk;
@@ -353,10 +369,13 @@ class ContactKernel {
     const auto listed = [&](std::uint32_t row) {
       return blocks.row_begin(row + 1) - blocks.row_begin(row);
     };
+    const auto entries = [&](std::uint32_t row) -> std::uint32_t {
+      return kWallsInChunks ? in.wall_begin[row + 1] - in.wall_begin[row] : 0;
+    };
     std::uint32_t k = blocks.working_begin(b);
     while (k < k1) {
       const std::uint32_t i = blocks.working_row(k);
-      if (listed(i) > kChunkPairs) {
+      if (listed(i) + entries(i) > kChunkPairs) {
         // A grain with more neighbours than a chunk holds (a wide size distribution): alone.
         Accumulator own{};
         if constexpr (D == 3) {
@@ -368,28 +387,98 @@ class ContactKernel {
         ++k;
         continue;
       }
-      // The rows whose listed pairs fit, their touching pairs gathered.
+      // The rows whose listed pairs (and in 3D their wall entries) fit, their touching pairs
+      // gathered.
       const std::uint32_t first = k;
-      std::uint32_t n = 0;
+      std::uint32_t n = 0, wall_room = 0;
       std::uint32_t row_end[kChunkPairs];
       std::uint32_t rows = 0;
-      while (k < k1 && rows < kChunkPairs && n + listed(blocks.working_row(k)) <= kChunkPairs) {
-        n = gather_row(in, blocks, blocks.working_row(k), chunk, n);
+      // The chunk's rows with wall entries (3D): most rows have none, and they pay nothing more.
+      std::uint32_t walled[kWallsInChunks ? kChunkPairs : 1];
+      std::uint32_t walled_rows = 0;
+      while (k < k1 && rows < kChunkPairs) {
+        const std::uint32_t row = blocks.working_row(k);
+        const std::uint32_t row_walls = entries(row);
+        if (n + wall_room + listed(row) + row_walls > kChunkPairs) break;
+        n = gather_row(in, blocks, row, chunk, n);
+        if constexpr (kWallsInChunks) {
+          if (row_walls > 0) {
+            wall_room += row_walls;
+            walled[walled_rows++] = rows;
+          }
+        }
         row_end[rows++] = n;
         ++k;
       }
-      chunk_forces(chunk, n);
+      // In 3D the rows' touching wall contacts follow, as pairs with a body of radius and
+      // speed zero (wall()'s form): a wall contact's chain (the wall's own root and division,
+      // then the pair's) overlaps the others' in the vector loop.
+      std::uint32_t wall_end[kWallsInChunks ? kChunkPairs : 1];
+      std::uint32_t m = n;
+      if constexpr (kWallsInChunks) {
+        for (std::uint32_t w = 0; w < walled_rows; ++w) {
+          m = gather_walls(in, blocks.working_row(first + walled[w]), chunk, m);
+          wall_end[w] = m;
+        }
+      }
+      chunk_forces(chunk, m);
       touching += n;
       // Summed in the list's order: row by row, the pairs, then the walls.
-      std::uint32_t p = 0;
+      std::uint32_t p = 0, q = n, next_walled = 0;
       for (std::uint32_t r = 0; r < rows; ++r) {
         const std::uint32_t row = blocks.working_row(first + r);
         Accumulator own = sum_chunk_row(in, chunk, row, p, row_end[r], slice, lo);
         p = row_end[r];
-        finish_row(in, history, row, own, slice[row - lo]);
+        if constexpr (kWallsInChunks) {
+          if (next_walled < walled_rows && walled[next_walled] == r) {
+            add_chunk_walls(in, chunk, row, q, wall_end[next_walled], own);
+            q = wall_end[next_walled++];
+          }
+          deposit(own, slice[row - lo]);
+        } else {
+          finish_row(in, history, row, own, slice[row - lo]);
+        }
       }
     }
     blocks.set_touching(b, touching);
+  }
+
+  // Row i's touching wall contacts appended to the 3D chunk from entry m, as wall() finds them;
+  // returns the new count.
+  std::uint32_t gather_walls(const Inputs& in, std::uint32_t i, SpatialChunk& c,
+                             std::uint32_t m) const {
+    const double ri = in.radius[i];
+    const Vec<D>& xi = in.x[i];
+    for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
+      const Vec<D> d = xi - in.walls[in.wall_entry[e]].closest_point(xi);
+      const double r2 = d.squaredNorm();
+      if (r2 >= ri * ri) continue;
+      const Vec<D>& vi = in.vp[i];
+      const Spin<D> arm = ri * in.wp[i];
+      c.d0[m] = d.x();
+      c.d1[m] = d.y();
+      c.d2[m] = d.z();
+      c.r2[m] = r2;
+      c.sum[m] = ri;
+      c.u0[m] = vi.x();
+      c.u1[m] = vi.y();
+      c.u2[m] = vi.z();
+      c.a0[m] = arm.x();
+      c.a1[m] = arm.y();
+      c.a2[m] = arm.z();
+      c.j[m] = i;
+      ++m;
+    }
+    return m;
+  }
+  // Wall contacts q0 to q1 of the chunk, row i's, into `own` as finish_row adds wall()'s.
+  void add_chunk_walls(const Inputs& in, const SpatialChunk& chunk, std::uint32_t i,
+                       std::uint32_t q0, std::uint32_t q1, Accumulator& own) const {
+    const double ri = in.radius[i];
+    for (std::uint32_t q = q0; q < q1; ++q) {
+      own.force += Vec<D>(chunk.fx[q], chunk.fy[q], chunk.fz[q]);
+      own.torque += -ri * Spin<D>(chunk.n0[q], chunk.n1[q], chunk.n2[q]);
+    }
   }
 
   // Pairs p0 to p1 of the chunk, row i's: their sum on i returned, their reactions on the others
