@@ -176,7 +176,8 @@ class ContactKernel {
     if constexpr (kSpatialViscous) {
       // A block whose rows touch walls often (a pile in the tube) takes them into its chunks;
       // one where they are rare (the fcc lattice, inflow) row by row, as its chunks' rows then
-      // pay the walls' bookkeeping for nothing (bench/README.md, "Wall contacts in the chunks").
+      // pay the walls' bookkeeping for nothing (bench/README.md, "... wall contacts in the
+      // chunks").
       const std::uint32_t lo = blocks.rows_begin(b), hi = blocks.rows_end(b);
       if (kWallRowsPerEntry * (in.wall_begin[hi] - in.wall_begin[lo]) >= hi - lo) {
         chunked_block<SpatialChunk, true>(in, blocks, buffer, history, b);
@@ -327,7 +328,8 @@ class ContactKernel {
       D == 3 && std::is_same_v<Tangential, ViscousCoulombTangential>;
   // The 3D chunks of a block with many wall entries take their rows' wall contacts too
   // (gather_walls): a quarter of a poured pile's beads touch the tube, and a wall contact alone
-  // took 32 ns (bench/README.md, "Wall contacts in the chunks"): one entry in 8 rows or more.
+  // took 32 ns (bench/README.md, "... wall contacts in the chunks"): one entry in 8 rows or
+  // more.
   // In 2D a wall contact is a third of that and rarer: row by row.
   static constexpr std::uint32_t kWallRowsPerEntry = 8;
 
