@@ -652,10 +652,14 @@ class ContactKernel {
   }
 
   // Row i's pairs into `own` and the slice (first particle lo), one at a time (a row longer
-  // than a chunk); returns its contacts.
-  std::uint32_t spatial_viscous_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
-                                    std::uint32_t lo, Accumulator* __restrict slice,
-                                    Accumulator& own) const {
+  // than a chunk); returns its contacts. Rarely taken, but kept inline in chunked_block: out of
+  // line, the compiler laid out the rest of it otherwise and the tube case's step ran 3% slower
+  // (bench/README.md, "... wall contacts in the chunks").
+  [[gnu::always_inline]] std::uint32_t spatial_viscous_row(const Inputs& in,
+                                                           const ForceBlocks& blocks,
+                                                           std::uint32_t i, std::uint32_t lo,
+                                                           Accumulator* __restrict slice,
+                                                           Accumulator& own) const {
     const double* __restrict const x = in.x->data();
     const double* __restrict const v = in.vp->data();
     const double* __restrict const w = in.wp->data();
