@@ -30,7 +30,7 @@ struct PartsTiming {
   double search_ns_per_particle = 0, search_ns_per_contact = 0;
   double wall_ns_per_entry = 0, wall_ns_per_contact = 0;
   std::size_t particles = 0, pair_contacts = 0, wall_contacts = 0, listed_pairs = 0,
-              wall_entries = 0;
+              wall_entries = 0, candidates = 0;
 };
 
 namespace parts_detail {
@@ -75,6 +75,7 @@ PartsTiming time_parts(Sim& sim) {
   const double search_s =
       parts_detail::best_seconds_per_call([&] { lists.build(copy, sim.walls(), true); });
   const double contacts = static_cast<double>(t.pair_contacts + t.wall_contacts);
+  t.candidates = lists.candidates_tested();
   t.search_ns_per_particle = 1e9 * search_s / static_cast<double>(t.particles);
   t.search_ns_per_contact = 1e9 * search_s / std::max(contacts, 1.0);
   // The wall kernel over the particles that have wall entries (a pass over every particle
@@ -108,13 +109,16 @@ inline void print_parts(const char* name, const PartsTiming& t) {
   std::printf(
       "%-22s N = %8zu, %.2f pair and %.3f wall contacts per grain, %.2f listed pairs and %.3f "
       "wall entries per grain\n"
-      "%-22s search %6.1f ns per particle, %6.1f ns per contact; wall kernel %5.1f ns per "
-      "entry, %5.1f ns per wall contact\n",
+      "%-22s search %6.1f ns per particle, %6.1f ns per contact, %5.2f ns per candidate (%.1f "
+      "a grain); wall kernel %5.1f ns per entry, %5.1f ns per wall contact\n",
       name, t.particles, static_cast<double>(t.pair_contacts) / static_cast<double>(t.particles),
       static_cast<double>(t.wall_contacts) / static_cast<double>(t.particles),
       static_cast<double>(t.listed_pairs) / static_cast<double>(t.particles),
       static_cast<double>(t.wall_entries) / static_cast<double>(t.particles), "",
-      t.search_ns_per_particle, t.search_ns_per_contact, t.wall_ns_per_entry,
+      t.search_ns_per_particle, t.search_ns_per_contact,
+      t.search_ns_per_particle * static_cast<double>(t.particles) /
+          std::max<double>(static_cast<double>(t.candidates), 1.0),
+      static_cast<double>(t.candidates) / static_cast<double>(t.particles), t.wall_ns_per_entry,
       t.wall_ns_per_contact);
   std::fflush(stdout);
 }

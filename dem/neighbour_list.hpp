@@ -10,6 +10,8 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -17,6 +19,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "dem/pair_candidates.hpp"
 #include "dem/particles.hpp"
 #include "dem/state_archive.hpp"
 #include "dem/walls.hpp"
@@ -37,6 +40,8 @@ class NeighbourList {
   std::vector<std::uint32_t> wall_begin, wall_entry;
 
   std::size_t builds() const { return builds_; }
+  // Slots the last build tested as pair candidates (what the cells cost against what they list).
+  std::size_t candidates_tested() const { return candidates_tested_; }
   // Positions at the last build (the rebuild criterion measures displacements from them).
   const std::vector<Vec<D>>& reference_positions() const { return x_at_build_; }
 
@@ -120,11 +125,22 @@ class NeighbourList {
     // fastest and slots grouped by cell in that order, so the three cells of a row along x hold
     // one range of (sorted) slots: the block is 3^(D-1) ranges, visited in the cells' order. With
     // re-ordered slots a row before i's own holds only j < i and is skipped, and i's own row is
-    // read from i + 1: the same pairs in the same order as cell by cell, at 5 ranges in 3D (2 in
-    // 2D) where there were 14 (5) cells, each with its own bounds and loop.
+    // read from i + 1: 5 ranges in 3D, 2 in 2D. A range's candidates are tested four at a time
+    // (CandidateSlots); the pairs come sorted by first, then second. (Cells of half the cutoff,
+    // as LAMMPS bins by default, read 15.6 cutoff cubes around a bead where these read 27, but
+    // at 13 ranges a bead they made the 3D search 2.4x slower: bench/README.md.)
     first.resize(first.capacity());  // the last build's room, written over
     second.resize(first.size());
-    std::size_t count = 0;
+    std::size_t count = 0, tested = 0;
+    const auto reserve = [&](std::size_t more) {
+      if (count + more + CandidateSlots<D>::kLanes > first.size()) {
+        const std::size_t grown =
+            std::max(2 * first.size(), count + more + CandidateSlots<D>::kLanes + 64);
+        first.resize(grown);
+        second.resize(grown);
+      }
+    };
+    if (reorder) candidates_.assign(p.x, p.radius);
     const auto list_pairs = [&](auto reordered) {
       constexpr bool kReordered = decltype(reordered)::value;
       constexpr int kRows = D == 2 ? 3 : 9;
@@ -148,24 +164,22 @@ class NeighbourList {
           const std::uint32_t s_begin = kReordered && row == kOwnRow
                                             ? static_cast<std::uint32_t>(i) + 1
                                             : cell_start[row_cell + x_first];
-          // Written at `count` unconditionally and kept by advancing it: a candidate's test is
-          // true for one in three to five, a branch the predictor cannot learn.
-          if (s_end <= s_begin) continue;
-          if (count + (s_end - s_begin) > first.size()) {
-            const std::size_t grown = std::max(2 * first.size(), count + (s_end - s_begin) + 64);
-            first.resize(grown);
-            second.resize(grown);
-          }
-          std::uint32_t* const to_first = first.data();
-          std::uint32_t* const to_second = second.data();
-          for (std::uint32_t s = s_begin; s < s_end; ++s) {
-            const std::uint32_t j = kReordered ? s : sorted[s];
-            const double cut = p.radius[i] + p.radius[j] + skin_;
-            bool listed = (p.x[j] - xi).squaredNorm() < cut * cut;
-            if constexpr (!kReordered) listed = listed && j > i;
-            to_first[count] = static_cast<std::uint32_t>(i);
-            to_second[count] = j;
-            count += listed ? 1 : 0;
+          const std::size_t range = s_end > s_begin ? s_end - s_begin : 0;
+          reserve(range);
+          tested += range;
+          if constexpr (kReordered) {
+            count = candidates_.append_listed(static_cast<std::uint32_t>(i), s_begin, s_end, skin_,
+                                              first.data(), second.data(), count);
+          } else {
+            for (std::uint32_t s = s_begin; s < s_end; ++s) {
+              const std::uint32_t j = sorted[s];
+              const double cut = p.radius[i] + p.radius[j] + skin_;
+              if (j > i && (p.x[j] - xi).squaredNorm() < cut * cut) {
+                first[count] = static_cast<std::uint32_t>(i);
+                second[count] = j;
+                ++count;
+              }
+            }
           }
         }
       }
@@ -177,18 +191,10 @@ class NeighbourList {
     }
     first.resize(count);
     second.resize(count);
+    candidates_tested_ = tested;
     if (!reorder) sort_pairs();
 
-    wall_begin.assign(n + 1, 0);
-    wall_entry.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      const double cut = p.radius[i] + skin_;
-      for (std::size_t w = 0; w < walls.size(); ++w) {
-        if (walls[w].squared_distance(p.x[i]) < cut * cut)
-          wall_entry.push_back(static_cast<std::uint32_t>(w));
-      }
-      wall_begin[i + 1] = static_cast<std::uint32_t>(wall_entry.size());
-    }
+    list_walls(p, walls);
     x_at_build_ = p.x;
     return order;
   }
@@ -214,6 +220,48 @@ class NeighbourList {
   }
 
  private:
+  // Walls within the skin of each particle, in ascending order. A wall whose distance takes a
+  // root (a wall of revolution: its meridian plane's radius) is tested in one pass over the
+  // particles, marking bits: a loop without branches that the compiler vectorises, roots four
+  // at a time (the 3D poured tube's search 57.9 -> 50.9 ns a bead). A flat wall's distance is
+  // cheap enough that the per-particle loop is faster (the marks cost 2D 2.5 ns a grain).
+  template <class WallT>
+  void list_walls(const Particles<D>& p, const std::vector<WallT>& walls) {
+    const std::size_t n = p.size();
+    wall_begin.assign(n + 1, 0);
+    wall_entry.clear();
+    if constexpr (requires { WallT::kDistanceTakesARoot; }) {
+      constexpr std::size_t kBits = 64;
+      const std::size_t words = (walls.size() + kBits - 1) / kBits;
+      near_wall_.assign(n * words, 0);
+      for (std::size_t w = 0; w < walls.size(); ++w) {
+        const WallT& wall = walls[w];
+        const std::uint64_t bit = std::uint64_t{1} << (w % kBits);
+        std::uint64_t* const mark = near_wall_.data() + w / kBits;
+        for (std::size_t i = 0; i < n; ++i) {
+          const double cut = p.radius[i] + skin_;
+          mark[i * words] |= wall.squared_distance(p.x[i]) < cut * cut ? bit : 0;
+        }
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t k = 0; k < words; ++k)
+          for (std::uint64_t m = near_wall_[i * words + k]; m != 0; m &= m - 1)
+            wall_entry.push_back(static_cast<std::uint32_t>(k * kBits) +
+                                 static_cast<std::uint32_t>(std::countr_zero(m)));
+        wall_begin[i + 1] = static_cast<std::uint32_t>(wall_entry.size());
+      }
+    } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        const double cut = p.radius[i] + skin_;
+        for (std::size_t w = 0; w < walls.size(); ++w) {
+          if (walls[w].squared_distance(p.x[i]) < cut * cut)
+            wall_entry.push_back(static_cast<std::uint32_t>(w));
+        }
+        wall_begin[i + 1] = static_cast<std::uint32_t>(wall_entry.size());
+      }
+    }
+  }
+
   void sort_pairs() {
     std::vector<std::uint32_t> idx(first.size());
     std::iota(idx.begin(), idx.end(), 0u);
@@ -230,7 +278,10 @@ class NeighbourList {
   }
 
   double skin_;
+  CandidateSlots<D> candidates_;
+  std::vector<std::uint64_t> near_wall_;  // per particle, a bit per wall within the skin
   std::size_t builds_ = 0;
+  std::size_t candidates_tested_ = 0;
   std::vector<Vec<D>> x_at_build_;
 };
 

@@ -66,6 +66,8 @@ struct RevolvedWall {
 
   // The distance in the grain's meridian plane, between (rho, y) and the segment's nearest point:
   // one root and no division (the neighbour search's test of every grain against every wall).
+  // The neighbour search tests such walls in passes over the particles (NeighbourList).
+  static constexpr bool kDistanceTakesARoot = true;
   double squared_distance(const Vec<3>& p) const {
     const double dx = p.x() - axis_x_m, dz = p.z() - axis_z_m;
     const double rho = std::sqrt(dx * dx + dz * dz);

@@ -121,6 +121,51 @@ TEST(NeighbourList, MatchesBruteForce3D) {
   check_against_brute_force<3>();
 }
 
+// The search's inner test (CandidateSlots, four slots at a time with AVX2): every range of
+// slots, empty, short, long and ending at the last slot, lists exactly the slots within
+// r_i + r_j + skin of i, ascending, and writes nothing past the room it is given (the range
+// (at least one slot) plus kLanes - 1).
+template <int D>
+void check_candidate_ranges() {
+  const auto p = random_particles<D>(64, 4e-3, 2e-4, 1e-3, 21);
+  const double skin = 3e-4;
+  CandidateSlots<D> slots;
+  slots.assign(p.x, p.radius);
+  constexpr std::uint32_t kGuard = 0xDEADBEEF;
+  std::size_t listed_total = 0;
+  for (std::uint32_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t begin = 0; begin <= p.size(); begin += 3)
+      for (std::uint32_t end = begin > 2 ? begin - 2 : 0; end <= p.size(); end += 5) {
+        std::vector<std::uint32_t> expected;
+        for (std::uint32_t j = begin; j < end; ++j) {
+          const double cut = p.radius[i] + p.radius[j] + skin;
+          if ((p.x[j] - p.x[i]).squaredNorm() < cut * cut) expected.push_back(j);
+        }
+        const std::size_t room = 2 + std::max<std::size_t>(end > begin ? end - begin : 0, 1) +
+                                 CandidateSlots<D>::kLanes - 1;
+        std::vector<std::uint32_t> first(room + 8, kGuard), second(room + 8, kGuard);
+        const std::size_t count =
+            slots.append_listed(i, begin, end, skin, first.data(), second.data(), 2);
+        ASSERT_EQ(count, 2 + expected.size()) << "i " << i << ", [" << begin << ", " << end << ")";
+        for (std::size_t k = 0; k < expected.size(); ++k) {
+          ASSERT_EQ(first[2 + k], i);
+          ASSERT_EQ(second[2 + k], expected[k]);
+        }
+        for (std::size_t k = 0; k < 2; ++k) ASSERT_EQ(first[k], kGuard) << "written before count";
+        for (std::size_t k = room; k < first.size(); ++k)
+          ASSERT_TRUE(first[k] == kGuard && second[k] == kGuard) << "written past the room";
+        listed_total += expected.size();
+      }
+  EXPECT_GT(listed_total, 1000u);
+}
+
+TEST(NeighbourList, CandidateRangesListExactlyTheSlotsInReach2D) {
+  check_candidate_ranges<2>();
+}
+TEST(NeighbourList, CandidateRangesListExactlyTheSlotsInReach3D) {
+  check_candidate_ranges<3>();
+}
+
 TEST(NeighbourList, SparseDomainStaysLinear) {
   // Two clusters far apart: the cell count is capped, pairs still exact.
   Particles<2> p = random_particles<2>(200, 0.01, 5e-4, 5e-4, 9);

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "dem/revolved_wall.hpp"
 #include "dem/simulation.hpp"
@@ -131,6 +133,43 @@ TEST(RevolvedWall, TheSearchsDistanceIsTheKernelsNearestPoint) {
       // Rounding of positions 0.2 m from the origin: 1e-16 m relative to them, 1e-15 here.
       EXPECT_NEAR(w.distance(p), from_point, 1e-15) << w.label;
     }
+}
+
+// The neighbour search lists walls of revolution in passes over the grains, a bit per wall
+// (NeighbourList::list_walls): its lists are every wall whose distance is below the grain's
+// radius plus the skin, ascending, against the distance grain by grain. 70 walls (two words of
+// bits) about two axes, 3000 grains in a box around them.
+TEST(RevolvedWall, TheSearchListsEveryWallWithinTheSkinInOrder) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<RevolvedWall> walls;
+  for (int w = 0; w < 70; ++w) {
+    const double ax = w % 2 == 0 ? 0.0 : 2e-3;
+    walls.emplace_back(ax, 0.0, 5e-3 * u(rng), 1e-2 * u(rng), 5e-3 * u(rng), 1e-2 * u(rng),
+                       std::to_string(w));
+  }
+  Particles<3> p;
+  for (int i = 0; i < 3000; ++i)
+    p.add(Vec<3>(-6e-3 + 1.4e-2 * u(rng), -1e-3 + 1.2e-2 * u(rng), -6e-3 + 1.2e-2 * u(rng)),
+          Vec<3>::Zero(), kBeadR * (0.8 + 0.4 * u(rng)), kBeadM, kBeadI, i);
+  const double skin = 1e-4;
+  NeighbourList<3> lists(skin);
+  lists.build(p, walls);
+  std::size_t entries = 0, words_crossed = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    std::vector<std::uint32_t> expected;
+    for (std::uint32_t w = 0; w < walls.size(); ++w) {
+      const double cut = p.radius[i] + skin;
+      if (walls[w].squared_distance(p.x[i]) < cut * cut) expected.push_back(w);
+    }
+    const std::vector<std::uint32_t> got(lists.wall_entry.begin() + lists.wall_begin[i],
+                                         lists.wall_entry.begin() + lists.wall_begin[i + 1]);
+    ASSERT_EQ(got, expected) << "grain " << i;
+    entries += got.size();
+    if (!got.empty() && got.front() < 64 && got.back() >= 64) ++words_crossed;
+  }
+  EXPECT_GT(entries, p.size()) << "the walls should pass through the box";
+  EXPECT_GT(words_crossed, 10u) << "grains near walls of both words of bits";
 }
 
 // No gravity, Hertz elastic contacts softened 100x from 5e9 N m^-3/2, no friction: the grain
