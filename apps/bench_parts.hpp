@@ -3,7 +3,8 @@
 // settled state, so that 2D and 3D compare per contact and not through the pair force, whose
 // arithmetic differs (a 3D contact has three tangential components and a torque vector).
 // - The search: the neighbour list rebuilt from the state (cells, pairs within the skin, the
-//   walls within the skin), per particle and per contact it finds.
+//   walls within the skin), per particle, per contact it finds and per candidate it tests (a 3D
+//   bead's block of cells holds 2-3x a 2D grain's candidates per contact).
 // - The wall kernel: every listed wall entry's distance and, where touching, its force (the
 //   kernel's wall contact, as the step evaluates it in 2D and in 3D blocks with few walls),
 //   per touching wall contact. 3D blocks with many take their wall contacts into the pairs'

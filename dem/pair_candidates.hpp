@@ -3,13 +3,12 @@
 // by coordinate, so that with AVX2 four candidates are tested by one compare and the listed ones
 // packed to the front of one store (a table of the 16 masks' lane orders): a range costs about
 // one pass of straight-line code per four slots, with no branch on each candidate's outcome
-// (which a predictor cannot learn: one candidate in three to six is listed). The baseline build
+// (which a predictor cannot learn: one candidate in two to five is listed). The baseline build
 // tests them one by one. Callers leave room for the range (at least one slot) plus kLanes - 1 in
 // the lists, which the vector path writes past the last listed pair.
 #pragma once
 
 #include <algorithm>
-#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
