@@ -340,6 +340,33 @@ int bench_cg() {
       "contact stress (2 contacts per grain, line integrals along the branches): the "
       "direct path %.2fx the cost of the grains' fields alone (best of 3 each)\n",
       alone / stress);
+  // The two deposits alone, on the same frames held in memory (no window, reader or derived
+  // fields): what each costs per grain and per contact, the kernels' own share of the rows.
+  {
+    const Grid g = grid(1e-3);
+    const Kernel k = Kernel::make("gaussian", 1e-3, 2);
+    std::vector<Frame> held(100);
+    Frames source(1000, held.size(), 2000);
+    for (Frame& f : held) source.next(f);
+    RawFields sums;
+    sums.resize(g.points(), 2);
+    double grains_s = 1e30, contacts_s = 1e30;
+    for (int round = 0; round < 5; ++round) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (const Frame& f : held) accumulate(f, g, k, sums);
+      const auto t1 = std::chrono::steady_clock::now();
+      for (const Frame& f : held) accumulate_contacts(f, g, k, sums);
+      const auto t2 = std::chrono::steady_clock::now();
+      grains_s = std::min(grains_s, std::chrono::duration<double>(t1 - t0).count());
+      contacts_s = std::min(contacts_s, std::chrono::duration<double>(t2 - t1).count());
+    }
+    const double frames = static_cast<double>(held.size());
+    std::printf(
+        "the deposits alone (100 such frames held in memory, best of 5): %.1f ns per grain, "
+        "%.1f ns per contact; grains and contacts %.2fx the grains alone\n",
+        1e9 * grains_s / (frames * 1000), 1e9 * contacts_s / (frames * 2000),
+        (grains_s + contacts_s) / grains_s);
+  }
 
   // A file as long as a 15 s run of the paper's scene at 100 frames/s (1500 frames of 800
   // grains, 1.2e6 particle-frames), written as granflow H5MD to the temporary directory: the

@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "coarsegrain/erf_table.hpp"
+#include "coarsegrain/erf_polynomial.hpp"
 
 namespace granflow::cg {
 
@@ -85,7 +85,7 @@ struct Kernel {
 
 // The kernel along one segment (a contact's branch) at many points p: what depends on the
 // segment alone is computed once. Exact for the Gaussian (erf, over the part of the segment
-// inside the cutoff; erf from erf_table.hpp, within 2.7e-12, whose range the arguments inside
+// inside the cutoff; erf from erf_polynomial.hpp, within 2.8e-14, whose range the arguments inside
 // the cutoff never leave: |x| <= c / (sqrt(2) w)) and the bin kernel (the length inside); the
 // Lucy kernel by 16-point Gauss-Legendre over the part inside, where it is smooth.
 class SegmentIntegral {
@@ -118,7 +118,8 @@ class SegmentIntegral {
     switch (k_.kind) {
       case KernelKind::Gaussian:
         return prefactor_ * std::exp(-t2 * k_.inv_2w2) *
-               (erf_.inside(kk_ * (s2 - s_star)) - erf_.inside(kk_ * (s1 - s_star)));
+               (erf_polynomial::inside(kk_ * (s2 - s_star)) -
+                erf_polynomial::inside(kk_ * (s1 - s_star)));
       case KernelKind::Bin:
         return k_.norm * (s2 - s1);
       case KernelKind::Lucy: {
@@ -143,7 +144,6 @@ class SegmentIntegral {
 
  private:
   const Kernel& k_;
-  const ErfTable& erf_ = ErfTable::instance();
   const double *c_, *b_;
   double l2_ = 0, inv_l2_ = 0, inv_l_ = 0, kk_ = 0, prefactor_ = 0, c2_ = 0;
 };

@@ -14,7 +14,7 @@
 #include <random>
 #include <sstream>
 
-#include "coarsegrain/erf_table.hpp"
+#include "coarsegrain/erf_polynomial.hpp"
 #include "coarsegrain/exit_sampler.hpp"
 #include "coarsegrain/field_writer.hpp"
 #include "coarsegrain/fields.hpp"
@@ -741,90 +741,140 @@ TEST(CoarseGrain, KernelLineIntegralAgainstQuadrature) {
     }
 }
 
-// The table's erf (erf_table.hpp) against std::erf over its whole range, sampled finer than
-// its nodes: the Hermite bound is 2.7e-12 (erf_table.hpp); with rounding, below 3e-12.
-TEST(CoarseGrain, TabulatedErfMatchesTheLibrary) {
-  const ErfTable& table = ErfTable::instance();
+// The polynomial erf (erf_polynomial.hpp) against std::erf over its whole range, sampled at
+// 400001 points: the fit errs by 2.8e-14 in double arithmetic (scripts/fit_erf_polynomial.py);
+// below 5e-14 with the library's own rounding. Odd, so signs come out right by construction.
+TEST(CoarseGrain, PolynomialErfMatchesTheLibrary) {
+  namespace ep = erf_polynomial;
   double worst = 0;
   for (int i = -200000; i <= 200000; ++i) {
-    const double x = ErfTable::kLast * (1 - 1e-9) * i / 200000.0;
-    worst = std::max(worst, std::abs(table.inside(x) - std::erf(x)));
+    const double x = ep::kLast * i / 200000.0;
+    worst = std::max(worst, std::abs(ep::inside(x) - std::erf(x)));
   }
-  EXPECT_LT(worst, 3e-12);
-  EXPECT_EQ(table(3.0), std::erf(3.0));  // beyond the table: the library's
-  EXPECT_EQ(table(-0.0), 0.0);
-#ifdef GRANFLOW_ERF_TABLE_AVX2
-  // Four at a time: the same cubic (fused, so to the last bits), lanes in order, signs kept.
+  EXPECT_LT(worst, 5e-14);
+  EXPECT_EQ(ep::anywhere(3.0), std::erf(3.0));  // beyond the fit: the library's
+  EXPECT_EQ(ep::inside(0.0), 0.0);
+  EXPECT_EQ(ep::inside(-1.3), -ep::inside(1.3));
+#ifdef GRANFLOW_ERF_AVX2
+  // Four differences at a time, lanes in order, against the library's erf.
   double worst4 = 0;
   for (int i = -200000; i <= 200000; i += 4) {
-    alignas(32) double x[4], y[4];
-    for (int l = 0; l < 4; ++l) x[l] = ErfTable::kLast * (1 - 1e-9) * (i + 3 * l) / 200003.0;
-    _mm256_store_pd(y, table.inside4(_mm256_load_pd(x)));
-    for (int l = 0; l < 4; ++l) worst4 = std::max(worst4, std::abs(y[l] - table.inside(x[l])));
+    alignas(32) double x2[4], x1[4], y[4];
+    for (int l = 0; l < 4; ++l) {
+      x2[l] = ep::kLast * (i + 3 * l) / 200009.0;
+      x1[l] = -ep::kLast * (i + 7 * l) / 200029.0;
+    }
+    _mm256_store_pd(y, ep::difference4(_mm256_load_pd(x2), _mm256_load_pd(x1)));
+    for (int l = 0; l < 4; ++l)
+      worst4 = std::max(worst4, std::abs(y[l] - (std::erf(x2[l]) - std::erf(x1[l]))));
   }
-  EXPECT_LT(worst4, 4e-16);
+  EXPECT_LT(worst4, 1e-13);
 #endif
 }
 
 // The contact stress as accumulate_contacts deposits it (the 2D Gaussian a box at a time by its
-// recurrences and the table's erf in one branch-free loop, the rest point by point within each
-// contact's box) against the sum over every grid point of f (x) b line_integral(p, centre, b)
-// (tested against quadrature above): within 1e-10 of the largest value, for every kernel, 2D
-// and 3D, branches along the axes and oblique, long and short, and a wall contact among them.
+// recurrences, rows in whole vectors of four; the rest point by point within each contact's box)
+// against the sum over every grid point of f (x) b line_integral(p, centre, b) (tested against
+// quadrature above): within 1e-10 of the largest value, for every kernel, 2D and 3D, branches
+// along the axes and oblique, long and short, and a wall contact among them; widths from 4
+// grid steps (boxes of 26 x 30 points, long recurrences) to 1/25 of one (boxes the recurrences
+// cannot span go point by point; the next test holds one that would lose its values).
 TEST(CoarseGrain, ContactDepositMatchesThePointwiseLineIntegral) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int dim : {2, 3})
-    for (const char* kname : {"gaussian", "lucy", "bin"}) {
-      Grid g;
-      g.dim = dim;
-      g.lo = {0, 0, 0};
-      g.hi = {0.02, 0.03, dim == 3 ? 0.01 : 0.0};
-      g.n = {20, 30, dim == 3 ? 10 : 1};
-      const Kernel k = Kernel::make(kname, 1e-3, dim);
-      Frame f;
-      f.dim = dim;
-      f.has_contacts = true;
-      for (int q = 0; q < 40; ++q) {
-        for (int a = 0; a < dim; ++a) {
-          f.contact_centre.push_back(0.5 * (g.lo[a] + g.hi[a]) +
-                                     0.4 * (g.hi[a] - g.lo[a]) * u(rng));
-          // Along an axis (q % 4 == 0: along x; 1: along y), else oblique; 0.2-3 mm long.
-          const bool zero = (q % 4 == 0 && a != 0) || (q % 4 == 1 && a != 1);
-          f.contact_branch.push_back(zero ? 0.0 : (q % 3 == 0 ? 2e-3 : 0.2e-3) * u(rng));
-          f.contact_force.push_back(u(rng));
+    for (const char* kname : {"gaussian", "lucy", "bin"})
+      for (double width_m : {1e-3, 0.25e-3, 4e-3, 0.04e-3}) {
+        // The narrowest Gaussian only: a narrow Lucy or bin kernel reaches no grid point.
+        if (width_m < 1e-4 && std::string(kname) != "gaussian") continue;
+        Grid g;
+        g.dim = dim;
+        g.lo = {0, 0, 0};
+        g.hi = {0.02, 0.03, dim == 3 ? 0.01 : 0.0};
+        g.n = {20, 30, dim == 3 ? 10 : 1};
+        const Kernel k = Kernel::make(kname, width_m, dim);
+        Frame f;
+        f.dim = dim;
+        f.has_contacts = true;
+        for (int q = 0; q < 40; ++q) {
+          for (int a = 0; a < dim; ++a) {
+            f.contact_centre.push_back(0.5 * (g.lo[a] + g.hi[a]) +
+                                       0.4 * (g.hi[a] - g.lo[a]) * u(rng));
+            // Along an axis (q % 4 == 0: along x; 1: along y), else oblique; 0.2-3 mm long.
+            const bool zero = (q % 4 == 0 && a != 0) || (q % 4 == 1 && a != 1);
+            f.contact_branch.push_back(zero ? 0.0 : (q % 3 == 0 ? 2e-3 : 0.2e-3) * u(rng));
+            f.contact_force.push_back(u(rng));
+          }
+          f.contact_wall.push_back(q == 7 ? 1 : 0);
         }
-        f.contact_wall.push_back(q == 7 ? 1 : 0);
+        RawFields got;
+        accumulate_contacts(f, g, k, got);
+        const std::size_t dd = static_cast<std::size_t>(dim * dim);
+        std::vector<double> want(g.points() * dd, 0.0);
+        for (std::size_t q = 0; q < f.contacts(); ++q) {
+          const double* c = &f.contact_centre[q * dim];
+          const double* b = &f.contact_branch[q * dim];
+          const double* fo = &f.contact_force[q * dim];
+          for (int kz = 0; kz < g.n[2]; ++kz)
+            for (int jy = 0; jy < g.n[1]; ++jy)
+              for (int ix = 0; ix < g.n[0]; ++ix) {
+                const double p[3] = {g.coord(0, ix), g.coord(1, jy), dim == 3 ? g.coord(2, kz) : 0};
+                const double psi = k.line_integral(p, c, b);
+                for (int a = 0; a < dim; ++a)
+                  for (int bb = 0; bb < dim; ++bb)
+                    want[g.index(ix, jy, kz) * dd + static_cast<std::size_t>(a * dim + bb)] +=
+                        fo[a] * b[bb] * psi;
+              }
+        }
+        ASSERT_EQ(got.contact.size(), want.size());
+        double largest = 0, worst = 0;
+        for (std::size_t i = 0; i < want.size(); ++i) {
+          largest = std::max(largest, std::abs(want[i]));
+          const double d = std::abs(got.contact[i] - want[i]);
+          worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+        }
+        ASSERT_GT(largest, 0) << kname << " " << dim << "D, w = " << width_m;
+        EXPECT_LT(worst, 1e-10 * largest)
+            << kname << " " << dim << "D, w = " << width_m << " m: " << worst << " of " << largest;
       }
-      RawFields got;
-      accumulate_contacts(f, g, k, got);
-      const std::size_t dd = static_cast<std::size_t>(dim * dim);
-      std::vector<double> want(g.points() * dd, 0.0);
-      for (std::size_t q = 0; q < f.contacts(); ++q) {
-        const double* c = &f.contact_centre[q * dim];
-        const double* b = &f.contact_branch[q * dim];
-        const double* fo = &f.contact_force[q * dim];
-        for (int kz = 0; kz < g.n[2]; ++kz)
-          for (int jy = 0; jy < g.n[1]; ++jy)
-            for (int ix = 0; ix < g.n[0]; ++ix) {
-              const double p[3] = {g.coord(0, ix), g.coord(1, jy), dim == 3 ? g.coord(2, kz) : 0};
-              const double psi = k.line_integral(p, c, b);
-              for (int a = 0; a < dim; ++a)
-                for (int bb = 0; bb < dim; ++bb)
-                  want[g.index(ix, jy, kz) * dd + static_cast<std::size_t>(a * dim + bb)] +=
-                      fo[a] * b[bb] * psi;
-            }
-      }
-      ASSERT_EQ(got.contact.size(), want.size());
-      double largest = 0, worst = 0;
-      for (std::size_t i = 0; i < want.size(); ++i) {
-        largest = std::max(largest, std::abs(want[i]));
-        worst = std::max(worst, std::abs(got.contact[i] - want[i]));
-      }
-      ASSERT_GT(largest, 0);
-      EXPECT_LT(worst, 1e-10 * largest)
-          << kname << " " << dim << "D: " << worst << " of " << largest;
+}
+
+// A box many kernel widths across (w = 0.02 mm on a 1 mm grid, a branch 8 mm long from grid
+// point (5, 6) to (13, 5)): its first corner lies 0.99 mm = 50 w from the branch's line, so
+// exp(-t^2 / 2w^2) there is exp(-1230), below the smallest double, and a box built by
+// recurrences from it would lose the branch's ends; accumulate_contacts must still match the
+// point-by-point integral there (within 1e-10 of the largest value).
+TEST(CoarseGrain, ContactBoxesManyWidthsAcrossMatchThePointwiseIntegral) {
+  Grid g;
+  g.dim = 2;
+  g.lo = {0, 0, 0};
+  g.hi = {0.02, 0.03, 0};
+  g.n = {20, 30, 1};
+  const Kernel k = Kernel::make("gaussian", 0.02e-3, 2);
+  Frame f;
+  f.dim = 2;
+  f.has_contacts = true;
+  f.contact_centre = {g.coord(0, 5), g.coord(1, 6)};
+  f.contact_branch = {g.coord(0, 5) - g.coord(0, 13), g.coord(1, 6) - g.coord(1, 5)};
+  f.contact_force = {0.3, -0.7};
+  f.contact_wall = {0};
+  RawFields got;
+  accumulate_contacts(f, g, k, got);
+  double largest = 0, worst = 0;
+  for (int jy = 0; jy < g.n[1]; ++jy)
+    for (int ix = 0; ix < g.n[0]; ++ix) {
+      const double p[3] = {g.coord(0, ix), g.coord(1, jy), 0};
+      const double psi = k.line_integral(p, f.contact_centre.data(), f.contact_branch.data());
+      for (int a = 0; a < 2; ++a)
+        for (int bb = 0; bb < 2; ++bb) {
+          const double want = f.contact_force[a] * f.contact_branch[bb] * psi;
+          largest = std::max(largest, std::abs(want));
+          const double d = std::abs(got.contact[g.index(ix, jy, 0) * 4 + a * 2 + bb] - want);
+          worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+        }
     }
+  ASSERT_GT(largest, 0);
+  EXPECT_LT(worst, 1e-10 * largest) << worst << " of " << largest;
 }
 
 TEST(CoarseGrain, ExitSamplerAgainstHandCounts) {
