@@ -30,6 +30,7 @@
 #include "apps/packing_csv.hpp"
 #include "apps/subcommands.hpp"
 #include "coarsegrain/fields.hpp"
+#include "coarsegrain/planar_contact.hpp"
 #include "dem/channel.hpp"
 #include "dem/h5md_writer.hpp"
 #include "dem/inflow.hpp"
@@ -363,8 +364,10 @@ int bench_cg() {
     const double frames = static_cast<double>(held.size());
     std::printf(
         "the deposits alone (100 such frames held in memory, best of 5): %.1f ns per grain, "
-        "%.1f ns per contact; grains and contacts %.2fx the grains alone\n",
+        "%.1f ns per contact (its boxes' %s path); grains and contacts %.2fx the grains "
+        "alone\n",
         1e9 * grains_s / (frames * 1000), 1e9 * contacts_s / (frames * 2000),
+        cg::detail::name(cg::detail::widest_planar_contact_path()),
         (grains_s + contacts_s) / grains_s);
   }
 

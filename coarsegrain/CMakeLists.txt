@@ -6,6 +6,7 @@ add_library(granflow_coarsegrain
   open_trajectory.cpp
   frame_pipeline.cpp
   fields.cpp
+  planar_contact.cpp
   fft_accumulator.cpp
   field_writer.cpp
   exit_sampler.cpp

@@ -1,7 +1,7 @@
 // erf(x) for |x| <= kLast as x P(x^2), P a polynomial of degree 15, for the contact stress's
-// line integrals (SegmentIntegral, kernels.hpp; the 2D Gaussian's boxes, fields.cpp), whose
-// arguments stay within |x| <= c / (sqrt(2) w) = 3 / sqrt(2) = 2.1213 for the Gaussian cut at
-// c = 3 w. P interpolates erf(sqrt(y)) / sqrt(y) at the 16 Chebyshev points of y in
+// line integrals (SegmentIntegral, kernels.hpp; the 2D Gaussian's boxes, planar_contact.cpp),
+// whose arguments stay within |x| <= c / (sqrt(2) w) = 3 / sqrt(2) = 2.1213 for the Gaussian
+// cut at c = 3 w. P interpolates erf(sqrt(y)) / sqrt(y) at the 16 Chebyshev points of y in
 // [0, kLast^2] (scripts/fit_erf_polynomial.py prints the coefficients and the error); in
 // double arithmetic it errs by at most 2.8e-14 on [-kLast, kLast] (tests/test_coarsegrain.cpp
 // measures it against std::erf). Odd by construction, so no sign handling; sixteen
@@ -57,6 +57,40 @@ inline __m256d difference4(__m256d x2, __m256d x1) {
     p2 = _mm256_fmadd_pd(p2, u2, c);
   }
   return _mm256_fmsub_pd(x2, p2, _mm256_mul_pd(x1, p1));
+}
+
+// The same for eight pairs, in functions compiled for AVX-512 (planar_contact.cpp).
+[[gnu::target("avx512f")]] inline __m512d difference8(__m512d x2, __m512d x1) {
+  const __m512d scale = _mm512_set1_pd(kInvY0), one = _mm512_set1_pd(1.0);
+  const __m512d u1 = _mm512_fmsub_pd(_mm512_mul_pd(x1, x1), scale, one),
+                u2 = _mm512_fmsub_pd(_mm512_mul_pd(x2, x2), scale, one);
+  __m512d p1 = _mm512_set1_pd(kCoefficients[15]), p2 = p1;
+  for (int k = 14; k >= 0; --k) {
+    const __m512d c = _mm512_set1_pd(kCoefficients[static_cast<std::size_t>(k)]);
+    p1 = _mm512_fmadd_pd(p1, u1, c);
+    p2 = _mm512_fmadd_pd(p2, u2, c);
+  }
+  return _mm512_fmsub_pd(x2, p2, _mm512_mul_pd(x1, p1));
+}
+
+// Two such differences, da = erf(x2a) - erf(x1a) and db, their four chains interleaved.
+[[gnu::target("avx512f")]] inline void difference8x2(__m512d x2a, __m512d x1a, __m512d x2b,
+                                                     __m512d x1b, __m512d& da, __m512d& db) {
+  const __m512d scale = _mm512_set1_pd(kInvY0), one = _mm512_set1_pd(1.0);
+  const __m512d u1a = _mm512_fmsub_pd(_mm512_mul_pd(x1a, x1a), scale, one),
+                u2a = _mm512_fmsub_pd(_mm512_mul_pd(x2a, x2a), scale, one),
+                u1b = _mm512_fmsub_pd(_mm512_mul_pd(x1b, x1b), scale, one),
+                u2b = _mm512_fmsub_pd(_mm512_mul_pd(x2b, x2b), scale, one);
+  __m512d p1a = _mm512_set1_pd(kCoefficients[15]), p2a = p1a, p1b = p1a, p2b = p1a;
+  for (int k = 14; k >= 0; --k) {
+    const __m512d c = _mm512_set1_pd(kCoefficients[static_cast<std::size_t>(k)]);
+    p1a = _mm512_fmadd_pd(p1a, u1a, c);
+    p2a = _mm512_fmadd_pd(p2a, u2a, c);
+    p1b = _mm512_fmadd_pd(p1b, u1b, c);
+    p2b = _mm512_fmadd_pd(p2b, u2b, c);
+  }
+  da = _mm512_fmsub_pd(x2a, p2a, _mm512_mul_pd(x1a, p1a));
+  db = _mm512_fmsub_pd(x2b, p2b, _mm512_mul_pd(x1b, p1b));
 }
 #endif
 

@@ -4,9 +4,9 @@
 
 #include <memory>
 
-#include "coarsegrain/erf_polynomial.hpp"
 #include "coarsegrain/fft_accumulator.hpp"
 #include "coarsegrain/frame_pipeline.hpp"
+#include "coarsegrain/planar_contact.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -155,155 +155,13 @@ void accumulate(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) 
     accumulate_dim<2>(f, g, k, out);
 }
 
-namespace {
-
-// One pair contact's stress term in 2D with the Gaussian, or false (nothing deposited) when the
-// box is too many widths across for the recurrences below to stay finite (the caller then takes
-// the point-by-point path). Over the box of grid points the signed distance t from the branch's
-// line and the foot s* of the point on it are linear in the indices; exp(-t^2 / 2w^2) is then
-// exp of a quadratic in them and follows rows and columns by products (six exponentials a
-// contact). A first pass computes psi, the kernel along the branch, row by row into `scratch`
-// (rows padded to whole vectors of four); a second adds f (x) b psi to the grid. With AVX2 the
-// first pass keeps t, s* and the exponentials of four points in registers and steps them four
-// points at a time (bench/README.md, "Contact stress: erf as a polynomial"); outside the cutoff
-// the chord is empty, both erf arguments are equal and psi is exactly zero, so nothing branches
-// on the point. The same values as SegmentIntegral to rounding (tests/test_coarsegrain.cpp).
-bool planar_gaussian_contact(const Grid& g, const Kernel& k, const double* ctr, const double* fo,
-                             const double* b, int ix0, int ix1, int jy0, int jy1, double* contact,
-                             std::vector<double>& scratch) {
-  const double l2 = b[0] * b[0] + b[1] * b[1], l = std::sqrt(l2), inv_l = 1 / l, inv_l2 = 1 / l2,
-               kk = l / (std::sqrt(2.0) * k.width_m),
-               prefactor = k.norm * std::sqrt(M_PI) / (2 * kk), c2 = k.cutoff_m * k.cutoff_m,
-               a = k.inv_2w2;
-  const int n = ix1 - ix0 + 1, rows = jy1 - jy0 + 1, stride = (n + 3) / 4 * 4;
-  // t = (dx b_y - dy b_x) / l and s* = -(dx b_x + dy b_y) / l^2 step by these along x and y.
-  const double dt = g.h(0) * b[1] * inv_l, ds = -g.h(0) * b[0] * inv_l2;
-  const double dt_row = -g.h(1) * b[0] * inv_l, ds_row = -g.h(1) * b[1] * inv_l2;
-  const double dx0 = g.coord(0, ix0) - ctr[0], dy0 = g.coord(1, jy0) - ctr[1];
-  const double t00 = (dx0 * b[1] - dy0 * b[0]) * inv_l, s00 = -(dx0 * b[0] + dy0 * b[1]) * inv_l2;
-  // Every factor below is exp(-a t^2) at one point over its value at another, both within the
-  // box, its padding (up to seven steps past a row's end) or one row past it: all within
-  // exp(+-a t_max^2), which must not overflow (exp(709) does).
-  const double t_corner = std::max(std::max(std::abs(t00), std::abs(t00 + (n - 1) * dt)),
-                                   std::max(std::abs(t00 + (rows - 1) * dt_row),
-                                            std::abs(t00 + (n - 1) * dt + (rows - 1) * dt_row)));
-  const double t_max = t_corner + 7 * std::abs(dt) + std::abs(dt_row);
-  if (!(a * t_max * t_max < 700)) return false;
-  // exp(-a t^2) at t = t00 + i dt + j dt_row: e(i+1, j) = e(i, j) r(i, j), r(i+1, j) = r(i, j) q;
-  // e(i, j+1) = e(i, j) v(i, j), v(i, j+1) = v(i, j) q_row, v(i+1, j) = v(i, j) rho, and
-  // r(i, j+1) = r(i, j) rho.
-  const double q = std::exp(-2 * a * dt * dt), q_row = std::exp(-2 * a * dt_row * dt_row),
-               rho = std::exp(-2 * a * dt_row * dt);
-  const double e00 = std::exp(-a * t00 * t00),
-               v00 = std::exp(-a * (2 * t00 * dt_row + dt_row * dt_row)),
-               r00 = std::exp(-a * (2 * t00 * dt + dt * dt));
-  const std::size_t need = static_cast<std::size_t>(rows) * static_cast<std::size_t>(stride);
-  if (scratch.size() < need) scratch.resize(need);
-  double* const psi = scratch.data();
-#ifdef GRANFLOW_ERF_AVX2
-  // Lanes m = 0..3 hold points i + m of row j; a vector steps four points along the row, where
-  // e gains the ratio r4 = r(i) r(i+1) r(i+2) r(i+3), which itself gains q^16; from row to row
-  // e gains v, v gains q_row and r4 gains rho^4.
-  __m256d e_row, v_row, r4_row;
-  {
-    alignas(32) double e_l[4], v_l[4], r4_l[4];
-    double e = e00, r = r00, v = v00, r4 = 1;
-    for (int m = 0; m < 4; ++m) {
-      e_l[m] = e;
-      v_l[m] = v;
-      r4 *= r;
-      e *= r;
-      r *= q;
-      v *= rho;
-    }
-    const double q4 = (q * q) * (q * q);
-    for (int m = 0; m < 4; ++m) {
-      r4_l[m] = r4;
-      r4 *= q4;
-    }
-    e_row = _mm256_load_pd(e_l);
-    v_row = _mm256_load_pd(v_l);
-    r4_row = _mm256_load_pd(r4_l);
-  }
-  const double q4 = (q * q) * (q * q), rho2 = rho * rho;
-  const __m256d v_q16 = _mm256_set1_pd(q4 * q4 * (q4 * q4)), v_qrow = _mm256_set1_pd(q_row),
-                v_rho4 = _mm256_set1_pd(rho2 * rho2), lane = _mm256_set_pd(3, 2, 1, 0),
-                v_dt = _mm256_set1_pd(dt), v_ds = _mm256_set1_pd(ds),
-                v_dt4 = _mm256_set1_pd(4 * dt), v_ds4 = _mm256_set1_pd(4 * ds),
-                v_c2 = _mm256_set1_pd(c2), v_inv_l = _mm256_set1_pd(inv_l),
-                v_zero = _mm256_setzero_pd(), v_one = _mm256_set1_pd(1.0),
-                v_kk = _mm256_set1_pd(kk), v_pre = _mm256_set1_pd(prefactor);
-  for (int j = 0; j < rows; ++j) {
-    __m256d t = _mm256_fmadd_pd(lane, v_dt, _mm256_set1_pd(t00 + j * dt_row));
-    __m256d s = _mm256_fmadd_pd(lane, v_ds, _mm256_set1_pd(s00 + j * ds_row));
-    __m256d e = e_row, r4 = r4_row;
-    double* const pj = psi + static_cast<std::size_t>(j) * static_cast<std::size_t>(stride);
-    for (int i = 0; i < n; i += 4) {
-      const __m256d half = _mm256_mul_pd(
-          _mm256_sqrt_pd(_mm256_max_pd(v_zero, _mm256_fnmadd_pd(t, t, v_c2))), v_inv_l);
-      const __m256d s1 = _mm256_max_pd(v_zero, _mm256_sub_pd(s, half));
-      const __m256d s2 = _mm256_max_pd(s1, _mm256_min_pd(v_one, _mm256_add_pd(s, half)));
-      const __m256d x1 = _mm256_mul_pd(v_kk, _mm256_sub_pd(s1, s)),
-                    x2 = _mm256_mul_pd(v_kk, _mm256_sub_pd(s2, s));
-      _mm256_storeu_pd(pj + i,
-                       _mm256_mul_pd(_mm256_mul_pd(v_pre, e), erf_polynomial::difference4(x2, x1)));
-      t = _mm256_add_pd(t, v_dt4);
-      s = _mm256_add_pd(s, v_ds4);
-      e = _mm256_mul_pd(e, r4);
-      r4 = _mm256_mul_pd(r4, v_q16);
-    }
-    e_row = _mm256_mul_pd(e_row, v_row);
-    v_row = _mm256_mul_pd(v_row, v_qrow);
-    r4_row = _mm256_mul_pd(r4_row, v_rho4);
-  }
-#else
-  double e_first = e00, v_first = v00, r_first = r00;
-  for (int j = 0; j < rows; ++j) {
-    double e = e_first, r = r_first;
-    const double t0 = t00 + j * dt_row, s0 = s00 + j * ds_row;
-    double* const pj = psi + static_cast<std::size_t>(j) * static_cast<std::size_t>(stride);
-    for (int i = 0; i < n; ++i) {
-      const double t = t0 + i * dt, s = s0 + i * ds;
-      const double half = std::sqrt(std::max(0.0, c2 - t * t)) * inv_l;
-      const double s1 = std::max(0.0, s - half);
-      const double s2 = std::max(s1, std::min(1.0, s + half));
-      pj[i] = prefactor * e *
-              (erf_polynomial::inside(kk * (s2 - s)) - erf_polynomial::inside(kk * (s1 - s)));
-      e *= r;
-      r *= q;
-    }
-    e_first *= v_first;
-    v_first *= q_row;
-    r_first *= rho;
-  }
-#endif
-  const double fb[4] = {fo[0] * b[0], fo[0] * b[1], fo[1] * b[0], fo[1] * b[1]};
-  for (int j = 0; j < rows; ++j) {
-    double* const row = contact + 4 * g.index(ix0, jy0 + j, 0);
-    const double* const pj = psi + static_cast<std::size_t>(j) * static_cast<std::size_t>(stride);
-#ifdef GRANFLOW_ERF_AVX2
-    // A point's four components are one vector (GCC's own vectorisation of the loop below took
-    // 10% longer for the whole contact: bench/README.md).
-    const __m256d v_fb = _mm256_loadu_pd(fb);
-    for (int i = 0; i < n; ++i)
-      _mm256_storeu_pd(row + 4 * i, _mm256_fmadd_pd(v_fb, _mm256_broadcast_sd(pj + i),
-                                                    _mm256_loadu_pd(row + 4 * i)));
-#else
-    for (int i = 0; i < n; ++i)
-      for (int c = 0; c < 4; ++c) row[4 * i + c] += fb[c] * pj[i];
-#endif
-  }
-  return true;
-}
-
-}  // namespace
-
 void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFields& out) {
   const int dim = f.dim;
   if (out.contact.empty()) out.contact.assign(g.points() * dim * dim, 0.0);
   if (out.boundary.empty()) out.boundary.assign(g.points() * dim, 0.0);
   const double c = k.cutoff_m;
   std::vector<double> scratch;
+  static const detail::PlanarContactPath planar_path = detail::widest_planar_contact_path();
   for (std::size_t q = 0; q < f.contacts(); ++q) {
     const double* ctr = &f.contact_centre[q * dim];
     const double* fo = &f.contact_force[q * dim];
@@ -328,8 +186,8 @@ void accumulate_contacts(const Frame& f, const Grid& g, const Kernel& k, RawFiel
     if (outside) continue;
     const bool wall = !f.contact_wall.empty() && f.contact_wall[q];
     if (dim == 2 && k.kind == KernelKind::Gaussian && !wall && (b[0] != 0 || b[1] != 0) &&
-        planar_gaussian_contact(g, k, ctr, fo, b, lo[0], hi[0], lo[1], hi[1], out.contact.data(),
-                                scratch))
+        detail::planar_gaussian_contact(planar_path, g, k, ctr, fo, b, lo[0], hi[0], lo[1], hi[1],
+                                        out.contact.data(), scratch))
       continue;
     const SegmentIntegral along(k, ctr, b);
     const int kz0 = dim == 3 ? lo[2] : 0, kz1 = dim == 3 ? hi[2] : 0;

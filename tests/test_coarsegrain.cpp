@@ -20,6 +20,7 @@
 #include "coarsegrain/fields.hpp"
 #include "coarsegrain/h5md_reader.hpp"
 #include "coarsegrain/lammps_dump_reader.hpp"
+#include "coarsegrain/planar_contact.hpp"
 #include "dem/h5md_writer.hpp"
 
 using namespace granflow::cg;
@@ -784,9 +785,10 @@ TEST(CoarseGrain, ContactDepositMatchesThePointwiseLineIntegral) {
   std::uniform_real_distribution<double> u(-1, 1);
   for (int dim : {2, 3})
     for (const char* kname : {"gaussian", "lucy", "bin"})
-      for (double width_m : {1e-3, 0.25e-3, 4e-3, 0.04e-3}) {
-        // The narrowest Gaussian only: a narrow Lucy or bin kernel reaches no grid point.
-        if (width_m < 1e-4 && std::string(kname) != "gaussian") continue;
+      for (double width_m : {1e-3, 0.25e-3, 4e-3, 0.1e-3, 0.06e-3, 0.04e-3}) {
+        // Below a quarter of a grid step, the 2D Gaussian only (the path with the recurrences):
+        // other kernels and 3D would reach few grid points or none.
+        if (width_m < 0.25e-3 && (dim == 3 || std::string(kname) != "gaussian")) continue;
         Grid g;
         g.dim = dim;
         g.lo = {0, 0, 0};
@@ -839,42 +841,107 @@ TEST(CoarseGrain, ContactDepositMatchesThePointwiseLineIntegral) {
       }
 }
 
-// A box many kernel widths across (w = 0.02 mm on a 1 mm grid, a branch 8 mm long from grid
-// point (5, 6) to (13, 5)): its first corner lies 0.99 mm = 50 w from the branch's line, so
-// exp(-t^2 / 2w^2) there is exp(-1230), below the smallest double, and a box built by
-// recurrences from it would lose the branch's ends; accumulate_contacts must still match the
-// point-by-point integral there (within 1e-10 of the largest value).
+// A box many kernel widths across (a branch 8 mm long from grid point (5, 6) to (13, 5) of a
+// 1 mm grid): its first corner lies 0.99 mm from the branch's line. With w = 0.039 mm the
+// recurrences' factors reach exp(+-640), near the doubles' range, and the box still goes by
+// them; with w = 0.02 mm (50 w from the line, exp(-t^2 / 2w^2) = exp(-1230) there, below the
+// smallest double) they cannot, and a box built from that corner would lose the branch's ends
+// (NaN). Both must match the point-by-point integral, within 1e-10 of the largest value.
 TEST(CoarseGrain, ContactBoxesManyWidthsAcrossMatchThePointwiseIntegral) {
+  for (double width_m : {0.039e-3, 0.02e-3}) {
+    Grid g;
+    g.dim = 2;
+    g.lo = {0, 0, 0};
+    g.hi = {0.02, 0.03, 0};
+    g.n = {20, 30, 1};
+    const Kernel k = Kernel::make("gaussian", width_m, 2);
+    Frame f;
+    f.dim = 2;
+    f.has_contacts = true;
+    f.contact_centre = {g.coord(0, 5), g.coord(1, 6)};
+    f.contact_branch = {g.coord(0, 5) - g.coord(0, 13), g.coord(1, 6) - g.coord(1, 5)};
+    f.contact_force = {0.3, -0.7};
+    f.contact_wall = {0};
+    RawFields got;
+    accumulate_contacts(f, g, k, got);
+    double largest = 0, worst = 0;
+    for (int jy = 0; jy < g.n[1]; ++jy)
+      for (int ix = 0; ix < g.n[0]; ++ix) {
+        const double p[3] = {g.coord(0, ix), g.coord(1, jy), 0};
+        const double psi = k.line_integral(p, f.contact_centre.data(), f.contact_branch.data());
+        for (int a = 0; a < 2; ++a)
+          for (int bb = 0; bb < 2; ++bb) {
+            const double want = f.contact_force[a] * f.contact_branch[bb] * psi;
+            largest = std::max(largest, std::abs(want));
+            const double d = std::abs(got.contact[g.index(ix, jy, 0) * 4 + a * 2 + bb] - want);
+            worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+          }
+      }
+    ASSERT_GT(largest, 0) << "w = " << width_m;
+    EXPECT_LT(worst, 1e-10 * largest) << "w = " << width_m << ": " << worst << " of " << largest;
+  }
+}
+
+// Each form of the 2D Gaussian's boxes this CPU runs (scalar, AVX2, AVX-512; accumulate_contacts
+// takes the widest), contact by contact against the point-by-point integral: within 1e-10 of the
+// contact's largest value, for oblique and axis-aligned branches 0.2-2 mm long, widths from 4
+// grid steps to 0.039 of one (rows of 1 to 30 points: every padding of a row's last vector).
+TEST(CoarseGrain, EveryPlanarContactPathMatchesThePointwiseIntegral) {
+  using detail::PlanarContactPath;
   Grid g;
   g.dim = 2;
   g.lo = {0, 0, 0};
   g.hi = {0.02, 0.03, 0};
   g.n = {20, 30, 1};
-  const Kernel k = Kernel::make("gaussian", 0.02e-3, 2);
-  Frame f;
-  f.dim = 2;
-  f.has_contacts = true;
-  f.contact_centre = {g.coord(0, 5), g.coord(1, 6)};
-  f.contact_branch = {g.coord(0, 5) - g.coord(0, 13), g.coord(1, 6) - g.coord(1, 5)};
-  f.contact_force = {0.3, -0.7};
-  f.contact_wall = {0};
-  RawFields got;
-  accumulate_contacts(f, g, k, got);
-  double largest = 0, worst = 0;
-  for (int jy = 0; jy < g.n[1]; ++jy)
-    for (int ix = 0; ix < g.n[0]; ++ix) {
-      const double p[3] = {g.coord(0, ix), g.coord(1, jy), 0};
-      const double psi = k.line_integral(p, f.contact_centre.data(), f.contact_branch.data());
-      for (int a = 0; a < 2; ++a)
-        for (int bb = 0; bb < 2; ++bb) {
-          const double want = f.contact_force[a] * f.contact_branch[bb] * psi;
-          largest = std::max(largest, std::abs(want));
-          const double d = std::abs(got.contact[g.index(ix, jy, 0) * 4 + a * 2 + bb] - want);
-          worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const PlanarContactPath widest = detail::widest_planar_contact_path();
+  for (PlanarContactPath path :
+       {PlanarContactPath::scalar, PlanarContactPath::avx2, PlanarContactPath::avx512}) {
+    if (path > widest) continue;  // this CPU or build cannot run it
+    for (double width_m : {1e-3, 0.25e-3, 4e-3, 0.039e-3}) {
+      const Kernel k = Kernel::make("gaussian", width_m, 2);
+      int deposited = 0;
+      double largest = 0, worst = 0;  // over the contacts deposited
+      for (int q = 0; q < 60; ++q) {
+        const double ctr[2] = {0.01 + 0.008 * u(rng), 0.015 + 0.012 * u(rng)};
+        const double length = (q % 3 == 0 ? 2e-3 : 0.2e-3) * (0.5 + 0.5 * std::abs(u(rng)));
+        const double angle = q % 4 == 0 ? 0.0 : q % 4 == 1 ? M_PI / 2 : M_PI * u(rng);
+        const double b[2] = {length * std::cos(angle), length * std::sin(angle)};
+        const double fo[2] = {u(rng), u(rng)};
+        int lo[2], hi[2];
+        for (int a = 0; a < 2; ++a) {
+          lo[a] = std::max(0, static_cast<int>(std::ceil(
+                                  (std::min(ctr[a], ctr[a] - b[a]) - k.cutoff_m) / g.h(a) - 0.5)));
+          hi[a] = std::min(g.n[a] - 1,
+                           static_cast<int>(std::floor(
+                               (std::max(ctr[a], ctr[a] - b[a]) + k.cutoff_m) / g.h(a) - 0.5)));
         }
+        if (lo[0] > hi[0] || lo[1] > hi[1]) continue;
+        std::vector<double> got(g.points() * 4, 0.0), scratch;
+        if (!detail::planar_gaussian_contact(path, g, k, ctr, fo, b, lo[0], hi[0], lo[1], hi[1],
+                                             got.data(), scratch))
+          continue;
+        ++deposited;
+        for (int jy = 0; jy < g.n[1]; ++jy)
+          for (int ix = 0; ix < g.n[0]; ++ix) {
+            const double p[3] = {g.coord(0, ix), g.coord(1, jy), 0};
+            const double psi = k.line_integral(p, ctr, b);
+            for (int a = 0; a < 2; ++a)
+              for (int bb = 0; bb < 2; ++bb) {
+                const double want = fo[a] * b[bb] * psi;
+                largest = std::max(largest, std::abs(want));
+                const double d = std::abs(got[g.index(ix, jy, 0) * 4 + a * 2 + bb] - want);
+                worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+              }
+          }
+      }
+      EXPECT_LT(worst, 1e-10 * largest)
+          << detail::name(path) << ", w = " << width_m << " m: " << worst << " of " << largest;
+      // Every width takes the path for some contacts (the narrowest falls back for many).
+      EXPECT_GT(deposited, 5) << detail::name(path) << ", w = " << width_m << " m";
     }
-  ASSERT_GT(largest, 0);
-  EXPECT_LT(worst, 1e-10 * largest) << worst << " of " << largest;
+  }
 }
 
 TEST(CoarseGrain, ExitSamplerAgainstHandCounts) {
