@@ -12,6 +12,9 @@
 
 #include "coarsegrain/axial_plane.hpp"
 #include "coarsegrain/frame.hpp"
+#include "tests/max_counting_nan.hpp"
+
+using granflow::test_util::max_counting_nan;
 
 using namespace granflow::cg;
 
@@ -73,7 +76,7 @@ TEST(AxialPlane, ARingAboutTheAxisAgainstTheAzimuthalQuadrature) {
         num += r * ring_density(k, r, a.y_m[j]);
         den += r;
       }
-      worst = std::max(worst, std::abs(a.number_density[c] - num / den));
+      worst = max_counting_nan(worst, std::abs(a.number_density[c] - num / den));
       counted += a.number_density[c] * kPi * (2 * b + 1) * dr * dr * (6e-3 / a.n_y);
       if (a.number_density[c] > 0.3 * peak) {
         EXPECT_NEAR(a.velocity[3 * c + 1], -fall, 1e-9) << "v_y at r = " << a.r_m[b];

@@ -22,6 +22,9 @@
 #include "coarsegrain/lammps_dump_reader.hpp"
 #include "coarsegrain/planar_contact.hpp"
 #include "dem/h5md_writer.hpp"
+#include "tests/max_counting_nan.hpp"
+
+using granflow::test_util::max_counting_nan;
 
 using namespace granflow::cg;
 
@@ -653,7 +656,8 @@ TEST(CoarseGrain, FftPathOffGridIsCloseAndConservesMass) {
   for (int j = 8; j < 42; ++j)
     for (int i = 8; i < 42; ++i) {
       const std::size_t q = g.index(i, j);
-      worst = std::max(worst, std::abs(rf.mean.mass_density[q] / rd.mean.mass_density[q] - 1));
+      worst =
+          max_counting_nan(worst, std::abs(rf.mean.mass_density[q] / rd.mean.mass_density[q] - 1));
     }
   EXPECT_LT(worst, 5e-3);
   double mf = 0, md = 0;
@@ -750,7 +754,7 @@ TEST(CoarseGrain, PolynomialErfMatchesTheLibrary) {
   double worst = 0;
   for (int i = -200000; i <= 200000; ++i) {
     const double x = ep::kLast * i / 200000.0;
-    worst = std::max(worst, std::abs(ep::inside(x) - std::erf(x)));
+    worst = max_counting_nan(worst, std::abs(ep::inside(x) - std::erf(x)));
   }
   EXPECT_LT(worst, 5e-14);
   EXPECT_EQ(ep::anywhere(3.0), std::erf(3.0));  // beyond the fit: the library's
@@ -767,7 +771,7 @@ TEST(CoarseGrain, PolynomialErfMatchesTheLibrary) {
     }
     _mm256_store_pd(y, ep::difference4(_mm256_load_pd(x2), _mm256_load_pd(x1)));
     for (int l = 0; l < 4; ++l)
-      worst4 = std::max(worst4, std::abs(y[l] - (std::erf(x2[l]) - std::erf(x1[l]))));
+      worst4 = max_counting_nan(worst4, std::abs(y[l] - (std::erf(x2[l]) - std::erf(x1[l]))));
   }
   EXPECT_LT(worst4, 1e-13);
 #endif
@@ -833,7 +837,7 @@ TEST(CoarseGrain, ContactDepositMatchesThePointwiseLineIntegral) {
         for (std::size_t i = 0; i < want.size(); ++i) {
           largest = std::max(largest, std::abs(want[i]));
           const double d = std::abs(got.contact[i] - want[i]);
-          worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+          worst = max_counting_nan(worst, d);
         }
         ASSERT_GT(largest, 0) << kname << " " << dim << "D, w = " << width_m;
         EXPECT_LT(worst, 1e-10 * largest)
@@ -874,7 +878,7 @@ TEST(CoarseGrain, ContactBoxesManyWidthsAcrossMatchThePointwiseIntegral) {
             const double want = f.contact_force[a] * f.contact_branch[bb] * psi;
             largest = std::max(largest, std::abs(want));
             const double d = std::abs(got.contact[g.index(ix, jy, 0) * 4 + a * 2 + bb] - want);
-            worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+            worst = max_counting_nan(worst, d);
           }
       }
     ASSERT_GT(largest, 0) << "w = " << width_m;
@@ -932,7 +936,7 @@ TEST(CoarseGrain, EveryPlanarContactPathMatchesThePointwiseIntegral) {
                 const double want = fo[a] * b[bb] * psi;
                 largest = std::max(largest, std::abs(want));
                 const double d = std::abs(got[g.index(ix, jy, 0) * 4 + a * 2 + bb] - want);
-                worst = std::isnan(d) ? HUGE_VAL : std::max(worst, d);  // a NaN fails
+                worst = max_counting_nan(worst, d);
               }
           }
       }

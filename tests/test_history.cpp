@@ -8,6 +8,9 @@
 #include <numbers>
 
 #include "dem/simulation.hpp"
+#include "tests/max_counting_nan.hpp"
+
+using granflow::test_util::max_counting_nan;
 
 using namespace granflow;
 
@@ -35,7 +38,7 @@ TEST(History, CundallStrackSlideToRoll) {
   for (int k = 0; k < steps; ++k) {
     sim.step();
     const auto& p = sim.particles();
-    worst = std::max(worst, std::abs(p.f[0].x()) - 0.2 * (p.f[0].y() + kM * 9.8));
+    worst = max_counting_nan(worst, std::abs(p.f[0].x()) - 0.2 * (p.f[0].y() + kM * 9.8));
   }
   EXPECT_LE(worst, 1e-12);
   const auto& p = sim.particles();

@@ -7,6 +7,9 @@
 #include <numbers>
 
 #include "dem/simulation.hpp"
+#include "tests/max_counting_nan.hpp"
+
+using granflow::test_util::max_counting_nan;
 
 using namespace granflow;
 
@@ -122,7 +125,7 @@ void check_slide_to_roll() {
     const double fn = p.f[0].y() + kM * kG;  // wall normal force
     double ft = p.f[0].x();
     if constexpr (D == 3) ft = std::hypot(p.f[0].x(), p.f[0].z());
-    max_cap_violation = std::max(max_cap_violation, std::abs(ft) - tan.mu * fn);
+    max_cap_violation = max_counting_nan(max_cap_violation, std::abs(ft) - tan.mu * fn);
     if (k == steps / 3) v_at_half = p.v[0].x();
   }
   // Coulomb cap at every step (to rounding of the force sum).

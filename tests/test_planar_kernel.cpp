@@ -13,6 +13,9 @@
 #include <random>
 
 #include "dem/simulation.hpp"
+#include "tests/max_counting_nan.hpp"
+
+using granflow::test_util::max_counting_nan;
 
 using namespace granflow;
 
@@ -138,8 +141,9 @@ Agreement compare_engines(const std::vector<Grain>& grains, int side) {
     const std::size_t m = at3.at(p2.id[k]);
     a.f_scale = std::max(a.f_scale, p2.f[k].norm());
     a.t_scale = std::max(a.t_scale, std::abs(p2.tau[k]));
-    a.f_err = std::max(a.f_err, std::hypot(p2.f[k].x() - p3.f[m].x(), p2.f[k].y() - p3.f[m].y()));
-    a.t_err = std::max(a.t_err, std::abs(p2.tau[k] - p3.tau[m].z()));
+    a.f_err =
+        max_counting_nan(a.f_err, std::hypot(p2.f[k].x() - p3.f[m].x(), p2.f[k].y() - p3.f[m].y()));
+    a.t_err = max_counting_nan(a.t_err, std::abs(p2.tau[k] - p3.tau[m].z()));
     EXPECT_EQ(p3.f[m].z(), 0.0);
   }
   a.two = two.contact_stats();

@@ -17,6 +17,9 @@
 #include "dem/channel.hpp"
 #include "dem/rng.hpp"
 #include "dem/simulation.hpp"
+#include "tests/max_counting_nan.hpp"
+
+using granflow::test_util::max_counting_nan;
 
 using namespace granflow;
 
@@ -59,7 +62,7 @@ TEST(Pour, TenThousandGrainsSettleInClosedChannel) {
   for (int k = 1; k <= steps; ++k) {
     sim.step();
     if (k % 200 == 0) {
-      max_overlap = std::max(max_overlap, sim.contact_stats().max_overlap_over_radius);
+      max_overlap = max_counting_nan(max_overlap, sim.contact_stats().max_overlap_over_radius);
       ke_peak = std::max(ke_peak, sim.kinetic_energy());
     }
     if (k > steps - averaging_steps && k % 50 == 0) {

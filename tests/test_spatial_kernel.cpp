@@ -16,6 +16,9 @@
 #include "dem/neighbour_list.hpp"
 #include "dem/revolved_wall.hpp"
 #include "dem/simulation.hpp"
+#include "tests/max_counting_nan.hpp"
+
+using granflow::test_util::max_counting_nan;
 
 using namespace granflow;
 
@@ -114,8 +117,8 @@ Deviation deviation(const Particles<3>& p, const Reference& ref) {
     const auto k = static_cast<std::size_t>(p.id[m]);
     d.f_scale = std::max(d.f_scale, ref.f[k].norm());
     d.t_scale = std::max(d.t_scale, ref.tau[k].norm());
-    d.f_err = std::max(d.f_err, (p.f[m] - ref.f[k]).norm());
-    d.t_err = std::max(d.t_err, (p.tau[m] - ref.tau[k]).norm());
+    d.f_err = max_counting_nan(d.f_err, (p.f[m] - ref.f[k]).norm());
+    d.t_err = max_counting_nan(d.t_err, (p.tau[m] - ref.tau[k]).norm());
   }
   return d;
 }
