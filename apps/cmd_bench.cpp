@@ -38,6 +38,7 @@
 #include "dem/run_driver.hpp"
 #include "dem/scene.hpp"
 #include "dem/simulation.hpp"
+#include "io/cpu_features.hpp"
 
 namespace po = boost::program_options;
 
@@ -520,8 +521,10 @@ int cmd_bench(int argc, char** argv) {
   }
   std::printf(
       "granflow bench: paper law (k_n = %.3g N m^-3/2, kappa_n = %.3g, kappa_t = %.3g, "
-      "mu = %.2g), dt = %.4g s, %d threads available\n",
-      paper.scene.k_n, paper.scene.kappa_n, paper.scene.kappa_t, paper.scene.mu, paper.dt, threads);
+      "mu = %.2g), dt = %.4g s, %d threads available; the pair forces in %s vectors (%s=0 for "
+      "AVX2)\n",
+      paper.scene.k_n, paper.scene.kappa_n, paper.scene.kappa_t, paper.scene.mu, paper.dt, threads,
+      paper.make(paper.channel()).kernel().pair_vectors(), kAvx512Variable);
   // The speed-up below means little without the CPUs' own speeds (cpu_clock.hpp).
   if (const std::vector<CpuClock> clocks = measure_cpu_clocks(); !clocks.empty()) {
     std::printf("CPU clocks (dependent adds, one CPU at a time):");

@@ -11,6 +11,7 @@
 
 #include "apps/mpi_runs.hpp"
 #include "apps/subcommands.hpp"
+#include "io/cpu_features.hpp"
 #include "io/hdf5_errors.hpp"
 
 namespace {
@@ -55,6 +56,10 @@ int main(int argc, char** argv) {
   // HDF5 prints its error stack on every failed call; each command reports errors itself
   // (run and cg show the stack with --verbose).
   granflow::io::set_hdf5_diagnostics(false);
+  if (const std::string bad = granflow::avx512_setting_error(); !bad.empty()) {
+    std::fprintf(stderr, "granflow: %s\n", bad.c_str());
+    return 2;
+  }
   const std::string cmd = argv[1];
   if (cmd == "-h" || cmd == "--help" || cmd == "help") {
     usage(stdout);

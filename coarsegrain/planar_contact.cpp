@@ -5,6 +5,7 @@
 #include <cstddef>
 
 #include "coarsegrain/erf_polynomial.hpp"
+#include "io/cpu_features.hpp"
 
 namespace granflow::cg::detail {
 
@@ -262,9 +263,7 @@ void add_to_grid(const Grid& g, const double* fo, const double* b, int ix0, int 
 
 PlanarContactPath widest_planar_contact_path() {
 #ifdef GRANFLOW_ERF_AVX2
-  // libgcc's check includes the operating system's saving of the AVX-512 registers.
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") ? PlanarContactPath::avx512 : PlanarContactPath::avx2;
+  return avx512_allowed() ? PlanarContactPath::avx512 : PlanarContactPath::avx2;
 #else
   return PlanarContactPath::scalar;
 #endif

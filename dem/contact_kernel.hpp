@@ -16,8 +16,21 @@
 #include "dem/neighbour_list.hpp"
 #include "dem/particles.hpp"
 #include "dem/walls.hpp"
+#include "io/cpu_features.hpp"
+
+// The 2D pair forces have a form compiled for AVX-512 beside the build's (x86-64-v3), chosen
+// when the kernel is made (io/cpu_features.hpp).
+#if defined(__AVX2__) && defined(__FMA__) && defined(__GNUC__)
+#define GRANFLOW_KERNEL_AVX512 1
+#endif
 
 namespace granflow {
+
+#ifdef GRANFLOW_KERNEL_AVX512
+inline constexpr bool kPairForcesHaveAvx512Form = true;
+#else
+inline constexpr bool kPairForcesHaveAvx512Form = false;
+#endif
 
 // What a force evaluation reads: positions and radii, the velocities the velocity-dependent
 // forces see (v~ = v_n + lambda dt a_n, simulation.hpp; spins only for laws with tangential
@@ -32,6 +45,7 @@ struct ContactInputs {
         radius(p.radius.data()),
         vp(vp_),
         wp(wp_),
+        first(nl.first.data()),
         second(nl.second.data()),
         wall_begin(nl.wall_begin.data()),
         wall_entry(nl.wall_entry.data()),
@@ -40,6 +54,7 @@ struct ContactInputs {
   const double* radius;
   const Vec<D>* vp;
   const Spin<D>* wp;
+  const std::uint32_t* first;  // pair q joins first[q] < second[q], the list in rows
   const std::uint32_t* second;
   const std::uint32_t* wall_begin;  // particle i's wall entries: [wall_begin[i], wall_begin[i+1])
   const std::uint32_t* wall_entry;
@@ -71,6 +86,15 @@ class ContactKernel {
 
   const Normal& normal() const { return normal_; }
   const Tangential& tangential() const { return tangential_; }
+  // The vectors of the paper laws' pair forces in chunks: "AVX-512" or the build's.
+  const char* pair_vectors() const {
+#ifdef GRANFLOW_KERNEL_AVX512
+    if ((kPlanarViscous || kSpatialViscous) && avx512_) return "AVX-512";
+    return "AVX2";
+#else
+    return "the build's";
+#endif
+  }
 
   // Force on i from the pair (i, j) and n x F_t (the torque of both bodies is -R n x F_t,
   // physics.md 1.1). `hist` is the pair's spring for laws with history (else unused); kAdvance
@@ -178,21 +202,12 @@ class ContactKernel {
       // one where they are rare (the fcc lattice, inflow) row by row, as its chunks' rows then
       // pay the walls' bookkeeping for nothing (bench/README.md, "... wall contacts in the
       // chunks").
-      const std::uint32_t lo = blocks.rows_begin(b), hi = blocks.rows_end(b);
-      if (kWallRowsPerEntry * (in.wall_begin[hi] - in.wall_begin[lo]) >= hi - lo) {
-        chunked_block<SpatialChunk, true>(in, blocks, buffer, history, b);
-      } else {
-        chunked_block<SpatialChunk, false>(in, blocks, buffer, history, b);
-      }
+      spatial_block(in, blocks, buffer, b);
       return;
     }
     if constexpr (kPlanarViscous) {
-      // Chunks pay for their gather where the rows hold touching pairs (a pile); a dilute
-      // block goes row by row (bench/README.md, "The 2D pair kernel in chunks").
-      if (blocks.touching(b) >= blocks.rows_end(b) - blocks.rows_begin(b)) {
-        chunked_block<PlanarChunk, false>(in, blocks, buffer, history, b);
-        return;
-      }
+      planar_block(in, blocks, buffer, b);
+      return;
     }
     std::uint32_t touching = 0;
     Accumulator* const slice = buffer + blocks.offset(b);
@@ -202,11 +217,6 @@ class ContactKernel {
       const std::uint32_t i = blocks.working_row(k);
       Accumulator own{};
       const double ri = in.radius[i];
-      if constexpr (kPlanarViscous) {
-        touching += planar_viscous_row(in, blocks, i, lo, slice, own);
-        finish_row(in, history, i, own, slice[i - lo]);
-        continue;
-      }
       for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
         const std::uint32_t j = in.second[q];
         Vec<D>* hist = nullptr;
@@ -231,9 +241,9 @@ class ContactKernel {
   }
 
  private:
-  // The paper's law in 2D (the default scene's) has a scalar kernel of its own: the pair force
-  // is a chain of two roots and a division, too long for the processor to overlap many pairs,
-  // and this form shortens it. Eigen's two-vectors spent shuffles on every dot product, and
+  // The paper's law in 2D (the default scene's) has a kernel of its own (planar_block): the pair
+  // force is a chain of two roots and a division, too long for the processor to overlap many
+  // pairs, and this form shortens it. Eigen's two-vectors spent shuffles on every dot product, and
   // their stores, which may alias anything, made every array pointer reload after each pair.
   static constexpr bool kPlanarViscous =
       D == 2 && std::is_same_v<Tangential, ViscousCoulombTangential>;
@@ -266,44 +276,6 @@ class ContactKernel {
     return {fn * nx - ft * ny, fn * ny + ft * nx, ft};
   }
 
-  // Row i's pairs into `own` and the slice (first particle lo); returns its contacts.
-  std::uint32_t planar_viscous_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
-                                   std::uint32_t lo, Accumulator* __restrict slice,
-                                   Accumulator& own) const {
-    const double* __restrict const x = in.x->data();
-    const double* __restrict const v = in.vp->data();
-    const double* __restrict const w = in.wp;
-    const double* __restrict const radius = in.radius;
-    const std::uint32_t* __restrict const second = in.second;
-    const std::uint32_t q0 = blocks.row_begin(i), q1 = blocks.row_begin(i + 1);
-    const double xi_x = x[2 * i], xi_y = x[2 * i + 1], vi_x = v[2 * i], vi_y = v[2 * i + 1];
-    const double ri = radius[i], si = ri * w[i];
-    double fx_own = 0, fy_own = 0, t_own = 0;
-    std::uint32_t count = 0;
-    for (std::uint32_t q = q0; q < q1; ++q) {
-      const std::uint32_t j = second[q];
-      const double dx = xi_x - x[2 * j], dy = xi_y - x[2 * j + 1];
-      const double rj = radius[j];
-      const double sum = ri + rj;
-      const double r2 = dx * dx + dy * dy;
-      if (r2 >= sum * sum) continue;
-      ++count;
-      const PlanarForce c = planar_viscous_force(dx, dy, vi_x - v[2 * j], vi_y - v[2 * j + 1], r2,
-                                                 ri, rj, si, rj * w[j]);
-      fx_own += c.fx;
-      fy_own += c.fy;
-      t_own -= ri * c.ft;
-      Accumulator& other = slice[j - lo];
-      other.force[0] -= c.fx;
-      other.force[1] -= c.fy;
-      other.torque -= rj * c.ft;
-    }
-    own.force[0] = fx_own;
-    own.force[1] = fy_own;
-    own.torque = t_own;
-    return count;
-  }
-
   // Row i's walls into `own`, then `own` into its slot of the block's slice.
   void finish_row(const Inputs& in, History& history, std::uint32_t i, Accumulator& own,
                   Accumulator& mine) const {
@@ -326,18 +298,17 @@ class ContactKernel {
   // squares (ViscousCoulombTangential::factor_from_squared).
   static constexpr bool kSpatialViscous =
       D == 3 && std::is_same_v<Tangential, ViscousCoulombTangential>;
-  // The 3D chunks of a block with many wall entries take their rows' wall contacts too
+  // A 3D block with many wall entries takes its rows' wall contacts in chunks too
   // (gather_walls): a quarter of a poured pile's beads touch the tube, and a wall contact alone
   // took 32 ns (bench/README.md, "... wall contacts in the chunks"): one entry in 8 rows or
-  // more.
-  // In 2D a wall contact is a third of that and rarer: row by row.
+  // more. In 2D a wall contact is a third of that and rarer: one by one.
   static constexpr std::uint32_t kWallRowsPerEntry = 8;
 
   // A row is too short (2.7 listed pairs per grain in the 2D pile, 5.4 in the tube) to overlap
-  // the chains of its pairs' roots and divisions, so the paper's laws take a block in chunks of
-  // rows: their touching pairs are gathered, their forces computed in one loop without branches
-  // that the compiler vectorises (4 pairs per instruction with AVX2), and summed in the order of
-  // the list, as the other kernels sum them.
+  // the chains of its pairs' roots and divisions, so the paper's laws take a block in chunks:
+  // their touching pairs are gathered, their forces computed in one loop without branches
+  // that the compiler vectorises (4 pairs per instruction with AVX2, 8 with AVX-512), and
+  // summed in the order of the list.
   static constexpr std::uint32_t kChunkPairs = 256;  // a chunk's arrays in a core's L1 (35 kB)
 
   // A chunk's touching pairs, structure of arrays: what the force loop reads (d = x_i - x_j,
@@ -349,100 +320,240 @@ class ContactKernel {
     double a0[kChunkPairs], a1[kChunkPairs], a2[kChunkPairs], sum[kChunkPairs];
     double fx[kChunkPairs], fy[kChunkPairs], fz[kChunkPairs];
     double n0[kChunkPairs], n1[kChunkPairs], n2[kChunkPairs];
-    std::uint32_t j[kChunkPairs];
+    std::uint32_t i[kChunkPairs], j[kChunkPairs];  // the wall contacts' grain in j
   };
   // The same in 2D: d, u, the rims' speeds s = r_i w_i + r_j w_j and R_i + R_j in; the force on
   // i and its component along the tangent out.
   struct alignas(64) PlanarChunk {
     double dx[kChunkPairs], dy[kChunkPairs], r2[kChunkPairs], ux[kChunkPairs], uy[kChunkPairs];
     double s[kChunkPairs], sum[kChunkPairs], fx[kChunkPairs], fy[kChunkPairs], ft[kChunkPairs];
-    std::uint32_t j[kChunkPairs];
+    std::uint32_t i[kChunkPairs], j[kChunkPairs];
   };
 
-  // Not inlined into block(): its row loop, which dilute blocks take, stays as compact as it was
-  // without chunks (inlined, the dilute inflow bench ran 9% slower).
-  template <class Chunk, bool kWallsInChunks>
-  [[gnu::noinline]] void chunked_block(const Inputs& in, ForceBlocks& blocks, Accumulator* buffer,
-                                       History& history, std::uint32_t b) const {
+  // The 2D paper law's blocks, dilute or dense: the block's listed pairs in chunks cut anywhere
+  // in the list (rows of 2.7 listed pairs are too short to carry loops of their own: a row's
+  // bookkeeping in the gather and the sums took as many instructions as its pairs), the
+  // touching ones gathered, their forces in one vectorised loop, and each force then added to
+  // both grains' slots in the list's order; then the walls of the block's rows. A slot so
+  // sums, in this order: its pairs as the second grain (rows before its own), its own row's
+  // pairs summed apart (a row that two chunks share gives two partial sums), then its walls one
+  // by one. The blocks and the chunks' bounds depend on the list alone, so any thread count
+  // gives the same sums (bench/README.md, "The 2D pairs in flat chunks").
+  [[gnu::noinline]] void planar_block(const Inputs& in, ForceBlocks& blocks, Accumulator* buffer,
+                                      std::uint32_t b) const {
+    Accumulator* const slice = buffer + blocks.offset(b);
+    const std::uint32_t lo = blocks.first_particle(b);
+    blocks.set_touching(b, flat_pairs<PlanarChunk>(in, blocks, b, slice, lo));
+    walls_one_by_one(in, blocks, b, slice, lo);
+  }
+
+  // Block b's listed pairs in flat chunks into the slice (first particle lo); returns how many
+  // touch.
+  template <class Chunk>
+  std::uint32_t flat_pairs(const Inputs& in, const ForceBlocks& blocks, std::uint32_t b,
+                           Accumulator* slice, std::uint32_t lo) const {
     Chunk chunk;
     std::uint32_t touching = 0;
-    Accumulator* const slice = buffer + blocks.offset(b);
-    const std::uint32_t lo = blocks.first_particle(b), k1 = blocks.working_begin(b + 1);
-    const auto listed = [&](std::uint32_t row) {
-      return blocks.row_begin(row + 1) - blocks.row_begin(row);
-    };
-    const auto entries = [&](std::uint32_t row) -> std::uint32_t {
-      return kWallsInChunks ? in.wall_begin[row + 1] - in.wall_begin[row] : 0;
-    };
-    std::uint32_t k = blocks.working_begin(b);
-    while (k < k1) {
-      const std::uint32_t i = blocks.working_row(k);
-      if (listed(i) + entries(i) > kChunkPairs) {
-        // A grain with more neighbours than a chunk holds (a wide size distribution): alone.
-        Accumulator own{};
-        if constexpr (D == 3) {
-          touching += spatial_viscous_row(in, blocks, i, lo, slice, own);
-        } else {
-          touching += planar_viscous_row(in, blocks, i, lo, slice, own);
-        }
-        finish_row(in, history, i, own, slice[i - lo]);
-        ++k;
-        continue;
-      }
-      // The rows whose listed pairs (and in 3D their wall entries) fit, their touching pairs
-      // gathered.
-      const std::uint32_t first = k;
-      std::uint32_t n = 0, wall_room = 0;
-      std::uint32_t row_end[kChunkPairs];
-      std::uint32_t rows = 0;
-      // The chunk's rows with wall entries (3D): most rows have none, and they pay nothing more.
-      std::uint32_t walled[kWallsInChunks ? kChunkPairs : 1];
-      std::uint32_t walled_rows = 0;
-      while (k < k1 && rows < kChunkPairs) {
-        const std::uint32_t row = blocks.working_row(k);
-        const std::uint32_t row_walls = entries(row);
-        if (n + wall_room + listed(row) + row_walls > kChunkPairs) break;
-        n = gather_row(in, blocks, row, chunk, n);
-        if constexpr (kWallsInChunks) {
-          if (row_walls > 0) {
-            wall_room += row_walls;
-            walled[walled_rows++] = rows;
-          }
-        }
-        row_end[rows++] = n;
-        ++k;
-      }
-      // In 3D the rows' touching wall contacts follow, as pairs with a body of radius and
-      // speed zero (wall()'s form): a wall contact's chain (the wall's own root and division,
-      // then the pair's) overlaps the others' in the vector loop.
-      std::uint32_t wall_end[kWallsInChunks ? kChunkPairs : 1];
-      std::uint32_t m = n;
-      if constexpr (kWallsInChunks) {
-        for (std::uint32_t w = 0; w < walled_rows; ++w) {
-          m = gather_walls(in, blocks.working_row(first + walled[w]), chunk, m);
-          wall_end[w] = m;
-        }
-      }
-      chunk_forces(chunk, m);
+    const std::uint32_t q_end = blocks.row_begin(blocks.rows_end(b));
+    for (std::uint32_t q = blocks.row_begin(blocks.rows_begin(b)); q < q_end; q += kChunkPairs) {
+      const std::uint32_t n = gather_pairs(in, q, std::min(q_end, q + kChunkPairs), chunk);
+      vector_forces(chunk, n);
+      scatter_chunk(in, chunk, n, slice, lo);
       touching += n;
-      // Summed in the list's order: row by row, the pairs, then the walls.
-      std::uint32_t p = 0, q = n, next_walled = 0;
-      for (std::uint32_t r = 0; r < rows; ++r) {
-        const std::uint32_t row = blocks.working_row(first + r);
-        Accumulator own = sum_chunk_row(in, chunk, row, p, row_end[r], slice, lo);
-        p = row_end[r];
-        if constexpr (kWallsInChunks) {
-          if (next_walled < walled_rows && walled[next_walled] == r) {
-            add_chunk_walls(in, chunk, row, q, wall_end[next_walled], own);
-            q = wall_end[next_walled++];
-          }
-          deposit(own, slice[row - lo]);
-        } else {
-          finish_row(in, history, row, own, slice[row - lo]);
+    }
+    return touching;
+  }
+
+  // Block b's rows' wall contacts (wall()) into their slots, one by one.
+  void walls_one_by_one(const Inputs& in, const ForceBlocks& blocks, std::uint32_t b,
+                        Accumulator* slice, std::uint32_t lo) const {
+    const std::uint32_t k1 = blocks.walled_begin(b + 1);
+    for (std::uint32_t k = blocks.walled_begin(b); k < k1; ++k) {
+      const std::uint32_t i = blocks.walled_row(k);
+      wall_row_one_by_one(in, i, slice[i - lo]);
+    }
+  }
+  void wall_row_one_by_one(const Inputs& in, std::uint32_t i, Accumulator& mine) const {
+    const History none;
+    for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
+      const WallContact c = wall(in, none, i, e);
+      mine.force += c.force;
+      mine.torque += c.torque;
+    }
+  }
+
+  // Listed pairs q0 to q1 (q1 - q0 <= kChunkPairs), the touching ones into the chunk; returns
+  // their count.
+  std::uint32_t gather_pairs(const Inputs& in, std::uint32_t q0, std::uint32_t q1,
+                             PlanarChunk& c) const {
+    const Vec<D>* __restrict const x = in.x;
+    const Vec<D>* __restrict const v = in.vp;
+    const double* __restrict const w = in.wp;
+    const double* __restrict const radius = in.radius;
+    const std::uint32_t* __restrict const first = in.first;
+    const std::uint32_t* __restrict const second = in.second;
+    std::uint32_t n = 0;
+    for (std::uint32_t q = q0; q < q1; ++q) {
+      const std::uint32_t i = first[q], j = second[q];
+      // A grain's two coordinates in one load and one subtraction.
+      const Vec<D> d = x[i] - x[j];
+      const double dx = d[0], dy = d[1];
+      const double ri = radius[i], rj = radius[j];
+      const double sum = ri + rj;
+      const double r2 = dx * dx + dy * dy;
+      if (r2 >= sum * sum) continue;
+      const Vec<D> u = v[i] - v[j];
+      c.dx[n] = dx;
+      c.dy[n] = dy;
+      c.r2[n] = r2;
+      c.sum[n] = sum;
+      c.ux[n] = u[0];
+      c.uy[n] = u[1];
+      c.s[n] = ri * w[i] + rj * w[j];
+      c.i[n] = i;
+      c.j[n] = j;
+      ++n;
+    }
+    return n;
+  }
+
+  // The chunk's n forces into both grains' slots of the block's slice (first particle lo).
+  void scatter_chunk(const Inputs& in, const PlanarChunk& c, std::uint32_t n,
+                     Accumulator* __restrict slice, std::uint32_t lo) const {
+    const double* __restrict const radius = in.radius;
+    if (n == 0) return;
+    std::uint32_t row = c.i[0];
+    double fx_own = 0, fy_own = 0, t_own = 0;
+    for (std::uint32_t p = 0; p < n; ++p) {
+      const std::uint32_t i = c.i[p], j = c.j[p];
+      if (i != row) {
+        Accumulator& a = slice[row - lo];
+        a.force += Vec<D>(fx_own, fy_own);
+        a.torque += t_own;
+        fx_own = fy_own = t_own = 0;
+        row = i;
+      }
+      fx_own += c.fx[p];
+      fy_own += c.fy[p];
+      t_own -= radius[i] * c.ft[p];
+      Accumulator& o = slice[j - lo];
+      o.force -= Vec<D>(c.fx[p], c.fy[p]);
+      o.torque -= radius[j] * c.ft[p];
+    }
+    Accumulator& a = slice[row - lo];
+    a.force += Vec<D>(fx_own, fy_own);
+    a.torque += t_own;
+  }
+
+  // The 3D paper laws' blocks in the 2D form (planar_block): the listed pairs in flat chunks,
+  // each force into both grains' slots, the first grain's through a register; then the walls of
+  // the block's rows into their slots one by one, in chunks of their own where the block has
+  // many (a pile in the tube, kWallRowsPerEntry), else one by one through wall(), which gives
+  // the same values. A slot sums as in 2D: pairs as the second grain, its own row's pairs (a
+  // sum per chunk), its walls one by one.
+  [[gnu::noinline]] void spatial_block(const Inputs& in, ForceBlocks& blocks, Accumulator* buffer,
+                                       std::uint32_t b) const {
+    Accumulator* const slice = buffer + blocks.offset(b);
+    const std::uint32_t lo = blocks.first_particle(b);
+    blocks.set_touching(b, flat_pairs<SpatialChunk>(in, blocks, b, slice, lo));
+    const std::uint32_t r0 = blocks.rows_begin(b), r1 = blocks.rows_end(b);
+    if (kWallRowsPerEntry * (in.wall_begin[r1] - in.wall_begin[r0]) < r1 - r0) {
+      walls_one_by_one(in, blocks, b, slice, lo);
+      return;
+    }
+    SpatialChunk chunk;
+    const std::uint32_t k1 = blocks.walled_begin(b + 1);
+    for (std::uint32_t k = blocks.walled_begin(b); k < k1;) {
+      std::uint32_t m = 0;
+      for (; k < k1; ++k) {
+        const std::uint32_t i = blocks.walled_row(k),
+                            entries = in.wall_begin[i + 1] - in.wall_begin[i];
+        if (entries > kChunkPairs) {
+          wall_row_one_by_one(in, i, slice[i - lo]);  // more walls than a chunk holds
+          continue;
         }
+        if (m + entries > kChunkPairs) break;
+        m = gather_walls(in, i, chunk, m);
+      }
+      vector_forces(chunk, m);
+      for (std::uint32_t p = 0; p < m; ++p) {
+        const std::uint32_t i = chunk.j[p];
+        Accumulator& mine = slice[i - lo];
+        mine.force += Vec<D>(chunk.fx[p], chunk.fy[p], chunk.fz[p]);
+        mine.torque += -in.radius[i] * Spin<D>(chunk.n0[p], chunk.n1[p], chunk.n2[p]);
       }
     }
-    blocks.set_touching(b, touching);
+  }
+
+  // Listed pairs q0 to q1 (q1 - q0 <= kChunkPairs), the touching ones into the 3D chunk;
+  // returns their count.
+  std::uint32_t gather_pairs(const Inputs& in, std::uint32_t q0, std::uint32_t q1,
+                             SpatialChunk& c) const {
+    const double* __restrict const x = in.x->data();
+    const double* __restrict const v = in.vp->data();
+    const double* __restrict const w = in.wp->data();
+    const double* __restrict const radius = in.radius;
+    const std::uint32_t* __restrict const first = in.first;
+    const std::uint32_t* __restrict const second = in.second;
+    std::uint32_t n = 0;
+    for (std::uint32_t q = q0; q < q1; ++q) {
+      const std::uint32_t i = first[q], j = second[q];
+      const double d0 = x[3 * i] - x[3 * j], d1 = x[3 * i + 1] - x[3 * j + 1],
+                   d2 = x[3 * i + 2] - x[3 * j + 2];
+      const double ri = radius[i], rj = radius[j];
+      const double sum = ri + rj;
+      const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+      if (r2 >= sum * sum) continue;
+      c.d0[n] = d0;
+      c.d1[n] = d1;
+      c.d2[n] = d2;
+      c.r2[n] = r2;
+      c.sum[n] = sum;
+      c.u0[n] = v[3 * i] - v[3 * j];
+      c.u1[n] = v[3 * i + 1] - v[3 * j + 1];
+      c.u2[n] = v[3 * i + 2] - v[3 * j + 2];
+      c.a0[n] = ri * w[3 * i] + rj * w[3 * j];
+      c.a1[n] = ri * w[3 * i + 1] + rj * w[3 * j + 1];
+      c.a2[n] = ri * w[3 * i + 2] + rj * w[3 * j + 2];
+      c.i[n] = i;
+      c.j[n] = j;
+      ++n;
+    }
+    return n;
+  }
+
+  // The 3D chunk's n forces into both grains' slots of the block's slice (first particle lo),
+  // in Eigen's shapes, as every other add into the slots: a slot stored in one shape and loaded
+  // in another stalls the load until the stores retire.
+  void scatter_chunk(const Inputs& in, const SpatialChunk& c, std::uint32_t n,
+                     Accumulator* __restrict slice, std::uint32_t lo) const {
+    const double* __restrict const radius = in.radius;
+    if (n == 0) return;
+    std::uint32_t row = c.i[0];
+    double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
+    for (std::uint32_t p = 0; p < n; ++p) {
+      const std::uint32_t i = c.i[p], j = c.j[p];
+      if (i != row) {
+        Accumulator& a = slice[row - lo];
+        a.force += Vec<D>(f0, f1, f2);
+        a.torque += Spin<D>(t0, t1, t2);
+        f0 = f1 = f2 = t0 = t1 = t2 = 0;
+        row = i;
+      }
+      const double ri = radius[i], rj = radius[j];
+      f0 += c.fx[p];
+      f1 += c.fy[p];
+      f2 += c.fz[p];
+      t0 -= ri * c.n0[p];
+      t1 -= ri * c.n1[p];
+      t2 -= ri * c.n2[p];
+      Accumulator& o = slice[j - lo];
+      o.force -= Vec<D>(c.fx[p], c.fy[p], c.fz[p]);
+      o.torque -= rj * Spin<D>(c.n0[p], c.n1[p], c.n2[p]);
+    }
+    Accumulator& a = slice[row - lo];
+    a.force += Vec<D>(f0, f1, f2);
+    a.torque += Spin<D>(t0, t1, t2);
   }
 
   // Row i's touching wall contacts appended to the 3D chunk from entry m, as wall() finds them;
@@ -473,102 +584,9 @@ class ContactKernel {
     }
     return m;
   }
-  // Wall contacts q0 to q1 of the chunk, row i's, into `own` as finish_row adds wall()'s.
-  void add_chunk_walls(const Inputs& in, const SpatialChunk& chunk, std::uint32_t i,
-                       std::uint32_t q0, std::uint32_t q1, Accumulator& own) const {
-    const double ri = in.radius[i];
-    for (std::uint32_t q = q0; q < q1; ++q) {
-      own.force += Vec<D>(chunk.fx[q], chunk.fy[q], chunk.fz[q]);
-      own.torque += -ri * Spin<D>(chunk.n0[q], chunk.n1[q], chunk.n2[q]);
-    }
-  }
-
-  // Pairs p0 to p1 of the chunk, row i's: their sum on i returned, their reactions on the others
-  // into the block's slice (first particle lo).
-  Accumulator sum_chunk_row(const Inputs& in, const SpatialChunk& chunk, std::uint32_t i,
-                            std::uint32_t p0, std::uint32_t p1, Accumulator* slice,
-                            std::uint32_t lo) const {
-    const double ri = in.radius[i];
-    double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
-    for (std::uint32_t p = p0; p < p1; ++p) {
-      f0 += chunk.fx[p];
-      f1 += chunk.fy[p];
-      f2 += chunk.fz[p];
-      t0 -= ri * chunk.n0[p];
-      t1 -= ri * chunk.n1[p];
-      t2 -= ri * chunk.n2[p];
-      const std::uint32_t j = chunk.j[p];
-      const double rj = in.radius[j];
-      // In Eigen's shape (a pair of doubles and one), as finish_row adds into the slots: a slot
-      // stored in one shape and loaded in another stalls the load until the stores retire
-      // (store forwarding fails; 9% of the tube case's step, written component by component).
-      Accumulator& other = slice[j - lo];
-      other.force -= Vec<D>(chunk.fx[p], chunk.fy[p], chunk.fz[p]);
-      other.torque -= rj * Spin<D>(chunk.n0[p], chunk.n1[p], chunk.n2[p]);
-    }
-    Accumulator own{};
-    own.force = Vec<D>(f0, f1, f2);
-    own.torque = Spin<D>(t0, t1, t2);
-    return own;
-  }
-  Accumulator sum_chunk_row(const Inputs& in, const PlanarChunk& chunk, std::uint32_t i,
-                            std::uint32_t p0, std::uint32_t p1, Accumulator* slice,
-                            std::uint32_t lo) const {
-    const double ri = in.radius[i];
-    double fx_own = 0, fy_own = 0, t_own = 0;
-    for (std::uint32_t p = p0; p < p1; ++p) {
-      fx_own += chunk.fx[p];
-      fy_own += chunk.fy[p];
-      t_own -= ri * chunk.ft[p];
-      const std::uint32_t j = chunk.j[p];
-      Accumulator& other = slice[j - lo];
-      other.force[0] -= chunk.fx[p];
-      other.force[1] -= chunk.fy[p];
-      other.torque -= in.radius[j] * chunk.ft[p];
-    }
-    Accumulator own{};
-    own.force[0] = fx_own;
-    own.force[1] = fy_own;
-    own.torque = t_own;
-    return own;
-  }
-
-  // Row i's touching pairs appended to the chunk from entry n; returns the new count.
-  std::uint32_t gather_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
-                           SpatialChunk& c, std::uint32_t n) const {
-    const double* __restrict const x = in.x->data();
-    const double* __restrict const v = in.vp->data();
-    const double* __restrict const w = in.wp->data();
-    const double* __restrict const radius = in.radius;
-    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
-    const double ri = radius[i];
-    for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
-      const std::uint32_t j = in.second[q];
-      const double d0 = xi0 - x[3 * j], d1 = xi1 - x[3 * j + 1], d2 = xi2 - x[3 * j + 2];
-      const double rj = radius[j];
-      const double sum = ri + rj;
-      const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-      if (r2 >= sum * sum) continue;
-      c.d0[n] = d0;
-      c.d1[n] = d1;
-      c.d2[n] = d2;
-      c.r2[n] = r2;
-      c.sum[n] = sum;
-      c.u0[n] = v[3 * i] - v[3 * j];
-      c.u1[n] = v[3 * i + 1] - v[3 * j + 1];
-      c.u2[n] = v[3 * i + 2] - v[3 * j + 2];
-      c.a0[n] = ri * w[3 * i] + rj * w[3 * j];
-      c.a1[n] = ri * w[3 * i + 1] + rj * w[3 * j + 1];
-      c.a2[n] = ri * w[3 * i + 2] + rj * w[3 * j + 2];
-      c.j[n] = j;
-      ++n;
-    }
-    return n;
-  }
-
   // The chunk's n pair forces: the vector law of physics.md 1.1 in the form of
   // spatial_pair_force, with no branch (the cap a select), so that the loop vectorises.
-  void chunk_forces(SpatialChunk& c, std::uint32_t n) const {
+  [[gnu::always_inline]] void chunk_forces(SpatialChunk& c, std::uint32_t n) const {
     for (std::uint32_t p = 0; p < n; ++p) {
       const SpatialForce f =
           spatial_pair_force(c.d0[p], c.d1[p], c.d2[p], c.r2[p], c.u0[p], c.u1[p], c.u2[p], c.a0[p],
@@ -612,36 +630,8 @@ class ContactKernel {
             (d0 * ft1 - d1 * ft0) * inv_r};
   }
 
-  // Row i's touching pairs appended to the chunk from entry n; returns the new count.
-  std::uint32_t gather_row(const Inputs& in, const ForceBlocks& blocks, std::uint32_t i,
-                           PlanarChunk& c, std::uint32_t n) const {
-    const double* __restrict const x = in.x->data();
-    const double* __restrict const v = in.vp->data();
-    const double* __restrict const w = in.wp;
-    const double* __restrict const radius = in.radius;
-    const double xi = x[2 * i], yi = x[2 * i + 1], ri = radius[i], si = ri * w[i];
-    for (std::uint32_t q = blocks.row_begin(i); q < blocks.row_begin(i + 1); ++q) {
-      const std::uint32_t j = in.second[q];
-      const double dx = xi - x[2 * j], dy = yi - x[2 * j + 1];
-      const double rj = radius[j];
-      const double sum = ri + rj;
-      const double r2 = dx * dx + dy * dy;
-      if (r2 >= sum * sum) continue;
-      c.dx[n] = dx;
-      c.dy[n] = dy;
-      c.r2[n] = r2;
-      c.sum[n] = sum;
-      c.ux[n] = v[2 * i] - v[2 * j];
-      c.uy[n] = v[2 * i + 1] - v[2 * j + 1];
-      c.s[n] = si + rj * w[j];
-      c.j[n] = j;
-      ++n;
-    }
-    return n;
-  }
-
   // The chunk's n pair forces (the cap a clamp, so that the loop vectorises).
-  void chunk_forces(PlanarChunk& c, std::uint32_t n) const {
+  [[gnu::always_inline]] void chunk_forces(PlanarChunk& c, std::uint32_t n) const {
     for (std::uint32_t p = 0; p < n; ++p) {
       const PlanarForce f =
           planar_pair_force<true>(c.dx[p], c.dy[p], c.ux[p], c.uy[p], c.r2[p], c.sum[p], c.s[p]);
@@ -650,56 +640,22 @@ class ContactKernel {
       c.ft[p] = f.ft;
     }
   }
-
-  // Row i's pairs into `own` and the slice (first particle lo), one at a time (a row longer
-  // than a chunk); returns its contacts. Rarely taken, but kept inline in chunked_block: out of
-  // line, the compiler laid out the rest of it otherwise and the tube case's step ran 3% slower
-  // (bench/README.md, "... wall contacts in the chunks").
-  [[gnu::always_inline]] std::uint32_t spatial_viscous_row(const Inputs& in,
-                                                           const ForceBlocks& blocks,
-                                                           std::uint32_t i, std::uint32_t lo,
-                                                           Accumulator* __restrict slice,
-                                                           Accumulator& own) const {
-    const double* __restrict const x = in.x->data();
-    const double* __restrict const v = in.vp->data();
-    const double* __restrict const w = in.wp->data();
-    const double* __restrict const radius = in.radius;
-    const std::uint32_t* __restrict const second = in.second;
-    const std::uint32_t q0 = blocks.row_begin(i), q1 = blocks.row_begin(i + 1);
-    const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
-    const double vi0 = v[3 * i], vi1 = v[3 * i + 1], vi2 = v[3 * i + 2];
-    const double ri = radius[i];
-    const double si0 = ri * w[3 * i], si1 = ri * w[3 * i + 1], si2 = ri * w[3 * i + 2];
-    double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
-    std::uint32_t count = 0;
-    for (std::uint32_t q = q0; q < q1; ++q) {
-      const std::uint32_t j = second[q];
-      const double d0 = xi0 - x[3 * j], d1 = xi1 - x[3 * j + 1], d2 = xi2 - x[3 * j + 2];
-      const double rj = radius[j];
-      const double sum = ri + rj;
-      const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-      if (r2 >= sum * sum) continue;
-      ++count;
-      const SpatialForce c = spatial_pair_force(
-          d0, d1, d2, r2, vi0 - v[3 * j], vi1 - v[3 * j + 1], vi2 - v[3 * j + 2],
-          si0 + rj * w[3 * j], si1 + rj * w[3 * j + 1], si2 + rj * w[3 * j + 2], sum);
-      f0 += c.fx;
-      f1 += c.fy;
-      f2 += c.fz;
-      t0 -= ri * c.n0;
-      t1 -= ri * c.n1;
-      t2 -= ri * c.n2;
-      Accumulator& other = slice[j - lo];
-      other.force[0] -= c.fx;
-      other.force[1] -= c.fy;
-      other.force[2] -= c.fz;
-      other.torque[0] -= rj * c.n0;
-      other.torque[1] -= rj * c.n1;
-      other.torque[2] -= rj * c.n2;
-    }
-    own.force = Vec<D>(f0, f1, f2);
-    own.torque = Spin<D>(t0, t1, t2);
-    return count;
+#ifdef GRANFLOW_KERNEL_AVX512
+  // The same loops compiled for AVX-512 (eight pairs a vector; the same operations lane by lane,
+  // so the same values), for CPUs that run it.
+  template <class Chunk>
+  [[gnu::target("avx512f,prefer-vector-width=512")]] [[gnu::noinline]] void chunk_forces_avx512(
+      Chunk& c, std::uint32_t n) const {
+    chunk_forces(c, n);
+  }
+#endif
+  // A chunk's forces in the widest vectors the kernel was made for.
+  template <class Chunk>
+  void vector_forces(Chunk& c, std::uint32_t n) const {
+#ifdef GRANFLOW_KERNEL_AVX512
+    if (avx512_) return chunk_forces_avx512(c, n);
+#endif
+    chunk_forces(c, n);
   }
 
   // Tangential force on i for contact point relative velocity vc and normal n (from the other
@@ -718,6 +674,9 @@ class ContactKernel {
   Normal normal_;
   Tangential tangential_;
   double dt_s_;  // the spring's stretch per step (laws with history)
+#ifdef GRANFLOW_KERNEL_AVX512
+  bool avx512_ = avx512_allowed();
+#endif
 };
 
 }  // namespace granflow

@@ -133,7 +133,7 @@ struct ViscousCoulombTangential {
     return f_t;
   }
   // The same values as a clamp (min and max, no branch), for a loop over pairs that vectorises
-  // (ContactKernel::chunked_block).
+  // (ContactKernel's chunks).
   double planar_force_branchless(double v_t, double f_n) const {
     const double cap = mu * f_n;
     return -std::clamp(kappa_t * v_t, -cap, cap);

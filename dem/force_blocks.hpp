@@ -77,11 +77,16 @@ class ForceBlocks {
     // (bench/README.md, "Rows with nothing listed").
     working_begin_.assign(nb + 1, 0);
     working_.clear();
+    walled_begin_.assign(nb + 1, 0);
+    walled_.clear();
     for (std::uint32_t b = 0; b < nb; ++b) {
-      for (std::uint32_t i = lo_[b]; i < rows_end(b); ++i)
+      for (std::uint32_t i = lo_[b]; i < rows_end(b); ++i) {
         if (row_begin_[i + 1] > row_begin_[i] || wall_begin[i + 1] > wall_begin[i])
           working_.push_back(i);
+        if (wall_begin[i + 1] > wall_begin[i]) walled_.push_back(i);
+      }
       working_begin_[b + 1] = static_cast<std::uint32_t>(working_.size());
+      walled_begin_[b + 1] = static_cast<std::uint32_t>(walled_.size());
     }
     // Until a force pass has counted the contacts, every listed pair counts as one.
     touching_.assign(nb, 0);
@@ -173,6 +178,10 @@ class ForceBlocks {
   // [working_begin(b), working_begin(b + 1)), ascending. A row not among them adds nothing.
   std::uint32_t working_begin(std::uint32_t b) const { return working_begin_[b]; }
   std::uint32_t working_row(std::uint32_t k) const { return working_[k]; }
+  // Block b's rows with a wall entry: walled_row(k) for k in [walled_begin(b),
+  // walled_begin(b + 1)), ascending (kernels that take the walls apart from the pairs).
+  std::uint32_t walled_begin(std::uint32_t b) const { return walled_begin_[b]; }
+  std::uint32_t walled_row(std::uint32_t k) const { return walled_[k]; }
   std::uint32_t rows_end(std::uint32_t b) const { return std::min(particles(), lo_[b] + rows_); }
   // Particles the partition was built for.
   std::uint32_t particles() const {
@@ -194,6 +203,7 @@ class ForceBlocks {
  private:
   std::vector<std::uint32_t> row_begin_, lo_, offset_, cover_begin_, cover_;
   std::vector<std::uint32_t> touching_, split_, reach_before_, working_begin_, working_;
+  std::vector<std::uint32_t> walled_begin_, walled_;
   std::vector<double> prefix_;  // work before each block, as the last plan counted it
   std::uint32_t rows_ = kMinRowsPerBlock;
 };

@@ -79,6 +79,7 @@ class Simulation {
   const NeighbourList<D>& neighbours() const { return nl_; }
   const Normal& normal() const { return kernel_.normal(); }
   const Tangential& tangential() const { return kernel_.tangential(); }
+  const ContactKernel<D, Normal, Tangential, WallT>& kernel() const { return kernel_; }
   const SimulationConfig<D>& config() const { return cfg_; }
   double time() const { return time_s_; }
   std::int64_t step_count() const { return step_; }

@@ -151,6 +151,20 @@ TEST(Cli, UnknownCommand) {
   EXPECT_NE(r.output.find("unknown command"), std::string::npos);
 }
 
+// The vectors' switch takes 0 or 1; anything else is refused by name before any command runs,
+// and the bench names the path it took.
+TEST(Cli, TheAvx512SwitchIsCheckedAndNamed) {
+  const Result bad = granflow::testing::shell_command("GRANFLOW_AVX512=yes " +
+                                                      std::string(GRANFLOW_BINARY) + " --version");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("GRANFLOW_AVX512='yes': allowed 0"), std::string::npos) << bad.output;
+  const Result narrow = granflow::testing::shell_command(
+      "GRANFLOW_AVX512=0 " + std::string(GRANFLOW_BINARY) + " bench --case dense --steps 1");
+  ASSERT_EQ(narrow.code, 0) << narrow.output;
+  EXPECT_NE(narrow.output.find("pair forces in "), std::string::npos) << narrow.output;
+  EXPECT_EQ(narrow.output.find("pair forces in AVX-512"), std::string::npos) << narrow.output;
+}
+
 // The default dense packing is the poured pile the build copies beside the executable: its
 // 3000 grains reach the LAMMPS export from any working directory.
 TEST(Cli, BenchDefaultPackingIsThePouredPile) {

@@ -1,4 +1,4 @@
-// The paper's law in 2D has a kernel of its own (ContactKernel::chunked_block on
+// The paper's law in 2D has a kernel of its own (ContactKernel::planar_block on
 // planar_pair_force for pairs, planar_viscous_force for walls); the 3D engine evaluates the same
 // law through its own (spatial_pair_force, checked against the vector law in
 // test_spatial_kernel.cpp, for pairs; the generic vector path for walls). Grains in the plane
@@ -11,8 +11,10 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <string>
 
 #include "dem/simulation.hpp"
+#include "io/cpu_features.hpp"
 #include "tests/max_counting_nan.hpp"
 
 using granflow::test_util::max_counting_nan;
@@ -49,8 +51,8 @@ std::vector<Grain> jittered_lattice(int side, std::uint64_t seed) {
 }
 
 // Dimers: pairs of grains pressed together (overlap 0 to 1e-5 m, any orientation), each pair
-// 5 mm from the next, so that a grain has one listed neighbour and the 2D kernel takes every
-// block row by row (chunks are for blocks with a touching pair per row or more).
+// 5 mm from the next, so that a grain has one listed neighbour: loose blocks, half a contact
+// per grain, as in the paper's dilute flow.
 std::vector<Grain> jittered_dimers(int side, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> angle(0.0, 2.0 * std::numbers::pi), overlap(0.0, 1e-5),
@@ -155,7 +157,7 @@ Agreement compare_engines(const std::vector<Grain>& grains, int side) {
 
 }  // namespace
 
-// The packed lattice: every 2D block in chunks.
+// The packed lattice: blocks of several chunks, rows cut between two.
 TEST(PlanarKernel, MatchesTheThreeDimensionalPathToRounding) {
   const int side = 30;
   const Agreement a = compare_engines(jittered_lattice(side, 7), side);
@@ -169,8 +171,8 @@ TEST(PlanarKernel, MatchesTheThreeDimensionalPathToRounding) {
   EXPECT_LT(a.t_err, 1e-12 * a.t_scale) << a.t_err << " N m of " << a.t_scale;
 }
 
-// The dimers: every 2D block row by row, the branch form of the cap.
-TEST(PlanarKernel, LooseBlocksRowByRowMatchTheThreeDimensionalPath) {
+// The dimers: loose blocks.
+TEST(PlanarKernel, LooseBlocksMatchTheThreeDimensionalPath) {
   const int side = 30;
   const Agreement a = compare_engines(jittered_dimers(side, 11), side);
   // Half a contact per grain (below the chunks' one per row), nearly every dimer touching.
@@ -180,4 +182,36 @@ TEST(PlanarKernel, LooseBlocksRowByRowMatchTheThreeDimensionalPath) {
   EXPECT_GT(a.t_scale, 1e-6);
   EXPECT_LT(a.f_err, 1e-12 * a.f_scale) << a.f_err << " N of " << a.f_scale;
   EXPECT_LT(a.t_err, 1e-12 * a.t_scale) << a.t_err << " N m of " << a.t_scale;
+}
+
+// The pair forces' AVX-512 form (where the CPU runs it) and the build's AVX2 form are one loop
+// compiled twice: the same operations lane by lane, so 200 steps of the packed lattice must
+// give bit-identical states, in the 2D kernel and the 3D one. GRANFLOW_AVX512=0 chooses AVX2
+// when a kernel is made.
+template <int D>
+void expect_same_steps_in_avx2_and_avx512() {
+  const int side = 30;
+  const std::vector<Grain> grains = jittered_lattice(side, 5);
+  ASSERT_EQ(setenv(kAvx512Variable, "0", 1), 0);
+  PaperLawSim<D> narrow = primed<D>(grains, side);
+  ASSERT_EQ(unsetenv(kAvx512Variable), 0);
+  PaperLawSim<D> wide = primed<D>(grains, side);
+  const bool wide_runs_avx512 = kPairForcesHaveAvx512Form && avx512_allowed();
+  EXPECT_STRNE(narrow.kernel().pair_vectors(), "AVX-512");
+  EXPECT_EQ(std::string(wide.kernel().pair_vectors()) == "AVX-512", wide_runs_avx512);
+  narrow.advance(200);
+  wide.advance(200);
+  const auto& a = narrow.particles();
+  const auto& b = wide.particles();
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GT(narrow.contact_stats().particle_contacts, 600u);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    differ += a.x[k] != b.x[k] || a.v[k] != b.v[k] || a.w[k] != b.w[k] || a.f[k] != b.f[k];
+  EXPECT_EQ(differ, 0u) << "grains whose state differs between the two paths, D = " << D;
+}
+
+TEST(PlanarKernel, AvxTwoAndAvx512GiveBitIdenticalSteps) {
+  expect_same_steps_in_avx2_and_avx512<2>();
+  expect_same_steps_in_avx2_and_avx512<3>();
 }

@@ -1,10 +1,10 @@
-// The paper's laws in 3D have a scalar kernel of their own (ContactKernel::spatial_viscous_row:
-// 1/r from r/r^2, the tangential velocity from 1/r^2 and 1/r, the Coulomb cap compared as
-// squares). Here every pair of a jittered cubic lattice moving and spinning in all directions is
-// evaluated independently, by brute force and Eigen's vector algebra written from physics.md 1.1
-// (n = d/|d|, xi = R_i + R_j - |d|, v_c = v_i - v_j - (R_i w_i + R_j w_j) x n, v_t = v_c -
-// (v_c.n) n, F_t = -min(kappa_t |v_t|, mu F_n) v_t/|v_t|, torques -R n x F_t): forces and
-// torques must agree to rounding.
+// The paper's laws in 3D have a kernel of their own (ContactKernel::spatial_block: 1/r from
+// r/r^2, the tangential velocity from 1/r^2 and 1/r, the Coulomb cap compared as squares). Here
+// every pair of a jittered cubic lattice moving and spinning in all directions is evaluated
+// independently, by brute force and Eigen's vector algebra written from physics.md 1.1 (n = d/|d|,
+// xi = R_i + R_j - |d|, v_c = v_i - v_j - (R_i w_i + R_j w_j) x n, v_t = v_c - (v_c.n) n, F_t =
+// -min(kappa_t |v_t|, mu F_n) v_t/|v_t|, torques -R n x F_t): forces and torques must agree to
+// rounding.
 #include <gtest/gtest.h>
 
 #include <cmath>
