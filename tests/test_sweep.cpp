@@ -717,13 +717,17 @@ TEST(Critical, AnExtendedEndDecidesTheSearch) {
 }
 
 // An extension that comes out undecided is extended again, from its own end: 0.4 -> 0.8 ->
-// 1.6 s. A tolerance of 0.1% of the inflow (3 /s, no drift allowed) keeps every leg undecided.
-// (Sitting 22: the second extension gave run.duration_s twice and the sweep died.)
+// 1.6 s. A tolerance of 0.1% of the inflow (3 /s, no drift allowed) and a margin of 10 standard
+// errors (--z) keep every leg undecided in any realisation: dilute would need |G| + 10 s_G <
+// 3 /s, dense G > 3 /s + 10 s_G, where the 40 mm exit's |G| + 3 s_G is 55-212 /s at 0.4 s and
+// 9-35 /s at 1.6 s over 12 seeds (above). At 3 errors a realisation can be dense at 0.4 s: the
+// baseline build's was (G = 61.8 +- 15.1 /s; sitting 30). (Sitting 22: the second extension
+// gave run.duration_s twice and the sweep died.)
 TEST(Sweep, AnExtensionIsExtendedAgainFromItsOwnEnd) {
   const std::string dir = scratch("extend_twice");
   const auto r = shell_command(on_test_scene("sweep", "0.4") +
                                "--vary channel.exit_width_m=0.04 --growth-tolerance 0.001 "
-                               "--drift 0 --extend-undecided 1.6 --keep none -q -o " +
+                               "--drift 0 --z 10 --extend-undecided 1.6 --keep none -q -o " +
                                dir);
   ASSERT_EQ(r.code, 0) << r.output;
   const Table runs = read_table(dir + "/sweep.csv");
