@@ -68,7 +68,9 @@ class ContactKernel {
   using History = ContactHistory<D, Tangential::has_history>;
 
   // Per particle and block: the force (and torque, only with tangential force) summed so far.
-  struct ForceAndTorque {
+  // A 2D entry (force, torque, a padding double) is aligned as one 32-byte vector, which the
+  // paper law's sums update in one load and one store (scatter_chunk).
+  struct alignas(D == 2 ? 32 : alignof(Vec<D>)) ForceAndTorque {
     Vec<D> force = Vec<D>::Zero();
     Spin<D> torque = zero_spin<D>();
   };
@@ -323,12 +325,23 @@ class ContactKernel {
     std::uint32_t i[kChunkPairs], j[kChunkPairs];  // the wall contacts' grain in j
   };
   // The same in 2D: d, u, the rims' speeds s = r_i w_i + r_j w_j and R_i + R_j in; the force on
-  // i and its component along the tangent out.
+  // i and its component along the tangent out; the pair's grains i and j in one word (i in the
+  // low half), one store in the gather: the 2D kernel is bound by its stores (bench/README.md,
+  // "The 2D kernel's stores").
   struct alignas(64) PlanarChunk {
     double dx[kChunkPairs], dy[kChunkPairs], r2[kChunkPairs], ux[kChunkPairs], uy[kChunkPairs];
     double s[kChunkPairs], sum[kChunkPairs], fx[kChunkPairs], fy[kChunkPairs], ft[kChunkPairs];
-    std::uint32_t i[kChunkPairs], j[kChunkPairs];
+    std::uint64_t ij[kChunkPairs];
   };
+  static std::uint64_t pair_word(std::uint32_t i, std::uint32_t j) {
+    return std::uint64_t{i} | std::uint64_t{j} << 32;
+  }
+  static std::uint32_t first_of(std::uint64_t ij) {
+    return static_cast<std::uint32_t>(ij);
+  }
+  static std::uint32_t second_of(std::uint64_t ij) {
+    return static_cast<std::uint32_t>(ij >> 32);
+  }
 
   // The 2D paper law's blocks, dilute or dense: the block's listed pairs in chunks cut anywhere
   // in the list (rows of 2.7 listed pairs are too short to carry loops of their own: a row's
@@ -410,39 +423,40 @@ class ContactKernel {
       c.ux[n] = u[0];
       c.uy[n] = u[1];
       c.s[n] = ri * w[i] + rj * w[j];
-      c.i[n] = i;
-      c.j[n] = j;
+      c.ij[n] = pair_word(i, j);
       ++n;
     }
     return n;
   }
 
-  // The chunk's n forces into both grains' slots of the block's slice (first particle lo).
+  // The chunk's n forces into both grains' slots of the block's slice (first particle lo). A
+  // slot is updated as one vector (force, torque, padding): a load and a store where its force
+  // and torque apart took two of each (12.5 -> 11.7 ns per particle-step on the poured pile).
   void scatter_chunk(const Inputs& in, const PlanarChunk& c, std::uint32_t n,
                      Accumulator* __restrict slice, std::uint32_t lo) const {
+    // may_alias: the slots are Accumulators, written here through another type.
+    typedef double Slot __attribute__((vector_size(32), may_alias));
+    static_assert(sizeof(Accumulator) == sizeof(Slot) && alignof(Accumulator) == alignof(Slot) &&
+                  kTorqueAt == 2);
+    const auto slot = [slice, lo](std::uint32_t i) -> Slot& {
+      return *reinterpret_cast<Slot*>(slice + (i - lo));
+    };
     const double* __restrict const radius = in.radius;
     if (n == 0) return;
-    std::uint32_t row = c.i[0];
-    double fx_own = 0, fy_own = 0, t_own = 0;
+    std::uint32_t row = first_of(c.ij[0]);
+    Slot own = {0, 0, 0, 0};
     for (std::uint32_t p = 0; p < n; ++p) {
-      const std::uint32_t i = c.i[p], j = c.j[p];
+      const std::uint32_t i = first_of(c.ij[p]), j = second_of(c.ij[p]);
       if (i != row) {
-        Accumulator& a = slice[row - lo];
-        a.force += Vec<D>(fx_own, fy_own);
-        a.torque += t_own;
-        fx_own = fy_own = t_own = 0;
+        slot(row) += own;
+        own = Slot{0, 0, 0, 0};
         row = i;
       }
-      fx_own += c.fx[p];
-      fy_own += c.fy[p];
-      t_own -= radius[i] * c.ft[p];
-      Accumulator& o = slice[j - lo];
-      o.force -= Vec<D>(c.fx[p], c.fy[p]);
-      o.torque -= radius[j] * c.ft[p];
+      const double fx = c.fx[p], fy = c.fy[p], ft = c.ft[p];
+      own += Slot{fx, fy, -radius[i] * ft, 0};
+      slot(j) -= Slot{fx, fy, radius[j] * ft, 0};
     }
-    Accumulator& a = slice[row - lo];
-    a.force += Vec<D>(fx_own, fy_own);
-    a.torque += t_own;
+    slot(row) += own;
   }
 
   // The 3D paper laws' blocks in the 2D form (planar_block): the listed pairs in flat chunks,
