@@ -435,7 +435,7 @@ class ContactKernel {
   void scatter_chunk(const Inputs& in, const PlanarChunk& c, std::uint32_t n,
                      Accumulator* __restrict slice, std::uint32_t lo) const {
     // may_alias: the slots are Accumulators, written here through another type.
-    typedef double Slot __attribute__((vector_size(32), may_alias));
+    typedef double Slot __attribute__((vector_size(32), aligned(32), may_alias));
     static_assert(sizeof(Accumulator) == sizeof(Slot) && alignof(Accumulator) == alignof(Slot) &&
                   kTorqueAt == 2);
     const auto slot = [slice, lo](std::uint32_t i) -> Slot& {
