@@ -281,17 +281,18 @@ class ContactKernel {
   // Row i's walls into `own`, then `own` into its slot of the block's slice.
   void finish_row(const Inputs& in, History& history, std::uint32_t i, Accumulator& own,
                   Accumulator& mine) const {
-    for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
-      const WallContact c = wall(in, history, i, e);
-      own.force += c.force;
-      if constexpr (Tangential::has_force) own.torque += c.torque;
-      if constexpr (Tangential::has_history) history.wall(e) = c.spring;
-    }
-    deposit(own, mine);
-  }
-  static void deposit(const Accumulator& own, Accumulator& mine) {
+    add_walls(in, history, i, own);
     mine.force += own.force;
     if constexpr (Tangential::has_force) mine.torque += own.torque;
+  }
+  // Row i's wall contacts (wall()) into `into`, one by one.
+  void add_walls(const Inputs& in, History& history, std::uint32_t i, Accumulator& into) const {
+    for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
+      const WallContact c = wall(in, history, i, e);
+      into.force += c.force;
+      if constexpr (Tangential::has_force) into.torque += c.torque;
+      if constexpr (Tangential::has_history) history.wall(e) = c.spring;
+    }
   }
 
   // The paper's laws in 3D (the tube's, experiment3d.ini) in the same form as in 2D: scalars
@@ -386,13 +387,11 @@ class ContactKernel {
       wall_row_one_by_one(in, i, slice[i - lo]);
     }
   }
+  // The paper's laws keep no springs.
   void wall_row_one_by_one(const Inputs& in, std::uint32_t i, Accumulator& mine) const {
-    const History none;
-    for (auto e = in.wall_begin[i]; e < in.wall_begin[i + 1]; ++e) {
-      const WallContact c = wall(in, none, i, e);
-      mine.force += c.force;
-      mine.torque += c.torque;
-    }
+    static_assert(!Tangential::has_history);
+    History none;
+    add_walls(in, none, i, mine);
   }
 
   // Listed pairs q0 to q1 (q1 - q0 <= kChunkPairs), the touching ones into the chunk; returns
@@ -431,7 +430,7 @@ class ContactKernel {
 
   // The chunk's n forces into both grains' slots of the block's slice (first particle lo). A
   // slot is updated as one vector (force, torque, padding): a load and a store where its force
-  // and torque apart took two of each (12.5 -> 11.7 ns per particle-step on the poured pile).
+  // and torque apart took two of each (bench/README.md, "The 2D kernel's stores").
   void scatter_chunk(const Inputs& in, const PlanarChunk& c, std::uint32_t n,
                      Accumulator* __restrict slice, std::uint32_t lo) const {
     // may_alias: the slots are Accumulators, written here through another type.
@@ -444,6 +443,7 @@ class ContactKernel {
     const double* __restrict const radius = in.radius;
     if (n == 0) return;
     std::uint32_t row = first_of(c.ij[0]);
+    double r_row = radius[row];
     Slot own = {0, 0, 0, 0};
     for (std::uint32_t p = 0; p < n; ++p) {
       const std::uint32_t i = first_of(c.ij[p]), j = second_of(c.ij[p]);
@@ -451,9 +451,10 @@ class ContactKernel {
         slot(row) += own;
         own = Slot{0, 0, 0, 0};
         row = i;
+        r_row = radius[row];
       }
       const double fx = c.fx[p], fy = c.fy[p], ft = c.ft[p];
-      own += Slot{fx, fy, -radius[i] * ft, 0};
+      own += Slot{fx, fy, -r_row * ft, 0};
       slot(j) -= Slot{fx, fy, radius[j] * ft, 0};
     }
     slot(row) += own;
