@@ -69,8 +69,9 @@ class ContactKernel {
 
   // Per particle and block: the force (and torque, only with tangential force) summed so far.
   // A 2D entry (force, torque, a padding double) is aligned as one 32-byte vector, which the
-  // paper law's sums update in one load and one store (scatter_chunk).
-  struct alignas(D == 2 ? 32 : alignof(Vec<D>)) ForceAndTorque {
+  // paper law's sums update in one load and one store (scatter_chunk); a 3D one (48 bytes) to
+  // 16, as a 32-byte vector (force, torque x) and a 16-byte one (torque y, z).
+  struct alignas(D == 2 ? 32 : 16) ForceAndTorque {
     Vec<D> force = Vec<D>::Zero();
     Spin<D> torque = zero_spin<D>();
   };
@@ -323,15 +324,17 @@ class ContactKernel {
     double a0[kChunkPairs], a1[kChunkPairs], a2[kChunkPairs], sum[kChunkPairs];
     double fx[kChunkPairs], fy[kChunkPairs], fz[kChunkPairs];
     double n0[kChunkPairs], n1[kChunkPairs], n2[kChunkPairs];
-    std::uint32_t i[kChunkPairs], j[kChunkPairs];  // the wall contacts' grain in j
+    std::uint64_t ij[kChunkPairs];  // as in PlanarChunk; a wall contact's grain in both halves
   };
-  // The same in 2D: d, u, the rims' speeds s = r_i w_i + r_j w_j and R_i + R_j in; the force on
-  // i and its component along the tangent out; the pair's grains i and j in one word (i in the
-  // low half), one store in the gather: the 2D kernel is bound by its stores (bench/README.md,
-  // "The 2D kernel's stores").
+  // The same in 2D: d, u, the rims' speeds s = r_i w_i + r_j w_j and both radii in; the force
+  // on i and the torques on i and j out (t_i = -R_i ft, t_j = R_j ft with ft the force along
+  // the tangent; the torque on j is -t_j), in the order scatter_chunk adds them to the slots;
+  // the pair's grains i and j in one word (i in the low half), one store in the gather: the 2D
+  // kernel is bound by its stores (bench/README.md, "The 2D kernel's stores").
   struct alignas(64) PlanarChunk {
     double dx[kChunkPairs], dy[kChunkPairs], r2[kChunkPairs], ux[kChunkPairs], uy[kChunkPairs];
-    double s[kChunkPairs], sum[kChunkPairs], fx[kChunkPairs], fy[kChunkPairs], ft[kChunkPairs];
+    double s[kChunkPairs], ri[kChunkPairs], rj[kChunkPairs];
+    double fx[kChunkPairs], fy[kChunkPairs], ti[kChunkPairs], tj[kChunkPairs];
     std::uint64_t ij[kChunkPairs];
   };
   static std::uint64_t pair_word(std::uint32_t i, std::uint32_t j) {
@@ -418,7 +421,8 @@ class ContactKernel {
       c.dx[n] = dx;
       c.dy[n] = dy;
       c.r2[n] = r2;
-      c.sum[n] = sum;
+      c.ri[n] = ri;
+      c.rj[n] = rj;
       c.ux[n] = u[0];
       c.uy[n] = u[1];
       c.s[n] = ri * w[i] + rj * w[j];
@@ -428,36 +432,51 @@ class ContactKernel {
     return n;
   }
 
+  // A 2D slot as one vector (force, torque, padding), and a chunk pair's (fx, fy, t_i, t_j).
+  // may_alias: the slots are Accumulators, written here through another type.
+  typedef double Slot __attribute__((vector_size(32), aligned(32), may_alias));
+  typedef std::int64_t SlotLanes __attribute__((vector_size(32)));
+
   // The chunk's n forces into both grains' slots of the block's slice (first particle lo). A
-  // slot is updated as one vector (force, torque, padding): a load and a store where its force
-  // and torque apart took two of each (bench/README.md, "The 2D kernel's stores").
-  void scatter_chunk(const Inputs& in, const PlanarChunk& c, std::uint32_t n,
-                     Accumulator* __restrict slice, std::uint32_t lo) const {
-    // may_alias: the slots are Accumulators, written here through another type.
-    typedef double Slot __attribute__((vector_size(32), aligned(32), may_alias));
+  // slot is updated as one vector: a load and a store, where force and torque apart took two of
+  // each. Four pairs' (fx, fy, t_i, t_j) come from the chunk as four vectors by eight shuffles,
+  // where building each pair's two vectors from its parts took about 13 instructions
+  // (bench/README.md, "The 2D kernel's stores", "... four pairs' sums at a time").
+  void scatter_chunk(const Inputs& /*in: the chunk holds the torques*/, const PlanarChunk& c,
+                     std::uint32_t n, Accumulator* __restrict slice, std::uint32_t lo) const {
     static_assert(sizeof(Accumulator) == sizeof(Slot) && alignof(Accumulator) == alignof(Slot) &&
                   kTorqueAt == 2);
-    const auto slot = [slice, lo](std::uint32_t i) -> Slot& {
-      return *reinterpret_cast<Slot*>(slice + (i - lo));
-    };
-    const double* __restrict const radius = in.radius;
-    if (n == 0) return;
-    std::uint32_t row = first_of(c.ij[0]);
-    double r_row = radius[row];
-    Slot own = {0, 0, 0, 0};
-    for (std::uint32_t p = 0; p < n; ++p) {
+    const Slot zero = {0, 0, 0, 0};
+    // The row's own sum carries t_j in its last lane, dropped when it is added to the slot.
+    constexpr SlotLanes kOwn = {0, 1, 2, 4}, kOther = {0, 1, 3, 4};
+    std::uint32_t row = n > 0 ? first_of(c.ij[0]) : 0;
+    Slot own = zero;
+    // Pair p's (fx, fy, t_i, t_j) into the slots.
+    const auto add = [&](std::uint32_t p, const Slot& f) {
       const std::uint32_t i = first_of(c.ij[p]), j = second_of(c.ij[p]);
       if (i != row) {
-        slot(row) += own;
-        own = Slot{0, 0, 0, 0};
+        *reinterpret_cast<Slot*>(slice + (row - lo)) += __builtin_shuffle(own, zero, kOwn);
+        own = zero;
         row = i;
-        r_row = radius[row];
       }
-      const double fx = c.fx[p], fy = c.fy[p], ft = c.ft[p];
-      own += Slot{fx, fy, -r_row * ft, 0};
-      slot(j) -= Slot{fx, fy, radius[j] * ft, 0};
+      own += f;
+      *reinterpret_cast<Slot*>(slice + (j - lo)) -= __builtin_shuffle(f, zero, kOther);
+    };
+    const auto load = [](const double* a) { return *reinterpret_cast<const Slot*>(a); };
+    std::uint32_t p = 0;
+    for (; p + 4 <= n; p += 4) {
+      const Slot fx = load(c.fx + p), fy = load(c.fy + p), ti = load(c.ti + p), tj = load(c.tj + p);
+      constexpr SlotLanes kEven = {0, 4, 2, 6}, kOdd = {1, 5, 3, 7}, kLow = {0, 1, 4, 5},
+                          kHigh = {2, 3, 6, 7};
+      const Slot f02 = __builtin_shuffle(fx, fy, kEven), f13 = __builtin_shuffle(fx, fy, kOdd);
+      const Slot t02 = __builtin_shuffle(ti, tj, kEven), t13 = __builtin_shuffle(ti, tj, kOdd);
+      add(p, __builtin_shuffle(f02, t02, kLow));
+      add(p + 1, __builtin_shuffle(f13, t13, kLow));
+      add(p + 2, __builtin_shuffle(f02, t02, kHigh));
+      add(p + 3, __builtin_shuffle(f13, t13, kHigh));
     }
-    slot(row) += own;
+    for (; p < n; ++p) add(p, Slot{c.fx[p], c.fy[p], c.ti[p], c.tj[p]});
+    if (n > 0) *reinterpret_cast<Slot*>(slice + (row - lo)) += __builtin_shuffle(own, zero, kOwn);
   }
 
   // The 3D paper laws' blocks in the 2D form (planar_block): the listed pairs in flat chunks,
@@ -492,10 +511,11 @@ class ContactKernel {
       }
       vector_forces(chunk, m);
       for (std::uint32_t p = 0; p < m; ++p) {
-        const std::uint32_t i = chunk.j[p];
+        const std::uint32_t i = first_of(chunk.ij[p]);
+        const double ri = in.radius[i];
         Accumulator& mine = slice[i - lo];
-        mine.force += Vec<D>(chunk.fx[p], chunk.fy[p], chunk.fz[p]);
-        mine.torque += -in.radius[i] * Spin<D>(chunk.n0[p], chunk.n1[p], chunk.n2[p]);
+        head_of(mine) += SpatialHead{chunk.fx[p], chunk.fy[p], chunk.fz[p], -ri * chunk.n0[p]};
+        tail_of(mine) += SpatialTail{-ri * chunk.n1[p], -ri * chunk.n2[p]};
       }
     }
   }
@@ -530,45 +550,56 @@ class ContactKernel {
       c.a0[n] = ri * w[3 * i] + rj * w[3 * j];
       c.a1[n] = ri * w[3 * i + 1] + rj * w[3 * j + 1];
       c.a2[n] = ri * w[3 * i + 2] + rj * w[3 * j + 2];
-      c.i[n] = i;
-      c.j[n] = j;
+      c.ij[n] = pair_word(i, j);
       ++n;
     }
     return n;
   }
 
+  // A 3D slot as the two vectors the paper laws' sums update it in: (force, torque x) and
+  // (torque y, z). may_alias: the slots are Accumulators, written here through other types.
+  typedef double SpatialHead __attribute__((vector_size(32), aligned(16), may_alias));
+  typedef double SpatialTail __attribute__((vector_size(16), aligned(16), may_alias));
+  static SpatialHead& head_of(Accumulator& a) {
+    return *reinterpret_cast<SpatialHead*>(&a);
+  }
+  static SpatialTail& tail_of(Accumulator& a) {
+    return *reinterpret_cast<SpatialTail*>(reinterpret_cast<double*>(&a) + 4);
+  }
+
   // The 3D chunk's n forces into both grains' slots of the block's slice (first particle lo),
-  // in Eigen's shapes, as every other add into the slots: a slot stored in one shape and loaded
-  // in another stalls the load until the stores retire.
+  // each slot as two vectors (head_of, tail_of), as the walls in chunks update them: a slot
+  // stored in one shape and loaded in another stalls the load until the stores retire.
   void scatter_chunk(const Inputs& in, const SpatialChunk& c, std::uint32_t n,
                      Accumulator* __restrict slice, std::uint32_t lo) const {
+    static_assert(sizeof(Accumulator) == sizeof(SpatialHead) + sizeof(SpatialTail) &&
+                  alignof(Accumulator) == alignof(SpatialHead) && kTorqueAt == 3);
     const double* __restrict const radius = in.radius;
     if (n == 0) return;
-    std::uint32_t row = c.i[0];
-    double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
+    std::uint32_t row = first_of(c.ij[0]);
+    double r_row = radius[row];
+    SpatialHead own_head = {0, 0, 0, 0};
+    SpatialTail own_tail = {0, 0};
     for (std::uint32_t p = 0; p < n; ++p) {
-      const std::uint32_t i = c.i[p], j = c.j[p];
+      const std::uint32_t i = first_of(c.ij[p]), j = second_of(c.ij[p]);
       if (i != row) {
-        Accumulator& a = slice[row - lo];
-        a.force += Vec<D>(f0, f1, f2);
-        a.torque += Spin<D>(t0, t1, t2);
-        f0 = f1 = f2 = t0 = t1 = t2 = 0;
+        head_of(slice[row - lo]) += own_head;
+        tail_of(slice[row - lo]) += own_tail;
+        own_head = SpatialHead{0, 0, 0, 0};
+        own_tail = SpatialTail{0, 0};
         row = i;
+        r_row = radius[row];
       }
-      const double ri = radius[i], rj = radius[j];
-      f0 += c.fx[p];
-      f1 += c.fy[p];
-      f2 += c.fz[p];
-      t0 -= ri * c.n0[p];
-      t1 -= ri * c.n1[p];
-      t2 -= ri * c.n2[p];
-      Accumulator& o = slice[j - lo];
-      o.force -= Vec<D>(c.fx[p], c.fy[p], c.fz[p]);
-      o.torque -= rj * Spin<D>(c.n0[p], c.n1[p], c.n2[p]);
+      const double rj = radius[j];
+      const double fx = c.fx[p], fy = c.fy[p], fz = c.fz[p];
+      const double n0 = c.n0[p], n1 = c.n1[p], n2 = c.n2[p];
+      own_head += SpatialHead{fx, fy, fz, -r_row * n0};
+      own_tail += SpatialTail{-r_row * n1, -r_row * n2};
+      head_of(slice[j - lo]) -= SpatialHead{fx, fy, fz, rj * n0};
+      tail_of(slice[j - lo]) -= SpatialTail{rj * n1, rj * n2};
     }
-    Accumulator& a = slice[row - lo];
-    a.force += Vec<D>(f0, f1, f2);
-    a.torque += Spin<D>(t0, t1, t2);
+    head_of(slice[row - lo]) += own_head;
+    tail_of(slice[row - lo]) += own_tail;
   }
 
   // Row i's touching wall contacts appended to the 3D chunk from entry m, as wall() finds them;
@@ -594,7 +625,7 @@ class ContactKernel {
       c.a0[m] = arm.x();
       c.a1[m] = arm.y();
       c.a2[m] = arm.z();
-      c.j[m] = i;
+      c.ij[m] = pair_word(i, i);
       ++m;
     }
     return m;
@@ -648,11 +679,13 @@ class ContactKernel {
   // The chunk's n pair forces (the cap a clamp, so that the loop vectorises).
   [[gnu::always_inline]] void chunk_forces(PlanarChunk& c, std::uint32_t n) const {
     for (std::uint32_t p = 0; p < n; ++p) {
+      const double ri = c.ri[p], rj = c.rj[p];
       const PlanarForce f =
-          planar_pair_force<true>(c.dx[p], c.dy[p], c.ux[p], c.uy[p], c.r2[p], c.sum[p], c.s[p]);
+          planar_pair_force<true>(c.dx[p], c.dy[p], c.ux[p], c.uy[p], c.r2[p], ri + rj, c.s[p]);
       c.fx[p] = f.fx;
       c.fy[p] = f.fy;
-      c.ft[p] = f.ft;
+      c.ti[p] = -ri * f.ft;
+      c.tj[p] = rj * f.ft;
     }
   }
 #ifdef GRANFLOW_KERNEL_AVX512
