@@ -451,11 +451,14 @@ class ContactKernel {
     constexpr SlotLanes kOwn = {0, 1, 2, 4}, kOther = {0, 1, 3, 4};
     std::uint32_t row = n > 0 ? first_of(c.ij[0]) : 0;
     Slot own = zero;
+    const auto flush_row = [&] {
+      *reinterpret_cast<Slot*>(slice + (row - lo)) += __builtin_shuffle(own, zero, kOwn);
+    };
     // Pair p's (fx, fy, t_i, t_j) into the slots.
     const auto add = [&](std::uint32_t p, const Slot& f) {
       const std::uint32_t i = first_of(c.ij[p]), j = second_of(c.ij[p]);
       if (i != row) {
-        *reinterpret_cast<Slot*>(slice + (row - lo)) += __builtin_shuffle(own, zero, kOwn);
+        flush_row();
         own = zero;
         row = i;
       }
@@ -476,7 +479,7 @@ class ContactKernel {
       add(p + 3, __builtin_shuffle(f13, t13, kHigh));
     }
     for (; p < n; ++p) add(p, Slot{c.fx[p], c.fy[p], c.ti[p], c.tj[p]});
-    if (n > 0) *reinterpret_cast<Slot*>(slice + (row - lo)) += __builtin_shuffle(own, zero, kOwn);
+    if (n > 0) flush_row();
   }
 
   // The 3D paper laws' blocks in the 2D form (planar_block): the listed pairs in flat chunks,
@@ -512,10 +515,7 @@ class ContactKernel {
       vector_forces(chunk, m);
       for (std::uint32_t p = 0; p < m; ++p) {
         const std::uint32_t i = first_of(chunk.ij[p]);
-        const double ri = in.radius[i];
-        Accumulator& mine = slice[i - lo];
-        head_of(mine) += SpatialHead{chunk.fx[p], chunk.fy[p], chunk.fz[p], -ri * chunk.n0[p]};
-        tail_of(mine) += SpatialTail{-ri * chunk.n1[p], -ri * chunk.n2[p]};
+        add(slice[i - lo], share(chunk, p, -in.radius[i]));
       }
     }
   }
@@ -566,6 +566,28 @@ class ContactKernel {
   static SpatialTail& tail_of(Accumulator& a) {
     return *reinterpret_cast<SpatialTail*>(reinterpret_cast<double*>(&a) + 4);
   }
+  // A 3D chunk entry's share of a slot: its force and r n x F_t (r = -R_i for the first grain,
+  // R_j for the second, whose share is subtracted), as the slot's two vectors.
+  struct SpatialShare {
+    SpatialHead head;
+    SpatialTail tail;
+  };
+  static SpatialShare share(const SpatialChunk& c, std::uint32_t p, double r) {
+    return {SpatialHead{c.fx[p], c.fy[p], c.fz[p], r * c.n0[p]},
+            SpatialTail{r * c.n1[p], r * c.n2[p]}};
+  }
+  static void add(SpatialShare& sum, const SpatialShare& s) {
+    sum.head += s.head;
+    sum.tail += s.tail;
+  }
+  static void add(Accumulator& a, const SpatialShare& s) {
+    head_of(a) += s.head;
+    tail_of(a) += s.tail;
+  }
+  static void subtract(Accumulator& a, const SpatialShare& s) {
+    head_of(a) -= s.head;
+    tail_of(a) -= s.tail;
+  }
 
   // The 3D chunk's n forces into both grains' slots of the block's slice (first particle lo),
   // each slot as two vectors (head_of, tail_of), as the walls in chunks update them: a slot
@@ -576,30 +598,22 @@ class ContactKernel {
                   alignof(Accumulator) == alignof(SpatialHead) && kTorqueAt == 3);
     const double* __restrict const radius = in.radius;
     if (n == 0) return;
+    const SpatialShare zero = {SpatialHead{0, 0, 0, 0}, SpatialTail{0, 0}};
     std::uint32_t row = first_of(c.ij[0]);
     double r_row = radius[row];
-    SpatialHead own_head = {0, 0, 0, 0};
-    SpatialTail own_tail = {0, 0};
+    SpatialShare own = zero;
     for (std::uint32_t p = 0; p < n; ++p) {
       const std::uint32_t i = first_of(c.ij[p]), j = second_of(c.ij[p]);
       if (i != row) {
-        head_of(slice[row - lo]) += own_head;
-        tail_of(slice[row - lo]) += own_tail;
-        own_head = SpatialHead{0, 0, 0, 0};
-        own_tail = SpatialTail{0, 0};
+        add(slice[row - lo], own);
+        own = zero;
         row = i;
         r_row = radius[row];
       }
-      const double rj = radius[j];
-      const double fx = c.fx[p], fy = c.fy[p], fz = c.fz[p];
-      const double n0 = c.n0[p], n1 = c.n1[p], n2 = c.n2[p];
-      own_head += SpatialHead{fx, fy, fz, -r_row * n0};
-      own_tail += SpatialTail{-r_row * n1, -r_row * n2};
-      head_of(slice[j - lo]) -= SpatialHead{fx, fy, fz, rj * n0};
-      tail_of(slice[j - lo]) -= SpatialTail{rj * n1, rj * n2};
+      add(own, share(c, p, -r_row));
+      subtract(slice[j - lo], share(c, p, radius[j]));
     }
-    head_of(slice[row - lo]) += own_head;
-    tail_of(slice[row - lo]) += own_tail;
+    add(slice[row - lo], own);
   }
 
   // Row i's touching wall contacts appended to the 3D chunk from entry m, as wall() finds them;
