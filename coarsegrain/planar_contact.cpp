@@ -198,6 +198,11 @@ struct Constants8 {
                 dt8 = _mm512_set1_pd(8 * x.dt), ds8 = _mm512_set1_pd(8 * x.ds),
                 prefactor = _mm512_set1_pd(x.prefactor);
   int j = 0;
+  // Rows of one vector (n <= 8, the paper's grid) two at a time: rows j and j + 1 with their
+  // four erf chains interleaved, e of row j + 1 as e_row v_row and of row j + 2 as e_next v_next
+  // (the Gaussian's ratio between rows, v, itself steps by q_row). A row of one vector never
+  // steps along itself, so step_row is not advanced here: the loop below takes an odd last row,
+  // whose one vector needs no step.
   if (x.n <= 8) {
     for (; j + 2 <= x.rows; j += 2) {
       __m512d x1a, x2a, x1b, x2b, da, db;

@@ -59,6 +59,9 @@ struct ContactInputs {
   const std::uint32_t* wall_begin;  // particle i's wall entries: [wall_begin[i], wall_begin[i+1])
   const std::uint32_t* wall_entry;
   const WallT* walls;
+  // Every particle's radius where all are equal, else 0 (radii are fixed between list builds:
+  // the list's cutoffs depend on them). The 2D paper laws then neither load nor store radii.
+  double common_radius = 0;
 };
 
 template <int D, class Normal, class Tangential, class WallT = Wall<D>>
@@ -360,21 +363,24 @@ class ContactKernel {
                                       std::uint32_t b) const {
     Accumulator* const slice = buffer + blocks.offset(b);
     const std::uint32_t lo = blocks.first_particle(b);
-    blocks.set_touching(b, flat_pairs<PlanarChunk>(in, blocks, b, slice, lo));
+    blocks.set_touching(b, in.common_radius > 0
+                               ? flat_pairs<PlanarChunk, true>(in, blocks, b, slice, lo)
+                               : flat_pairs<PlanarChunk, false>(in, blocks, b, slice, lo));
     walls_one_by_one(in, blocks, b, slice, lo);
   }
 
   // Block b's listed pairs in flat chunks into the slice (first particle lo); returns how many
-  // touch.
-  template <class Chunk>
+  // touch. kEqualRadii (2D): every grain's radius is in.common_radius.
+  template <class Chunk, bool kEqualRadii = false>
   std::uint32_t flat_pairs(const Inputs& in, const ForceBlocks& blocks, std::uint32_t b,
                            Accumulator* slice, std::uint32_t lo) const {
     Chunk chunk;
     std::uint32_t touching = 0;
     const std::uint32_t q_end = blocks.row_begin(blocks.rows_end(b));
     for (std::uint32_t q = blocks.row_begin(blocks.rows_begin(b)); q < q_end; q += kChunkPairs) {
-      const std::uint32_t n = gather_pairs(in, q, std::min(q_end, q + kChunkPairs), chunk);
-      vector_forces(chunk, n);
+      const std::uint32_t n =
+          gather_pairs<kEqualRadii>(in, q, std::min(q_end, q + kChunkPairs), chunk);
+      vector_forces<kEqualRadii>(chunk, n, in.common_radius);
       scatter_chunk(in, chunk, n, slice, lo);
       touching += n;
     }
@@ -398,7 +404,9 @@ class ContactKernel {
   }
 
   // Listed pairs q0 to q1 (q1 - q0 <= kChunkPairs), the touching ones into the chunk; returns
-  // their count.
+  // their count. With kEqualRadii the radii are in.common_radius, neither loaded nor stored (two
+  // loads a listed pair and two stores a touching one fewer, the same values).
+  template <bool kEqualRadii>
   std::uint32_t gather_pairs(const Inputs& in, std::uint32_t q0, std::uint32_t q1,
                              PlanarChunk& c) const {
     const Vec<D>* __restrict const x = in.x;
@@ -413,7 +421,8 @@ class ContactKernel {
       // A grain's two coordinates in one load and one subtraction.
       const Vec<D> d = x[i] - x[j];
       const double dx = d[0], dy = d[1];
-      const double ri = radius[i], rj = radius[j];
+      const double ri = kEqualRadii ? in.common_radius : radius[i],
+                   rj = kEqualRadii ? in.common_radius : radius[j];
       const double sum = ri + rj;
       const double r2 = dx * dx + dy * dy;
       if (r2 >= sum * sum) continue;
@@ -421,8 +430,10 @@ class ContactKernel {
       c.dx[n] = dx;
       c.dy[n] = dy;
       c.r2[n] = r2;
-      c.ri[n] = ri;
-      c.rj[n] = rj;
+      if constexpr (!kEqualRadii) {
+        c.ri[n] = ri;
+        c.rj[n] = rj;
+      }
       c.ux[n] = u[0];
       c.uy[n] = u[1];
       c.s[n] = ri * w[i] + rj * w[j];
@@ -512,7 +523,7 @@ class ContactKernel {
         if (m + entries > kChunkPairs) break;
         m = gather_walls(in, i, chunk, m);
       }
-      vector_forces(chunk, m);
+      vector_forces<false>(chunk, m, 0.0);
       for (std::uint32_t p = 0; p < m; ++p) {
         const std::uint32_t i = first_of(chunk.ij[p]);
         add(slice[i - lo], share(chunk, p, -in.radius[i]));
@@ -522,8 +533,10 @@ class ContactKernel {
 
   // Listed pairs q0 to q1 (q1 - q0 <= kChunkPairs), the touching ones into the 3D chunk;
   // returns their count.
+  template <bool kEqualRadii>
   std::uint32_t gather_pairs(const Inputs& in, std::uint32_t q0, std::uint32_t q1,
                              SpatialChunk& c) const {
+    static_assert(!kEqualRadii, "the 3D chunk holds R_i + R_j");
     const double* __restrict const x = in.x->data();
     const double* __restrict const v = in.vp->data();
     const double* __restrict const w = in.wp->data();
@@ -646,7 +659,9 @@ class ContactKernel {
   }
   // The chunk's n pair forces: the vector law of physics.md 1.1 in the form of
   // spatial_pair_force, with no branch (the cap a select), so that the loop vectorises.
-  [[gnu::always_inline]] void chunk_forces(SpatialChunk& c, std::uint32_t n) const {
+  template <bool kEqualRadii>
+  [[gnu::always_inline]] void chunk_forces(SpatialChunk& c, std::uint32_t n, double) const {
+    static_assert(!kEqualRadii, "the 3D chunk holds R_i + R_j");
     for (std::uint32_t p = 0; p < n; ++p) {
       const SpatialForce f =
           spatial_pair_force(c.d0[p], c.d1[p], c.d2[p], c.r2[p], c.u0[p], c.u1[p], c.u2[p], c.a0[p],
@@ -690,10 +705,12 @@ class ContactKernel {
             (d0 * ft1 - d1 * ft0) * inv_r};
   }
 
-  // The chunk's n pair forces (the cap a clamp, so that the loop vectorises).
-  [[gnu::always_inline]] void chunk_forces(PlanarChunk& c, std::uint32_t n) const {
+  // The chunk's n pair forces (the cap a clamp, so that the loop vectorises); with kEqualRadii
+  // every radius is r.
+  template <bool kEqualRadii>
+  [[gnu::always_inline]] void chunk_forces(PlanarChunk& c, std::uint32_t n, double r) const {
     for (std::uint32_t p = 0; p < n; ++p) {
-      const double ri = c.ri[p], rj = c.rj[p];
+      const double ri = kEqualRadii ? r : c.ri[p], rj = kEqualRadii ? r : c.rj[p];
       const PlanarForce f =
           planar_pair_force<true>(c.dx[p], c.dy[p], c.ux[p], c.uy[p], c.r2[p], ri + rj, c.s[p]);
       c.fx[p] = f.fx;
@@ -705,19 +722,19 @@ class ContactKernel {
 #ifdef GRANFLOW_KERNEL_AVX512
   // The same loops compiled for AVX-512 (eight pairs a vector; the same operations lane by lane,
   // so the same values), for CPUs that run it.
-  template <class Chunk>
+  template <bool kEqualRadii, class Chunk>
   [[gnu::target("avx512f,prefer-vector-width=512")]] [[gnu::noinline]] void chunk_forces_avx512(
-      Chunk& c, std::uint32_t n) const {
-    chunk_forces(c, n);
+      Chunk& c, std::uint32_t n, double r) const {
+    chunk_forces<kEqualRadii>(c, n, r);
   }
 #endif
   // A chunk's forces in the widest vectors the kernel was made for.
-  template <class Chunk>
-  void vector_forces(Chunk& c, std::uint32_t n) const {
+  template <bool kEqualRadii, class Chunk>
+  void vector_forces(Chunk& c, std::uint32_t n, double r) const {
 #ifdef GRANFLOW_KERNEL_AVX512
-    if (avx512_) return chunk_forces_avx512(c, n);
+    if (avx512_) return chunk_forces_avx512<kEqualRadii>(c, n, r);
 #endif
-    chunk_forces(c, n);
+    chunk_forces<kEqualRadii>(c, n, r);
   }
 
   // Tangential force on i for contact point relative velocity vc and normal n (from the other
