@@ -49,7 +49,8 @@ struct ContactInputs {
         second(nl.second.data()),
         wall_begin(nl.wall_begin.data()),
         wall_entry(nl.wall_entry.data()),
-        walls(walls_.data()) {}
+        walls(walls_.data()),
+        common_radius(nl.common_radius()) {}
   const Vec<D>* x;
   const double* radius;
   const Vec<D>* vp;
@@ -59,9 +60,10 @@ struct ContactInputs {
   const std::uint32_t* wall_begin;  // particle i's wall entries: [wall_begin[i], wall_begin[i+1])
   const std::uint32_t* wall_entry;
   const WallT* walls;
-  // Every particle's radius where all are equal, else 0 (radii are fixed between list builds:
-  // the list's cutoffs depend on them). The 2D paper laws then neither load nor store radii.
-  double common_radius = 0;
+  // Every particle's radius where all are equal, else 0 (NeighbourList::common_radius: radii
+  // are fixed between list builds, whose cutoffs depend on them). The 2D paper laws then neither
+  // load nor store radii.
+  double common_radius;
 };
 
 template <int D, class Normal, class Tangential, class WallT = Wall<D>>

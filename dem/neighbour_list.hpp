@@ -40,6 +40,9 @@ class NeighbourList {
   std::vector<std::uint32_t> wall_begin, wall_entry;
 
   std::size_t builds() const { return builds_; }
+  // The radius every particle had at the last build, 0 where they differ (or none were there):
+  // the 2D paper laws' kernel then takes its equal-radii path (contact_kernel.hpp).
+  double common_radius() const { return common_radius_; }
   // Slots the last build tested as pair candidates (what the cells cost against what they list).
   std::size_t candidates_tested() const { return candidates_tested_; }
   // Positions at the last build (the rebuild criterion measures displacements from them).
@@ -60,15 +63,18 @@ class NeighbourList {
       wall_begin.assign(1, 0);
       wall_entry.clear();
       x_at_build_.clear();
+      common_radius_ = 0.0;
       return order;
     }
-    double r_max = 0.0;
+    double r_max = 0.0, r_min = p.radius[0];
     Vec<D> lo = p.x[0], hi = p.x[0];
     for (std::size_t i = 0; i < n; ++i) {
       r_max = std::max(r_max, p.radius[i]);
+      r_min = std::min(r_min, p.radius[i]);
       lo = lo.cwiseMin(p.x[i]);
       hi = hi.cwiseMax(p.x[i]);
     }
+    common_radius_ = r_min == r_max ? r_max : 0.0;
     double h = 2.0 * r_max + skin_;
     // Sparse or huge domains: widen cells so the cell count stays O(N).
     const double max_cells = 4.0 * static_cast<double>(n) + 64.0;
@@ -278,6 +284,7 @@ class NeighbourList {
   }
 
   double skin_;
+  double common_radius_ = 0.0;
   CandidateSlots<D> candidates_;
   std::vector<std::uint64_t> near_wall_;  // per particle, a bit per wall within the skin
   std::size_t builds_ = 0;

@@ -8,13 +8,6 @@
 
 namespace granflow {
 
-// The radius every particle has, or 0 when they differ or there are none.
-inline double common_radius(const std::vector<double>& radius) {
-  for (const double r : radius)
-    if (r != radius.front()) return 0;
-  return radius.empty() ? 0 : radius.front();
-}
-
 template <int D>
 struct Particles {
   std::vector<Vec<D>> x;            // position, m

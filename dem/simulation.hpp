@@ -301,7 +301,7 @@ class Simulation {
   // The radius every particle had at the last list build (the 2D paper laws' kernel then takes
   // its equal-radii path), 0 where they differ.
   double common_radius() const {
-    return common_radius_;
+    return nl_.common_radius();
   }
 
  private:
@@ -309,9 +309,7 @@ class Simulation {
   using Accumulator = typename Kernel::Accumulator;
 
   ContactInputs<D, WallT> inputs() const {
-    ContactInputs<D, WallT> in(p_, predicted_v_.data(), predicted_w_.data(), nl_, walls_);
-    in.common_radius = common_radius_;
-    return in;
+    return {p_, predicted_v_.data(), predicted_w_.data(), nl_, walls_};
   }
 
   void rebuild() {
@@ -324,7 +322,6 @@ class Simulation {
     history_.restore(springs, nl_, p_.id);
     predicted_v_.resize(p_.size());
     if constexpr (Tangential::has_force) predicted_w_.resize(p_.size());
-    common_radius_ = granflow::common_radius(p_.radius);
     lists_dirty_ = false;
   }
 
@@ -650,7 +647,6 @@ class Simulation {
   double time_s_ = 0.0, time0_s_ = 0.0;
   std::int64_t step_ = 0, step0_ = 0;
   bool lists_dirty_ = true;
-  double common_radius_ = 0;  // ContactInputs::common_radius, set at each list build
   // What damping and friction see: v~ = v_n + lambda dt a_n (run.velocity_prediction), and the
   // spins alike (only for laws with a tangential force). Checkpoint names: sim.vp, sim.wp.
   std::vector<Vec<D>> predicted_v_;
