@@ -61,8 +61,8 @@ struct ContactInputs {
   const std::uint32_t* wall_entry;
   const WallT* walls;
   // Every particle's radius where all are equal, else 0 (NeighbourList::common_radius: radii
-  // are fixed between list builds, whose cutoffs depend on them). The 2D paper laws then neither
-  // load nor store radii.
+  // are fixed between list builds, whose cutoffs depend on them). The paper laws' chunks then
+  // load no radii (and in 2D store none).
   double common_radius;
 };
 
@@ -372,7 +372,7 @@ class ContactKernel {
   }
 
   // Block b's listed pairs in flat chunks into the slice (first particle lo); returns how many
-  // touch. kEqualRadii (2D): every grain's radius is in.common_radius.
+  // touch. kEqualRadii: every grain's radius is in.common_radius.
   template <class Chunk, bool kEqualRadii = false>
   std::uint32_t flat_pairs(const Inputs& in, const ForceBlocks& blocks, std::uint32_t b,
                            Accumulator* slice, std::uint32_t lo) const {
@@ -383,7 +383,7 @@ class ContactKernel {
       const std::uint32_t n =
           gather_pairs<kEqualRadii>(in, q, std::min(q_end, q + kChunkPairs), chunk);
       vector_forces<kEqualRadii>(chunk, n, in.common_radius);
-      scatter_chunk(in, chunk, n, slice, lo);
+      scatter_chunk<kEqualRadii>(in, chunk, n, slice, lo);
       touching += n;
     }
     return touching;
@@ -455,8 +455,9 @@ class ContactKernel {
   // each. Four pairs' (fx, fy, t_i, t_j) come from the chunk as four vectors by eight shuffles,
   // where building each pair's two vectors from its parts took about 13 instructions
   // (bench/README.md, "The 2D kernel's stores", "... four pairs' sums at a time").
-  void scatter_chunk(const Inputs& /*in: the chunk holds the torques*/, const PlanarChunk& c,
-                     std::uint32_t n, Accumulator* __restrict slice, std::uint32_t lo) const {
+  template <bool /*kEqualRadii: the chunk holds the torques*/>
+  void scatter_chunk(const Inputs& /*in: likewise*/, const PlanarChunk& c, std::uint32_t n,
+                     Accumulator* __restrict slice, std::uint32_t lo) const {
     static_assert(sizeof(Accumulator) == sizeof(Slot) && alignof(Accumulator) == alignof(Slot) &&
                   kTorqueAt == 2);
     const Slot zero = {0, 0, 0, 0};
@@ -505,7 +506,9 @@ class ContactKernel {
                                        std::uint32_t b) const {
     Accumulator* const slice = buffer + blocks.offset(b);
     const std::uint32_t lo = blocks.first_particle(b);
-    blocks.set_touching(b, flat_pairs<SpatialChunk>(in, blocks, b, slice, lo));
+    blocks.set_touching(b, in.common_radius > 0
+                               ? flat_pairs<SpatialChunk, true>(in, blocks, b, slice, lo)
+                               : flat_pairs<SpatialChunk, false>(in, blocks, b, slice, lo));
     const std::uint32_t r0 = blocks.rows_begin(b), r1 = blocks.rows_end(b);
     if (kWallRowsPerEntry * (in.wall_begin[r1] - in.wall_begin[r0]) < r1 - r0) {
       walls_one_by_one(in, blocks, b, slice, lo);
@@ -534,11 +537,11 @@ class ContactKernel {
   }
 
   // Listed pairs q0 to q1 (q1 - q0 <= kChunkPairs), the touching ones into the 3D chunk;
-  // returns their count.
+  // returns their count. With kEqualRadii the radii are in.common_radius, not loaded (the chunk
+  // still holds R_i + R_j, which its wall contacts' R_i shares: the force loop stays one).
   template <bool kEqualRadii>
   std::uint32_t gather_pairs(const Inputs& in, std::uint32_t q0, std::uint32_t q1,
                              SpatialChunk& c) const {
-    static_assert(!kEqualRadii, "the 3D chunk holds R_i + R_j");
     const double* __restrict const x = in.x->data();
     const double* __restrict const v = in.vp->data();
     const double* __restrict const w = in.wp->data();
@@ -550,7 +553,8 @@ class ContactKernel {
       const std::uint32_t i = first[q], j = second[q];
       const double d0 = x[3 * i] - x[3 * j], d1 = x[3 * i + 1] - x[3 * j + 1],
                    d2 = x[3 * i + 2] - x[3 * j + 2];
-      const double ri = radius[i], rj = radius[j];
+      const double ri = kEqualRadii ? in.common_radius : radius[i],
+                   rj = kEqualRadii ? in.common_radius : radius[j];
       const double sum = ri + rj;
       const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
       if (r2 >= sum * sum) continue;
@@ -606,7 +610,9 @@ class ContactKernel {
 
   // The 3D chunk's n forces into both grains' slots of the block's slice (first particle lo),
   // each slot as two vectors (head_of, tail_of), as the walls in chunks update them: a slot
-  // stored in one shape and loaded in another stalls the load until the stores retire.
+  // stored in one shape and loaded in another stalls the load until the stores retire. With
+  // kEqualRadii the torques' radii are in.common_radius.
+  template <bool kEqualRadii>
   void scatter_chunk(const Inputs& in, const SpatialChunk& c, std::uint32_t n,
                      Accumulator* __restrict slice, std::uint32_t lo) const {
     static_assert(sizeof(Accumulator) == sizeof(SpatialHead) + sizeof(SpatialTail) &&
@@ -615,7 +621,10 @@ class ContactKernel {
     if (n == 0) return;
     const SpatialShare zero = {SpatialHead{0, 0, 0, 0}, SpatialTail{0, 0}};
     std::uint32_t row = first_of(c.ij[0]);
-    double r_row = radius[row];
+    const auto radius_of = [&](std::uint32_t k) {
+      return kEqualRadii ? in.common_radius : radius[k];
+    };
+    double r_row = radius_of(row);
     SpatialShare own = zero;
     for (std::uint32_t p = 0; p < n; ++p) {
       const std::uint32_t i = first_of(c.ij[p]), j = second_of(c.ij[p]);
@@ -623,10 +632,10 @@ class ContactKernel {
         add(slice[row - lo], own);
         own = zero;
         row = i;
-        r_row = radius[row];
+        r_row = radius_of(row);
       }
       add(own, share(c, p, -r_row));
-      subtract(slice[j - lo], share(c, p, radius[j]));
+      subtract(slice[j - lo], share(c, p, radius_of(j)));
     }
     add(slice[row - lo], own);
   }
@@ -663,7 +672,6 @@ class ContactKernel {
   // spatial_pair_force, with no branch (the cap a select), so that the loop vectorises.
   template <bool kEqualRadii>
   [[gnu::always_inline]] void chunk_forces(SpatialChunk& c, std::uint32_t n, double) const {
-    static_assert(!kEqualRadii, "the 3D chunk holds R_i + R_j");
     for (std::uint32_t p = 0; p < n; ++p) {
       const SpatialForce f =
           spatial_pair_force(c.d0[p], c.d1[p], c.d2[p], c.r2[p], c.u0[p], c.u1[p], c.u2[p], c.a0[p],

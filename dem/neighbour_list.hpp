@@ -41,7 +41,7 @@ class NeighbourList {
 
   std::size_t builds() const { return builds_; }
   // The radius every particle had at the last build, 0 where they differ (or none were there):
-  // the 2D paper laws' kernel then takes its equal-radii path (contact_kernel.hpp).
+  // the paper laws' kernel then takes its equal-radii path (contact_kernel.hpp).
   double common_radius() const { return common_radius_; }
   // Slots the last build tested as pair candidates (what the cells cost against what they list).
   std::size_t candidates_tested() const { return candidates_tested_; }

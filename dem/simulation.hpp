@@ -298,8 +298,8 @@ class Simulation {
   std::size_t neighbour_builds() const {
     return nl_.builds();
   }
-  // The radius every particle had at the last list build (the 2D paper laws' kernel then takes
-  // its equal-radii path), 0 where they differ.
+  // The radius every particle had at the last list build (the paper laws' kernel then takes its
+  // equal-radii path), 0 where they differ.
   double common_radius() const {
     return nl_.common_radius();
   }

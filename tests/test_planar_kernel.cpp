@@ -216,19 +216,28 @@ TEST(PlanarKernel, AvxTwoAndAvx512GiveBitIdenticalSteps) {
   expect_same_steps_in_avx2_and_avx512<3>();
 }
 
-// A scene whose grains all have one radius takes the 2D kernel's equal-radii path (the radii
-// neither loaded nor stored); one more grain of another radius, far from the rest and at rest,
-// sends the same grains through the general path. The same operations on the same values, so
-// forces and torques agree to rounding (the blocks' bounds, and with them the order of a few
-// sums, may move with the extra grain), and so do the states 200 steps later.
-TEST(PlanarKernel, EqualRadiiPathGivesTheGeneralPathsValues) {
+// A torque's size: a number in 2D, a vector in 3D.
+double magnitude(double t) {
+  return std::abs(t);
+}
+double magnitude(const Vec<3>& t) {
+  return t.norm();
+}
+
+// A scene whose grains all have one radius takes the paper kernel's equal-radii path (the radii
+// not loaded, and in 2D not stored); one more grain of another radius, far from the rest and at
+// rest, sends the same grains through the general path. The same operations on the same
+// values, so forces and torques agree to rounding (the blocks' bounds, and with them the order
+// of a few sums, may move with the extra grain), and so do the states 200 steps later.
+template <int D>
+void expect_equal_radii_path_to_give_the_general_paths_values() {
   const int side = 30;
   std::vector<Grain> grains = jittered_lattice(side, 3);
   for (Grain& g : grains) g.r = kRadius;
   std::vector<Grain> with_odd = grains;
   with_odd.push_back({0.5, 0.5, 0.0, 0.0, 0.0, 0.5 * kRadius});
-  PaperLawSim<2> equal = primed<2>(grains, side);
-  PaperLawSim<2> general = primed<2>(with_odd, side);
+  PaperLawSim<D> equal = primed<D>(grains, side);
+  PaperLawSim<D> general = primed<D>(with_odd, side);
   EXPECT_EQ(equal.common_radius(), kRadius);
   EXPECT_EQ(general.common_radius(), 0.0);
   EXPECT_GT(equal.contact_stats().particle_contacts, 600u);
@@ -243,16 +252,18 @@ TEST(PlanarKernel, EqualRadiiPathGivesTheGeneralPathsValues) {
     for (std::size_t k = 0; k < a.size(); ++k) {
       const std::size_t m = at.at(a.id[k]);
       f_scale = std::max(f_scale, a.f[k].norm());
-      t_scale = std::max(t_scale, std::abs(a.tau[k]));
+      t_scale = std::max(t_scale, magnitude(a.tau[k]));
       f_err = max_counting_nan(f_err, (a.f[k] - b.f[m]).norm());
-      t_err = max_counting_nan(t_err, std::abs(a.tau[k] - b.tau[m]));
+      t_err = max_counting_nan(t_err, magnitude(a.tau[k] - b.tau[m]));
       x_err = max_counting_nan(x_err, (a.x[k] - b.x[m]).norm());
     }
-    EXPECT_GT(f_scale, 1e-1) << when;  // N: overlaps of up to 1e-5 m
-    EXPECT_GT(t_scale, 1e-6) << when;  // N m
-    EXPECT_LT(f_err, 1e-12 * f_scale) << when << ": " << f_err << " N of " << f_scale;
-    EXPECT_LT(t_err, 1e-12 * t_scale) << when << ": " << t_err << " N m of " << t_scale;
-    EXPECT_LE(x_err, x_tol_m) << when;
+    EXPECT_GT(f_scale, 1e-1) << when << ", D = " << D;  // N: overlaps of up to 1e-5 m
+    EXPECT_GT(t_scale, 1e-6) << when << ", D = " << D;  // N m
+    EXPECT_LT(f_err, 1e-12 * f_scale)
+        << when << ", D = " << D << ": " << f_err << " N of " << f_scale;
+    EXPECT_LT(t_err, 1e-12 * t_scale)
+        << when << ", D = " << D << ": " << t_err << " N m of " << t_scale;
+    EXPECT_LE(x_err, x_tol_m) << when << ", D = " << D;
   };
   compare("after prime()", 0.0);
   equal.advance(200);
@@ -260,4 +271,9 @@ TEST(PlanarKernel, EqualRadiiPathGivesTheGeneralPathsValues) {
   // 200 steps of 1e-8 s at up to 0.5 m/s move a grain 1e-6 m; rounding differences in its
   // forces move it by far less than 1e-15 m.
   compare("after 200 steps", 1e-15);
+}
+
+TEST(PlanarKernel, EqualRadiiPathGivesTheGeneralPathsValues) {
+  expect_equal_radii_path_to_give_the_general_paths_values<2>();
+  expect_equal_radii_path_to_give_the_general_paths_values<3>();
 }
