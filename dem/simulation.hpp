@@ -23,6 +23,7 @@
 #include "dem/gear_integrator.hpp"
 #include "dem/neighbour_list.hpp"
 #include "dem/particles.hpp"
+#include "dem/planar_kick_drift.hpp"
 #include "dem/state_archive.hpp"
 #include "dem/thread_plan.hpp"
 #include "dem/walls.hpp"
@@ -511,10 +512,15 @@ class Simulation {
   // Flattened: the per-particle arithmetic must be inlined whatever the inliner's budget for the
   // large function this lands in (a 3D build once called an out-of-line Eigen sum per particle
   // from it, 40% slower).
+  // The 2D laws with torque take the per-particle pass of planar_kick_drift.hpp (the same
+  // values) where one entry holds a particle's force.
+  static constexpr bool kPlanarPass =
+      D == 2 && Tangential::has_force && sizeof(Accumulator) == 4 * sizeof(double);
   template <bool kDrift>
   [[gnu::flatten]] void kick_drift_rows_impl(std::uint32_t b, std::uint32_t r0, std::uint32_t r1,
                                              double h, double dt, double& m) {
     const Vec<D> g = cfg_.gravity_m_s2;
+    const double extra = 2 * cfg_.velocity_prediction - 1;
     const Vec<D>* const ref = nl_.reference_positions().data();
     Vec<D>* const x = p_.x.data();
     Vec<D>* const v = p_.v.data();
@@ -541,6 +547,7 @@ class Simulation {
       if constexpr (Tangential::has_force) ti += a.torque;
       a = Accumulator{};
     };
+    std::size_t kick_from = r0;  // the kicks below from here on
     const ForceBlocks::Cover cover = blocks_.simple_cover(b);
     if (cover.simple) {
       // Entries by arithmetic: block b's slice, and before it block b - 1's where it reaches.
@@ -551,8 +558,34 @@ class Simulation {
           add(prev + k, fi, ti);
           add(own + k, fi, ti);
         });
-      // Nearly every particle: one entry, summed over plain doubles so that the loop vectorises.
-      sum_one_entry(split, r1, own, g, reinterpret_cast<double*>(acc), doubles<D>(f), doubles(tau),
+      std::size_t rest = split;
+#ifdef GRANFLOW_PLANAR_KICK_AVX2
+      if constexpr (kPlanarPass) {
+        // Nearly every particle, four at a time: its one entry, the kicks and the drift.
+        m = kick_and_drift<kDrift>(r0, split, h, dt, extra, m, doubles<D>(x), doubles<D>(v),
+                                   doubles<D>(vp), doubles<D>(f), doubles<D>(ref), doubles(w),
+                                   doubles(wp), doubles(tau), inv_mass, inv_inertia);
+        const PlanarPass pass{reinterpret_cast<double*>(acc),
+                              own,
+                              g[0],
+                              g[1],
+                              doubles<D>(f),
+                              doubles(tau),
+                              inv_mass,
+                              inv_inertia,
+                              doubles<D>(x),
+                              doubles<D>(v),
+                              doubles<D>(vp),
+                              doubles(w),
+                              doubles(wp),
+                              doubles<D>(ref)};
+        rest = planar_sum_kick_drift<kDrift>(pass, split, r1, h, dt, extra, m);
+        kick_from = rest;
+      }
+#endif
+      // Nearly every particle (the rest here): one entry, summed over plain doubles so that the
+      // loop vectorises.
+      sum_one_entry(rest, r1, own, g, reinterpret_cast<double*>(acc), doubles<D>(f), doubles(tau),
                     inv_mass);
     } else {
       for (std::size_t i = r0; i < r1; ++i)
@@ -564,9 +597,9 @@ class Simulation {
     // Then the kicks and the drift, a loop of its own over plain doubles that the compiler
     // vectorises (12% fewer instructions than inside `one`; bench/README.md, "Rows with nothing
     // listed").
-    m = kick_and_drift<kDrift>(r0, r1, h, dt, 2 * cfg_.velocity_prediction - 1, m, doubles<D>(x),
-                               doubles<D>(v), doubles<D>(vp), doubles<D>(f), doubles<D>(ref),
-                               doubles(w), doubles(wp), doubles(tau), inv_mass, inv_inertia);
+    m = kick_and_drift<kDrift>(kick_from, r1, h, dt, extra, m, doubles<D>(x), doubles<D>(v),
+                               doubles<D>(vp), doubles<D>(f), doubles<D>(ref), doubles(w),
+                               doubles(wp), doubles(tau), inv_mass, inv_inertia);
   }
 
   // Particles [r0, r1) whose forces lie in one accumulator each, particle i's at own + i (own
