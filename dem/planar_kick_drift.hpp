@@ -2,7 +2,7 @@
 // four grains at a time in AVX2: each grain's force and torque from its one accumulator entry,
 // then the kicks and the drift. The same operations as the plain loops there (sum_one_entry,
 // kick_and_drift), on the interleaved arrays as they lie: GCC's vectorisation of those loops
-// parts x and y into vectors of their own and back (about 30 of its 123 instructions per four
+// parts x and y into vectors of their own and back (about 54 of its 124 instructions per four
 // grains are shuffles); here the per-grain factors are spread over a grain's two components
 // instead (bench/README.md, "The 2D per-particle pass in AVX2").
 #pragma once
