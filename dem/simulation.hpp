@@ -24,6 +24,7 @@
 #include "dem/neighbour_list.hpp"
 #include "dem/particles.hpp"
 #include "dem/planar_kick_drift.hpp"
+#include "dem/spatial_kick_drift.hpp"
 #include "dem/state_archive.hpp"
 #include "dem/thread_plan.hpp"
 #include "dem/walls.hpp"
@@ -512,10 +513,10 @@ class Simulation {
   // Flattened: the per-particle arithmetic must be inlined whatever the inliner's budget for the
   // large function this lands in (a 3D build once called an out-of-line Eigen sum per particle
   // from it, 40% slower).
-  // The 2D laws with torque take the per-particle pass of planar_kick_drift.hpp (the same
-  // values) where one entry holds a particle's force.
-  static constexpr bool kPlanarPass =
-      D == 2 && Tangential::has_force && sizeof(Accumulator) == 4 * sizeof(double);
+  // The laws with torque take the per-particle pass of planar_kick_drift.hpp (2D) or
+  // spatial_kick_drift.hpp (3D), the same values, where one entry holds a particle's force.
+  static constexpr bool kEntryPass = Tangential::has_force && Kernel::kTorqueAt == D &&
+                                     sizeof(Accumulator) == (D == 2 ? 4 : 6) * sizeof(double);
   template <bool kDrift>
   [[gnu::flatten]] void kick_drift_rows_impl(std::uint32_t b, std::uint32_t r0, std::uint32_t r1,
                                              double h, double dt, double& m) {
@@ -553,40 +554,51 @@ class Simulation {
       // Entries by arithmetic: block b's slice, and before it block b - 1's where it reaches.
       const std::size_t own = cover.own_offset, prev = cover.previous_offset;
       const std::size_t split = std::clamp<std::size_t>(cover.previous_reach, r0, r1);
-      for (std::size_t i = r0; i < split; ++i)
+      // Left to the plain loops: [two_from, split) with two entries, [one_from, r1) with one.
+      std::size_t two_from = r0, one_from = split;
+#ifdef GRANFLOW_KICK_PASS_AVX2
+      if constexpr (kEntryPass) {
+        // Nearly every particle, four at a time: its entries, the kicks and the drift.
+        const KickDriftPass pass{reinterpret_cast<double*>(acc),
+                                 own,
+                                 prev,
+                                 {g[0], g[1], D == 3 ? g[D - 1] : 0.0},
+                                 doubles<D>(f),
+                                 doubles(tau),
+                                 inv_mass,
+                                 inv_inertia,
+                                 doubles<D>(x),
+                                 doubles<D>(v),
+                                 doubles<D>(vp),
+                                 doubles(w),
+                                 doubles(wp),
+                                 doubles<D>(ref)};
+        const auto entry_pass = [&]<bool kTwo>(std::size_t i0, std::size_t i1) {
+          if constexpr (D == 2)
+            return planar_sum_kick_drift<kDrift, kTwo>(pass, i0, i1, h, dt, extra, m);
+          else
+            return spatial_sum_kick_drift<kDrift, kTwo>(pass, i0, i1, h, dt, extra, m);
+        };
+        two_from = entry_pass.template operator()<true>(r0, split);
+        one_from = entry_pass.template operator()<false>(split, r1);
+      }
+#endif
+      for (std::size_t i = two_from; i < split; ++i)
         one(i, [&](std::size_t k, Vec<D>& fi, Spin<D>& ti) {
           add(prev + k, fi, ti);
           add(own + k, fi, ti);
         });
-      std::size_t rest = split;
-#ifdef GRANFLOW_PLANAR_KICK_AVX2
-      if constexpr (kPlanarPass) {
-        // Nearly every particle, four at a time: its one entry, the kicks and the drift.
-        m = kick_and_drift<kDrift>(r0, split, h, dt, extra, m, doubles<D>(x), doubles<D>(v),
+      kick_from = two_from;
+      if (one_from != split) {
+        // The pass took rows after split: the ones it left before split take their kicks now.
+        m = kick_and_drift<kDrift>(two_from, split, h, dt, extra, m, doubles<D>(x), doubles<D>(v),
                                    doubles<D>(vp), doubles<D>(f), doubles<D>(ref), doubles(w),
                                    doubles(wp), doubles(tau), inv_mass, inv_inertia);
-        const PlanarPass pass{reinterpret_cast<double*>(acc),
-                              own,
-                              g[0],
-                              g[1],
-                              doubles<D>(f),
-                              doubles(tau),
-                              inv_mass,
-                              inv_inertia,
-                              doubles<D>(x),
-                              doubles<D>(v),
-                              doubles<D>(vp),
-                              doubles(w),
-                              doubles(wp),
-                              doubles<D>(ref)};
-        rest = planar_sum_kick_drift<kDrift>(pass, split, r1, h, dt, extra, m);
-        kick_from = rest;
+        kick_from = one_from;
       }
-#endif
-      // Nearly every particle (the rest here): one entry, summed over plain doubles so that the
-      // loop vectorises.
-      sum_one_entry(rest, r1, own, g, reinterpret_cast<double*>(acc), doubles<D>(f), doubles(tau),
-                    inv_mass);
+      // The rest with one entry, summed over plain doubles so that the loop vectorises.
+      sum_one_entry(one_from, r1, own, g, reinterpret_cast<double*>(acc), doubles<D>(f),
+                    doubles(tau), inv_mass);
     } else {
       for (std::size_t i = r0; i < r1; ++i)
         one(i, [&](std::size_t k, Vec<D>& fi, Spin<D>& ti) {
