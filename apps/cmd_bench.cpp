@@ -374,13 +374,13 @@ int bench_cg() {
 
   // A file as long as a 15 s run of the paper's scene at 100 frames/s (1500 frames of 800
   // grains, 1.2e6 particle-frames), written as granflow H5MD to the temporary directory: the
-  // reader alone, then the whole coarse-graining of the file (reader included).
+  // reader alone, then the whole coarse-graining of the file (reader included). And the same
+  // particle-frames in ten times the frames (80 grains each): a reader whose cost per frame
+  // grows with the file (libhdf5's chunk queries that walk the whole index) shows there.
   const std::size_t file_grains = 800, file_frames = 1500;
-  const fs::path file =
-      fs::temp_directory_path() / ("granflow_bench_cg_" + std::to_string(::getpid()) + ".h5");
-  {
-    granflow::H5mdWriter w(file.string(), 2, file_grains, {0, 0}, {0.06, 0.3}, "", "");
-    Frames gen(file_grains, file_frames);
+  const auto write_file = [](const fs::path& at, std::size_t grains, std::size_t frames) {
+    granflow::H5mdWriter w(at.string(), 2, grains, {0, 0}, {0.06, 0.3}, "", "");
+    Frames gen(grains, frames);
     Frame f;
     std::int64_t step = 0;
     while (gen.next(f)) {
@@ -397,16 +397,24 @@ int bench_cg() {
       fd.id = f.id.data();
       w.write_frame(fd);
     }
-  }
-  try {
-    const double pf = static_cast<double>(file_grains * file_frames);
-    auto reader = open_trajectory(file.string(), ReaderOptions{});
+  };
+  const auto read_all_frames = [](TrajectoryReader& reader) {
+    reader.rewind();
     const auto r0 = std::chrono::steady_clock::now();
     Frame f;
     std::size_t read = 0;
-    while (reader->next(f)) ++read;
-    const double read_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    while (reader.next(f)) ++read;
+    return std::make_pair(
+        read, std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count());
+  };
+  const std::string stem = "granflow_bench_cg_" + std::to_string(::getpid());
+  const fs::path file = fs::temp_directory_path() / (stem + ".h5"),
+                 long_file = fs::temp_directory_path() / (stem + "_long.h5");
+  try {
+    write_file(file, file_grains, file_frames);
+    const double pf = static_cast<double>(file_grains * file_frames);
+    auto reader = open_trajectory(file.string(), ReaderOptions{});
+    const auto [read, read_s] = read_all_frames(*reader);
     // Coarse-grained with the reader on one thread, then with the frames read on a second
     // (the same fields: frame_pipeline.hpp), alternating, best of three each.
     double cg_s[2] = {1e300, 1e300};
@@ -428,10 +436,20 @@ int bench_cg() {
         "%.2fx; best of 3)\n",
         read, file_grains, read_s, pf / read_s, cg_s[0], pf / cg_s[0], cg_s[1], pf / cg_s[1],
         cg_s[0] / cg_s[1]);
+    const std::size_t long_grains = file_grains / 10, long_frames = file_frames * 10;
+    write_file(long_file, long_grains, long_frames);
+    auto long_reader = open_trajectory(long_file.string(), ReaderOptions{});
+    const auto [long_read, long_s] = read_all_frames(*long_reader);
+    std::printf(
+        "long file: %zu frames of %zu grains (the same particle-frames in ten times the "
+        "frames): reader alone %.3f s, %.0f ns per particle-frame against %.0f above\n",
+        long_read, long_grains, long_s, 1e9 * long_s / pf, 1e9 * read_s / pf);
   } catch (...) {
     fs::remove(file);
+    fs::remove(long_file);
     throw;
   }
+  fs::remove(long_file);
   fs::remove(file);
   return 0;
 }

@@ -2,6 +2,8 @@ add_library(granflow_coarsegrain
   text_lines.cpp
   lammps_dump_reader.cpp
   dump_sidecar.cpp
+  chunk_codec.cpp
+  chunked_rows.cpp
   h5md_reader.cpp
   open_trajectory.cpp
   frame_pipeline.cpp

@@ -6,6 +6,7 @@
 #include <initializer_list>
 #include <sstream>
 
+#include "coarsegrain/chunked_rows.hpp"
 #include "io/hdf5_errors.hpp"
 
 namespace granflow::cg {
@@ -102,6 +103,7 @@ class Dataset {
   void read_rows(hsize_t first, hsize_t rows, hid_t type, void* out) const {
     if (first + rows > dims_[0]) bad_shape("has fewer rows than its index says");
     if (rows == 0) return;
+    if (direct_ && type == direct_->stored_as()) return direct_->read(first, rows, out);
     check_filter_masks(first, rows);
     std::vector<hsize_t> start(dims_.size(), 0), count = dims_;
     start[0] = first;
@@ -124,7 +126,8 @@ class Dataset {
 
  private:
   // The chunk shape and the bytes of an unfiltered chunk, when the dataset is chunked and
-  // filtered; empty otherwise.
+  // filtered; empty otherwise. And the chunks decoded in this process when they can be
+  // (chunked_rows.hpp).
   void read_chunking() {
     const hid_t dcpl = H5Dget_create_plist(id_);
     if (dcpl < 0) return;  // the read itself will then fail and say why
@@ -139,9 +142,19 @@ class Dataset {
         chunk_ = chunk;
         unfiltered_chunk_bytes_ = type_bytes;
         for (hsize_t c : chunk_) unfiltered_chunk_bytes_ *= c;
+        direct_ = ChunkedRows::open(id_, dcpl, dims_, ok_.path(), name_);
       }
     }
     H5Pclose(dcpl);
+  }
+
+  [[noreturn]] void damaged_chunk(const std::vector<hsize_t>& at, const std::string& why) const {
+    std::string where;
+    for (hsize_t x : at) {
+      if (!where.empty()) where += ',';
+      where += std::to_string(x);
+    }
+    throw TrajectoryError(ok_.path() + ": '" + name_ + "' chunk at (" + where + ") " + why);
   }
 
   // libhdf5 1.10.8 trusts a chunk's filter mask: a chunk marked as stored with its filters
@@ -160,18 +173,8 @@ class Dataset {
       hsize_t stored = 0;
       if (H5Dget_chunk_info_by_coord(id_, at.data(), &mask, &address, &stored) < 0)
         ok_.fail("reading the chunk index of '" + name_ + "'");
-      if (address != HADDR_UNDEF && mask != 0 && stored < unfiltered_chunk_bytes_) {
-        std::string where;
-        for (hsize_t x : at) {
-          if (!where.empty()) where += ',';
-          where += std::to_string(x);
-        }
-        throw TrajectoryError(ok_.path() + ": '" + name_ + "' chunk at (" + where +
-                              ") is marked as stored with filters skipped (mask " +
-                              std::to_string(mask) + ") but holds " + std::to_string(stored) +
-                              " bytes, fewer than the " + std::to_string(unfiltered_chunk_bytes_) +
-                              " of an unfiltered chunk: the file is damaged");
-      }
+      if (address != HADDR_UNDEF && mask != 0 && stored < unfiltered_chunk_bytes_)
+        damaged_chunk(at, skipped_filters_damage(mask, stored, unfiltered_chunk_bytes_));
       // The next chunk: the last dimension fastest, dimension 0 up to the last row asked.
       std::size_t a = dims_.size();
       while (a-- > 0) {
@@ -188,6 +191,9 @@ class Dataset {
   std::vector<hsize_t> dims_;
   std::vector<hsize_t> chunk_;
   std::size_t unfiltered_chunk_bytes_ = 0;
+  // The chunks decoded here (kept between frames: read_rows is a read, but the decoder's
+  // buffers and stream are reused); null when HDF5 must read them.
+  std::unique_ptr<ChunkedRows> direct_;
   std::string name_;
   Checked ok_;
 };
@@ -209,7 +215,8 @@ std::vector<T> read_all(hid_t file, const char* name, hid_t type, const Checked&
 
 struct H5mdReader::FrameElements {
   std::unique_ptr<Dataset> dataset[kElements];
-  std::vector<double> row[kElements];  // all but the ids
+  std::unique_ptr<Dataset> contacts[4];  // id, other, force, branch
+  std::vector<double> row[kElements];    // all but the ids
   std::vector<long long> ids;  // read as the integers they are: HDF5 converting them to doubles
                                // calloc'ed a 1 MiB buffer per frame
 };
@@ -480,17 +487,25 @@ bool H5mdReader::next(Frame& f) {
     const hsize_t n = static_cast<hsize_t>(c_count_[k]), start = static_cast<hsize_t>(c_offset_[k]);
     std::vector<double> force(n * dim_), branch(n * dim_);
     std::vector<long long> cid(n), other(n);
-    const Checked ok(path_);
-    auto read = [&](const char* name, hid_t type, void* out, hsize_t width) {
-      const Dataset d(file_, name, ok);
-      if (d.dims().size() > 1 ? d.dims()[1] != width : width != 1)
-        d.bad_shape("has rows of another width than the frame's dimension");
-      d.read_rows(start, n, type, out);
+    if (!elements_) elements_ = std::make_unique<FrameElements>();
+    // Opened once, and kept with the chunk last decoded: a chunk holds several frames' contacts.
+    auto read = [&](int which, hid_t type, void* out, hsize_t width) {
+      static const char* const names[4] = {"contacts/id", "contacts/other", "contacts/force",
+                                           "contacts/branch"};
+      std::unique_ptr<Dataset>& d = elements_->contacts[which];
+      if (!d) {
+        d = std::make_unique<Dataset>(file_, names[which], Checked(path_));
+        if (d->dims().size() > 1 ? d->dims()[1] != width : width != 1) {
+          const std::unique_ptr<Dataset> bad = std::move(d);
+          bad->bad_shape("has rows of another width than the frame's dimension");
+        }
+      }
+      d->read_rows(start, n, type, out);
     };
-    read("contacts/id", H5T_NATIVE_LLONG, cid.data(), 1);
-    read("contacts/other", H5T_NATIVE_LLONG, other.data(), 1);
-    read("contacts/force", H5T_NATIVE_DOUBLE, force.data(), dim_);
-    read("contacts/branch", H5T_NATIVE_DOUBLE, branch.data(), dim_);
+    read(0, H5T_NATIVE_LLONG, cid.data(), 1);
+    read(1, H5T_NATIVE_LLONG, other.data(), 1);
+    read(2, H5T_NATIVE_DOUBLE, force.data(), dim_);
+    read(3, H5T_NATIVE_DOUBLE, branch.data(), dim_);
     // Centre of each contact's grain, by id.
     std::vector<std::pair<long long, std::size_t>> by_id;
     for (std::size_t i = 0; i < f.id.size(); ++i) by_id.emplace_back(f.id[i], i);

@@ -50,8 +50,8 @@ class H5mdReader : public TrajectoryReader {
 
  private:
   void read_layout();  // the frames' times, steps, shape, box and contact index
-  // The frames' elements (id, position, velocity, radius, mass), each opened and its shape
-  // checked once, and a buffer per element for one frame's row.
+  // The frames' elements (id, position, velocity, radius, mass) and the contacts' datasets,
+  // each opened and its shape checked once, and a buffer per element for one frame's row.
   struct FrameElements;
   enum Element { kId, kPosition, kVelocity, kRadius, kMass, kElements };
   void read_row(Element e, std::size_t frame);  // into its buffer in elements_
