@@ -71,6 +71,7 @@ void unshuffle_eight_sse2(const unsigned char* in, std::size_t elements, unsigne
 
 void unshuffle(const unsigned char* in, std::size_t bytes, std::size_t element_bytes,
                unsigned char* out) {
+  if (bytes == 0) return;  // (an empty buffer may be a null pointer, which memcpy refuses)
   const std::size_t elements = element_bytes > 0 ? bytes / element_bytes : 0;
   // As HDF5's filter: one element, or one-byte elements, are stored as they were.
   if (element_bytes <= 1 || elements <= 1) {
@@ -146,7 +147,7 @@ std::string ChunkDecoder::decode(const std::vector<ChunkFilter>& pipeline, std::
   const unsigned char* in = stored;
   std::size_t in_bytes = stored_bytes;
   if (undo.empty()) {
-    std::memcpy(out, in, in_bytes);
+    if (in_bytes > 0) std::memcpy(out, in, in_bytes);
     return {};
   }
   for (std::size_t s = 0; s < undo.size(); ++s) {

@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -127,7 +128,7 @@ TEST(ChunkCodec, UnshuffleUndoesTheShuffleAsDefined) {
               shuffled[b * elements + i] = original[i * element + b];
         std::vector<unsigned char> back(bytes + 1, 0xee);
         unshuffle(shuffled.data(), bytes, element, back.data());
-        EXPECT_EQ(0, std::memcmp(back.data(), original.data(), bytes))
+        EXPECT_TRUE(std::equal(original.begin(), original.end(), back.begin()))
             << element << "-byte elements, " << elements << " of them, " << extra << " more";
         EXPECT_EQ(back[bytes], 0xee) << "wrote past the chunk";
       }
