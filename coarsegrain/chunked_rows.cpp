@@ -48,13 +48,14 @@ void ChunkedRows::failed(const std::string& what) const {
                         (why.empty() ? "" : ": " + why));
 }
 
-void ChunkedRows::damaged(const std::vector<hsize_t>& at, const std::string& why) const {
+void refuse_damaged_chunk(const std::string& path, const std::string& name,
+                          const std::vector<hsize_t>& at, const std::string& why) {
   std::string where;
   for (hsize_t x : at) {
     if (!where.empty()) where += ',';
     where += std::to_string(x);
   }
-  throw TrajectoryError(path_ + ": '" + name_ + "' chunk at (" + where + ") " + why);
+  throw TrajectoryError(path + ": '" + name + "' chunk at (" + where + ") " + why);
 }
 
 bool ChunkedRows::stored_size(const std::vector<hsize_t>& at, hsize_t& stored) const {
@@ -89,16 +90,17 @@ void ChunkedRows::load(const std::vector<hsize_t>& at) {
   // A deflated chunk takes at most zlib's bound; a few bytes more are allowed after the stream
   // (BadTrajectories rewrites a chunk a byte longer, as other tools may).
   if (stored > compressBound(static_cast<uLong>(chunk_bytes_)) + 64)
-    damaged(at, "is recorded as " + std::to_string(stored) +
-                    " bytes, more than a deflated chunk of " + std::to_string(chunk_bytes_) +
-                    " bytes can take: the file is damaged");
+    refuse_damaged_chunk(path_, name_, at,
+                         "is recorded as " + std::to_string(stored) +
+                             " bytes, more than a deflated chunk of " +
+                             std::to_string(chunk_bytes_) + " bytes can take: the file is damaged");
   stored_.resize(static_cast<std::size_t>(stored));
   std::uint32_t skipped = 0;
   if (H5Dread_chunk(dataset_, H5P_DEFAULT, at.data(), &skipped, stored_.data()) < 0)
     failed("reading a chunk");
   const std::string why = decoder_.decode(pipeline_, skipped, stored_.data(), stored_.size(),
                                           decoded_.data(), decoded_.size());
-  if (!why.empty()) damaged(at, why);
+  if (!why.empty()) refuse_damaged_chunk(path_, name_, at, why);
   decoded_at_ = at;
 }
 

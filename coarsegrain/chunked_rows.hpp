@@ -13,6 +13,11 @@
 
 namespace granflow::cg {
 
+// A TrajectoryError naming the file, the dataset and the chunk at `at`: "PATH: 'NAME' chunk at
+// (a,b,c) WHY". Both ways of reading a chunk (here and through H5Dread) refuse damage so.
+[[noreturn]] void refuse_damaged_chunk(const std::string& path, const std::string& name,
+                                       const std::vector<hsize_t>& at, const std::string& why);
+
 class ChunkedRows {
  public:
   // nullptr unless the dataset (of extent `dims`, creation properties `dcpl`) is chunked with
@@ -37,7 +42,6 @@ class ChunkedRows {
   void load(const std::vector<hsize_t>& at);
   // The chunk at `at`'s stored bytes into `stored`; false for a chunk never written.
   bool stored_size(const std::vector<hsize_t>& at, hsize_t& stored) const;
-  [[noreturn]] void damaged(const std::vector<hsize_t>& at, const std::string& why) const;
   [[noreturn]] void failed(const std::string& what) const;  // an HDF5 call, with its reason
 
   hid_t dataset_ = -1;  // not owned

@@ -148,15 +148,6 @@ class Dataset {
     H5Pclose(dcpl);
   }
 
-  [[noreturn]] void damaged_chunk(const std::vector<hsize_t>& at, const std::string& why) const {
-    std::string where;
-    for (hsize_t x : at) {
-      if (!where.empty()) where += ',';
-      where += std::to_string(x);
-    }
-    throw TrajectoryError(ok_.path() + ": '" + name_ + "' chunk at (" + where + ") " + why);
-  }
-
   // libhdf5 1.10.8 trusts a chunk's filter mask: a chunk marked as stored with its filters
   // skipped is copied as if it held a whole unfiltered chunk, whatever its stored size, and a
   // single flipped byte in the chunk index so reads past the end of a heap buffer (found by
@@ -174,7 +165,8 @@ class Dataset {
       if (H5Dget_chunk_info_by_coord(id_, at.data(), &mask, &address, &stored) < 0)
         ok_.fail("reading the chunk index of '" + name_ + "'");
       if (address != HADDR_UNDEF && mask != 0 && stored < unfiltered_chunk_bytes_)
-        damaged_chunk(at, skipped_filters_damage(mask, stored, unfiltered_chunk_bytes_));
+        refuse_damaged_chunk(ok_.path(), name_, at,
+                             skipped_filters_damage(mask, stored, unfiltered_chunk_bytes_));
       // The next chunk: the last dimension fastest, dimension 0 up to the last row asked.
       std::size_t a = dims_.size();
       while (a-- > 0) {
